@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.22)
+project(wiser VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# Debian's Simbody is built without NDEBUG and its headers change layout under
+# NDEBUG (StateImpl.h): compiling our code with -DNDEBUG breaks the ABI. Keep
+# assertions' macro undefined everywhere; EIGEN_NO_DEBUG keeps Eigen fast.
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g")
+add_compile_definitions(EIGEN_NO_DEBUG)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(Simbody REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+# Debian's small OpenCV module packages (libopencv-core-dev, ...) ship no CMake
+# config (only the 654 MiB libopencv-dev does): import the modules directly.
+find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(module core imgproc imgcodecs)
+  find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  add_library(opencv::${module} UNKNOWN IMPORTED)
+  set_target_properties(opencv::${module} PROPERTIES
+    IMPORTED_LOCATION ${OPENCV_${module}_LIBRARY}
+    INTERFACE_INCLUDE_DIRECTORIES ${OPENCV_INCLUDE_DIR})
+endforeach()
+find_package(nlohmann_json REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
+# Everything is found from the source root: #include "scenes/world.h".
+include_directories(${PROJECT_SOURCE_DIR})
+
+execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse --short=12 HEAD
+                OUTPUT_VARIABLE WISER_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT WISER_GIT_REVISION)
+  set(WISER_GIT_REVISION "unknown")
+endif()
+
+add_subdirectory(scenes)
+add_subdirectory(tasks)
+add_subdirectory(policies)
+add_subdirectory(reports)
+add_subdirectory(benchmark)
+
+enable_testing()
+add_subdirectory(tests)

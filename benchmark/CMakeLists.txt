@@ -1,0 +1,9 @@
+# wiser_benchmark: episode runner and CLI. The `wiser` binary.
+add_library(wiser_benchmark cli_flags.cc sim_commands.cc)
+target_link_libraries(wiser_benchmark PUBLIC wiser_tasks wiser_render)
+target_compile_definitions(wiser_benchmark PUBLIC
+  WISER_VERSION="${PROJECT_VERSION}" WISER_GIT_REVISION="${WISER_GIT_REVISION}")
+
+add_executable(wiser main.cc)
+target_link_libraries(wiser PRIVATE wiser_benchmark)
+set_target_properties(wiser PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,134 @@
+#include "benchmark/cli_flags.h"
+
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+namespace wiser::benchmark {
+
+FlagParser::FlagParser(std::string command, std::string summary)
+    : command_(std::move(command)), summary_(std::move(summary)) {}
+
+void FlagParser::AddString(const std::string& name, std::string* value, const std::string& help) {
+  flags_.push_back({name, help, *value, "any text", false,
+                    [value](const std::string& text) { *value = text; }});
+}
+
+void FlagParser::AddInt(const std::string& name, int* value, const std::string& help, int min,
+                        int max) {
+  const std::string valid = "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  flags_.push_back({name, help, std::to_string(*value), valid, false,
+                    [=](const std::string& text) {
+                      int parsed = 0;
+                      const auto [end, ec] =
+                          std::from_chars(text.data(), text.data() + text.size(), parsed);
+                      if (ec != std::errc() || end != text.data() + text.size() || parsed < min ||
+                          parsed > max) {
+                        throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " +
+                                         valid);
+                      }
+                      *value = parsed;
+                    }});
+}
+
+void FlagParser::AddDouble(const std::string& name, double* value, const std::string& help,
+                           double min, double max) {
+  std::ostringstream valid;
+  valid << "a number in [" << min << ", " << max << "]";
+  std::ostringstream def;
+  def << *value;
+  flags_.push_back({name, help, def.str(), valid.str(), false,
+                    [=, valid = valid.str()](const std::string& text) {
+                      double parsed = 0;
+                      const auto [end, ec] =
+                          std::from_chars(text.data(), text.data() + text.size(), parsed);
+                      if (ec != std::errc() || end != text.data() + text.size() ||
+                          !std::isfinite(parsed) || parsed < min || parsed > max) {
+                        throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " +
+                                         valid);
+                      }
+                      *value = parsed;
+                    }});
+}
+
+void FlagParser::AddBool(const std::string& name, bool* value, const std::string& help) {
+  flags_.push_back({name, help, *value ? "true" : "false", "true or false", true,
+                    [=](const std::string& text) {
+                      if (text == "true" || text == "1") {
+                        *value = true;
+                      } else if (text == "false" || text == "0") {
+                        *value = false;
+                      } else {
+                        throw UsageError("--" + name + ": '" + text +
+                                         "' is invalid; valid: true or false");
+                      }
+                    }});
+}
+
+void FlagParser::AddChoice(const std::string& name, std::string* value, const std::string& help,
+                           std::vector<std::string> choices) {
+  std::string valid;
+  for (const auto& c : choices) valid += (valid.empty() ? "" : ", ") + c;
+  flags_.push_back({name, help, *value, valid, false, [=](const std::string& text) {
+                      for (const auto& c : choices) {
+                        if (c == text) {
+                          *value = text;
+                          return;
+                        }
+                      }
+                      throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " +
+                                       valid);
+                    }});
+}
+
+bool FlagParser::Parse(const std::vector<std::string>& args) {
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    if (arg == "--help" || arg == "-h") return false;
+    if (arg.rfind("--", 0) != 0) {
+      throw UsageError(command_ + ": unexpected argument '" + arg + "'; see --help");
+    }
+    std::string name = arg.substr(2), value;
+    bool has_value = false;
+    if (const auto eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_value = true;
+    }
+    Flag* flag = nullptr;
+    for (auto& f : flags_) {
+      if (f.name == name) flag = &f;
+    }
+    if (flag == nullptr) {
+      std::string valid;
+      for (const auto& f : flags_) valid += (valid.empty() ? "--" : ", --") + f.name;
+      throw UsageError(command_ + ": unknown flag '--" + name + "'; valid: " +
+                       (valid.empty() ? "none" : valid));
+    }
+    if (!has_value) {
+      if (flag->is_bool && (i + 1 >= args.size() || args[i + 1].rfind("--", 0) == 0)) {
+        value = "true";
+      } else if (i + 1 < args.size()) {
+        value = args[++i];
+      } else {
+        throw UsageError("--" + name + ": missing value; valid: " + flag->valid_text);
+      }
+    }
+    flag->set(value);
+  }
+  return true;
+}
+
+std::string FlagParser::Help() const {
+  std::ostringstream out;
+  out << "usage: wiser " << command_ << " [flags]\n" << summary_ << "\n";
+  if (!flags_.empty()) out << "\nflags:\n";
+  for (const auto& f : flags_) {
+    out << "  --" << f.name << "\n      " << f.help << "\n      default: "
+        << (f.default_text.empty() ? "(none)" : f.default_text) << "; valid: " << f.valid_text
+        << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace wiser::benchmark

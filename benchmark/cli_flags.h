@@ -1,0 +1,53 @@
+// Strict command-line flags for the `wiser` subcommands.
+//
+// Each flag is --kebab-case with help text, a default and its valid values;
+// `--name value` and `--name=value` are accepted; unknown flags, missing
+// values and out-of-range values throw UsageError (exit code 2) with a message
+// that names the flag and what is valid.
+#pragma once
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace wiser::benchmark {
+
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class FlagParser {
+ public:
+  FlagParser(std::string command, std::string summary);
+
+  void AddString(const std::string& name, std::string* value, const std::string& help);
+  void AddInt(const std::string& name, int* value, const std::string& help, int min, int max);
+  void AddDouble(const std::string& name, double* value, const std::string& help, double min,
+                 double max);
+  void AddBool(const std::string& name, bool* value, const std::string& help);
+  // A string restricted to `choices`.
+  void AddChoice(const std::string& name, std::string* value, const std::string& help,
+                 std::vector<std::string> choices);
+
+  // Parses `args` (without the command words). Returns false if --help was
+  // given (the caller prints Help() and exits 0).
+  bool Parse(const std::vector<std::string>& args);
+  std::string Help() const;
+
+ private:
+  struct Flag {
+    std::string name;
+    std::string help;
+    std::string default_text;
+    std::string valid_text;
+    bool is_bool = false;
+    std::function<void(const std::string&)> set;
+  };
+  std::string command_;
+  std::string summary_;
+  std::vector<Flag> flags_;
+};
+
+}  // namespace wiser::benchmark

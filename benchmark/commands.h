@@ -1,0 +1,15 @@
+// The `wiser` subcommands. Each takes the arguments after its own name,
+// writes tables to stdout and progress to stderr, and returns the process exit
+// code (0 ran, 1 harness error or failed check); usage errors throw UsageError.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace wiser::benchmark {
+
+int RenderCommand(const std::vector<std::string>& args);
+int GraspCheckCommand(const std::vector<std::string>& args);
+int BenchCommand(const std::vector<std::string>& args);
+
+}  // namespace wiser::benchmark

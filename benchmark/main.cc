@@ -1,0 +1,63 @@
+// Entry point of the `wiser` binary: dispatches subcommands and turns
+// exceptions into exit codes (0 ran, 1 harness/config error, 2 usage error).
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "benchmark/cli_flags.h"
+#include "benchmark/commands.h"
+
+namespace {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const std::vector<std::string>&);
+};
+
+const Command kCommands[] = {
+    {"render", "render the reset scene from every camera into PNG files",
+     wiser::benchmark::RenderCommand},
+    {"grasp-check", "scripted pick, carry, hold and release of one cube (physics check)",
+     wiser::benchmark::GraspCheckCommand},
+    {"bench", "speed benchmarks: `wiser bench sim`", wiser::benchmark::BenchCommand},
+};
+
+void PrintUsage(std::FILE* out) {
+  std::fprintf(out, "usage: wiser <command> [flags]   (wiser <command> --help for its flags)\n\n"
+                    "commands:\n");
+  for (const auto& c : kCommands) std::fprintf(out, "  %-12s %s\n", c.name, c.summary);
+  std::fprintf(out, "  %-12s %s\n", "version", "print the version and git revision");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    PrintUsage(args.empty() ? stderr : stdout);
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "version" || args[0] == "--version") {
+    std::printf("wiser %s (git %s)\n", WISER_VERSION, WISER_GIT_REVISION);
+    return 0;
+  }
+  for (const auto& command : kCommands) {
+    if (args[0] != command.name) continue;
+    try {
+      return command.run(std::vector<std::string>(args.begin() + 1, args.end()));
+    } catch (const wiser::benchmark::UsageError& e) {
+      std::cerr << "wiser " << command.name << ": " << e.what() << "\n";
+      return 2;
+    } catch (const std::exception& e) {
+      std::cerr << "wiser " << command.name << ": error: " << e.what() << "\n";
+      return 1;
+    }
+  }
+  std::string valid;
+  for (const auto& c : kCommands) valid += std::string(valid.empty() ? "" : ", ") + c.name;
+  std::cerr << "wiser: unknown command '" << args[0] << "'; valid: " << valid << ", version\n";
+  return 2;
+}

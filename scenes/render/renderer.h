@@ -1,0 +1,72 @@
+// Offscreen OpenGL renderer (OSMesa, llvmpipe) for the WISER scene.
+//
+// Renders RGB, depth and segmentation for any pinhole camera and any set of
+// body poses, without touching physics; the robot-only mode draws only the
+// bodies marked is_robot on black. One Renderer owns one OSMesa context and
+// its GL objects: use it from one thread at a time (it makes its context
+// current on every call). Create one per thread/process for parallel work.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "scenes/image.h"
+#include "scenes/visual.h"
+
+namespace wiser::scenes {
+
+enum class RenderMode {
+  kFull,       // everything, with lighting and shadows
+  kRobotOnly,  // only bodies with is_robot, background black
+};
+
+struct RenderRequest {
+  RenderMode mode = RenderMode::kFull;
+  bool rgb = true;
+  bool depth = false;
+  bool segmentation = false;
+};
+
+struct RenderOutput {
+  ImageRgb8 rgb;        // empty unless requested
+  ImageDepth depth;     // empty unless requested
+  ImageLabel segmentation;  // empty unless requested
+};
+
+struct RendererOptions {
+  bool shadows = true;
+  int shadow_map_size = 1024;
+};
+
+class Renderer {
+ public:
+  // Creates the OSMesa context and uploads geometry and textures.
+  // Throws std::runtime_error with the reason if no context can be created
+  // (e.g. OSMesa missing) or the scene is invalid (bad texture index, empty
+  // texture, zero segment id).
+  explicit Renderer(const SceneVisuals& visuals, RendererOptions options = {});
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Renders one frame. `X_WB` holds one pose per SceneVisuals body, in order;
+  // `X_WC` is the camera pose (OpenCV convention, see CameraSpec).
+  // Throws std::invalid_argument if X_WB has the wrong size or the camera is
+  // invalid (non-positive size, fov outside (0, 180)).
+  RenderOutput Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+                      const std::vector<Eigen::Isometry3d>& X_WB,
+                      const RenderRequest& request);
+
+  // GL_RENDERER / GL_VERSION strings, for run provenance.
+  std::string GlRenderer() const;
+  std::string GlVersion() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wiser::scenes

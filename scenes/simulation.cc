@@ -1,0 +1,224 @@
+#include "scenes/simulation.h"
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+#include "scenes/world_impl.h"
+
+namespace wiser::scenes {
+
+using internal::ToEigen;
+
+namespace {
+bool AllFinite(const SimTK::Vector& v) {
+  for (int i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+}  // namespace
+
+JointVector ActionToJointTargets(const World& world, const std::vector<double>& action) {
+  if (action.size() != kActionSize) {
+    throw std::invalid_argument("action: got " + std::to_string(action.size()) +
+                                " numbers; valid: 8 (7 arm joint targets in rad, then the "
+                                "gripper in [-1, 1])");
+  }
+  for (size_t i = 0; i < action.size(); ++i) {
+    if (!std::isfinite(action[i])) {
+      std::ostringstream value;
+      value << action[i];
+      throw std::invalid_argument("action: index " + std::to_string(i) + " is " + value.str() +
+                                  "; valid: finite numbers");
+    }
+  }
+  JointVector targets{};
+  for (int i = 0; i < kNumArmJoints; ++i) targets[i] = action[i];
+  const double gripper = std::clamp(action[kNumArmJoints], -1.0, 1.0);
+  const double finger =
+      kFingerTargetClosed + 0.5 * (gripper + 1.0) * (kFingerTargetOpen - kFingerTargetClosed);
+  targets[7] = targets[8] = finger;
+  return world.ClampToLimits(targets);
+}
+
+struct Simulation::Impl {
+  std::shared_ptr<const World> world;
+  std::unique_ptr<SimTK::Integrator> integrator;
+  int steps = 0;
+
+  const internal::WorldImpl& w() const { return world->impl(); }
+  const SimTK::State& state() const { return integrator->getState(); }
+};
+
+Simulation::Simulation(std::shared_ptr<const World> world) : impl_(std::make_unique<Impl>()) {
+  impl_->world = std::move(world);
+  const auto& w = impl_->w();
+  const PhysicsOptions& p = w.description.physics;
+  if (p.integrator == "rk3") {
+    impl_->integrator = std::make_unique<SimTK::RungeKutta3Integrator>(w.system);
+  } else if (p.integrator == "rk2") {
+    impl_->integrator = std::make_unique<SimTK::RungeKutta2Integrator>(w.system);
+  } else if (p.integrator == "rk-feldberg") {
+    impl_->integrator = std::make_unique<SimTK::RungeKuttaFeldbergIntegrator>(w.system);
+  } else if (p.integrator == "verlet") {
+    impl_->integrator = std::make_unique<SimTK::VerletIntegrator>(w.system);
+  } else {
+    impl_->integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(w.system);
+  }
+  impl_->integrator->setAccuracy(p.integrator_accuracy);
+  impl_->integrator->setConstraintTolerance(1e-6);
+  impl_->integrator->setMaximumStepSize(p.max_step_s);
+  impl_->integrator->setMinimumStepSize(1e-8);
+  impl_->integrator->setReturnEveryInternalStep(false);
+  Reset();
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::Reset(const JointVector& q) {
+  for (int i = 0; i < kNumJoints; ++i) {
+    if (!std::isfinite(q[i])) {
+      throw std::invalid_argument("simulation: reset joint " + std::to_string(i) +
+                                  " is not finite");
+    }
+  }
+  const auto& w = impl_->w();
+  SimTK::State state = w.default_state;
+  state.setTime(0);
+  w.SetJointPositions(state, q);
+  state.updU() = 0;
+  for (int c = 0; c < kNumCubes; ++c) {
+    const Eigen::Vector3d p = CubeRestPosition(c);
+    w.matter.getMobilizedBody(w.cubes[c])
+        .setQToFitTransform(state, SimTK::Transform(SimTK::Vec3(p.x(), p.y(), p.z())));
+  }
+  SimTK::Vector& targets = w.controller->UpdTargets(state);
+  const JointVector q_clamped = impl_->world->ClampToLimits(q);
+  for (int i = 0; i < kNumJoints; ++i) targets[i] = q_clamped[i];
+  impl_->integrator->initialize(state);
+  impl_->steps = 0;
+}
+
+void Simulation::Step(const std::vector<double>& action) {
+  const JointVector targets = ActionToJointTargets(*impl_->world, action);
+  SimTK::State& state = impl_->integrator->updAdvancedState();
+  SimTK::Vector& t = impl_->w().controller->UpdTargets(state);
+  for (int i = 0; i < kNumJoints; ++i) t[i] = targets[i];
+  impl_->integrator->reinitialize(SimTK::Stage::Dynamics, false);
+  Advance();
+}
+
+void Simulation::StepHold() { Advance(); }
+
+void Simulation::Advance() {
+  auto& integ = *impl_->integrator;
+  // Control boundaries are exact multiples of 1/20 s, computed from the step
+  // count so that no rounding accumulates.
+  const double t_end = (impl_->steps + 1) / kControlHz;
+  while (integ.getTime() < t_end) {
+    const SimTK::Integrator::SuccessfulStepStatus status = integ.stepTo(t_end, t_end);
+    if (status == SimTK::Integrator::EndOfSimulation || integ.isSimulationOver()) {
+      throw std::runtime_error("simulation: integrator stopped at t = " +
+                               std::to_string(integ.getTime()) + " s: " +
+                               integ.getTerminationReasonString(integ.getTerminationReason()));
+    }
+  }
+  const SimTK::State& state = integ.getState();
+  if (!AllFinite(state.getQ()) || !AllFinite(state.getU())) {
+    throw std::runtime_error("simulation: state became non-finite at t = " +
+                             std::to_string(state.getTime()) + " s");
+  }
+  ++impl_->steps;
+}
+
+int Simulation::step_count() const { return impl_->steps; }
+double Simulation::time() const { return impl_->state().getTime(); }
+const World& Simulation::world() const { return *impl_->world; }
+
+RobotObservation Simulation::Robot() const {
+  const auto& w = impl_->w();
+  const SimTK::State& state = impl_->state();
+  RobotObservation out;
+  out.q = w.JointPositions(state);
+  out.qd = w.JointVelocities(state);
+  out.X_WTcp = ToEigen(w.LinkPose(state, w.tcp));
+  return out;
+}
+
+JointVector Simulation::Targets() const {
+  const SimTK::Vector& t = impl_->w().controller->Targets(impl_->state());
+  JointVector out{};
+  for (int i = 0; i < kNumJoints; ++i) out[i] = t[i];
+  return out;
+}
+
+std::vector<Eigen::Isometry3d> Simulation::CubePoses() const {
+  const auto& w = impl_->w();
+  std::vector<Eigen::Isometry3d> poses;
+  for (const auto index : w.cubes) {
+    poses.push_back(ToEigen(w.matter.getMobilizedBody(index).getBodyTransform(impl_->state())));
+  }
+  return poses;
+}
+
+std::vector<Eigen::Vector3d> Simulation::CubeVelocities() const {
+  const auto& w = impl_->w();
+  std::vector<Eigen::Vector3d> out;
+  for (const auto index : w.cubes) {
+    const SimTK::Vec3 v =
+        w.matter.getMobilizedBody(index).getBodyOriginVelocity(impl_->state());
+    out.emplace_back(v[0], v[1], v[2]);
+  }
+  return out;
+}
+
+ContactReport Simulation::Contacts() const {
+  ContactReport report;
+  impl_->w().contact->Report(impl_->state(), &report);
+  return report;
+}
+
+std::vector<Eigen::Isometry3d> Simulation::VisualPoses() const {
+  return impl_->w().VisualPoses(impl_->state());
+}
+
+Eigen::Isometry3d Simulation::WristCameraPose() const {
+  const auto& w = impl_->w();
+  return ToEigen(w.LinkPose(impl_->state(), w.wrist_camera));
+}
+
+std::string Simulation::StateBytes() const {
+  const SimTK::State& state = impl_->state();
+  std::string bytes;
+  const auto append = [&bytes](const void* data, size_t n) {
+    bytes.append(static_cast<const char*>(data), n);
+  };
+  const double t = state.getTime();
+  append(&t, sizeof t);
+  const auto append_vector = [&](const SimTK::Vector& v) {
+    for (int i = 0; i < v.size(); ++i) {
+      const double x = v[i];
+      append(&x, sizeof x);
+    }
+  };
+  append_vector(state.getQ());
+  append_vector(state.getU());
+  append_vector(impl_->w().controller->Targets(state));
+  impl_->w().contact->AppendAnchorBytes(state, &bytes);
+  return bytes;
+}
+
+std::uint64_t Simulation::StateHash() const {
+  std::uint64_t hash = 1469598103934665603ull;  // FNV-1a 64
+  for (const unsigned char c : StateBytes()) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  return hash;
+}
+
+long long Simulation::integrator_steps() const { return impl_->integrator->getNumStepsTaken(); }
+
+}  // namespace wiser::scenes

@@ -1,0 +1,97 @@
+// One episode of physics over an immutable World: state, integrator, control.
+//
+// Simulation owns everything an episode changes (Simbody State, integrator,
+// contact anchors, control targets). Reset() starts an episode; Step() applies
+// one pd_joint_pos action and advances one control period (1/20 s). Same
+// World, same Reset arguments and same actions give bitwise-identical states.
+// Not thread-safe; use one Simulation per thread.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "scenes/world.h"
+
+namespace wiser::scenes {
+
+struct RobotObservation {
+  JointVector q{};   // 7 arm (rad) + 2 fingers (m)
+  JointVector qd{};  // rad/s, m/s
+  Eigen::Isometry3d X_WTcp = Eigen::Isometry3d::Identity();
+};
+
+// Contact between the fingers (0 = left, 1 = right) and each cube, and between
+// each cube and the table, from the same penalty model that drives physics.
+struct ContactReport {
+  // Total normal force magnitude (N) between finger f and cube c.
+  std::array<std::array<double, kNumCubes>, 2> finger_cube_normal_N{};
+  // Net contact force exerted BY finger f ON cube c, in W (N).
+  std::array<std::array<Eigen::Vector3d, kNumCubes>, 2> finger_cube_force_W{};
+  // Normal force between cube c and the table (N).
+  std::array<double, kNumCubes> cube_table_normal_N{};
+  // Closing direction of each finger in W (unit): the direction its pad moves
+  // when the gripper closes.
+  std::array<Eigen::Vector3d, 2> finger_closing_W{};
+};
+
+// Validates an 8-number pd_joint_pos action and maps it to 9 joint targets.
+// Throws std::invalid_argument naming the index and value for a wrong length
+// or a NaN/Inf entry. The gripper value is clamped to [-1, 1] and mapped
+// linearly to a finger target in [-0.01, 0.04] m; then every target is clamped
+// into the URDF joint limits (so the closed target -0.01 becomes 0.0 m).
+JointVector ActionToJointTargets(const World& world, const std::vector<double>& action);
+
+class Simulation {
+ public:
+  explicit Simulation(std::shared_ptr<const World> world);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  // Starts an episode at t = 0 with the robot at `q` (at rest, targets = q)
+  // and the cubes at rest in their slots. Throws std::invalid_argument for a
+  // non-finite q.
+  void Reset(const JointVector& q);
+  void Reset() { Reset(JointVector(kResetJoints)); }
+
+  // Applies `action` (see ActionToJointTargets) and advances 1/20 s.
+  // Throws std::invalid_argument for a bad action (state unchanged) and
+  // std::runtime_error if the integrator fails or the state becomes
+  // non-finite.
+  void Step(const std::vector<double>& action);
+
+  // Advances with the current targets held (used by scripted checks).
+  void StepHold();
+
+  int step_count() const;
+  double time() const;
+  const World& world() const;
+
+  RobotObservation Robot() const;
+  JointVector Targets() const;
+  std::vector<Eigen::Isometry3d> CubePoses() const;
+  std::vector<Eigen::Vector3d> CubeVelocities() const;  // linear, m/s
+  ContactReport Contacts() const;
+  std::vector<Eigen::Isometry3d> VisualPoses() const;  // one per SceneVisuals body
+  Eigen::Isometry3d WristCameraPose() const;
+
+  // Exact bytes of the dynamic state (time, q, u, discrete variables), for
+  // determinism checks and replay hashes; and a 64-bit FNV-1a hash of them.
+  std::string StateBytes() const;
+  std::uint64_t StateHash() const;
+
+  // Integrator statistics since Reset (steps taken, rejected), for benches.
+  long long integrator_steps() const;
+
+ private:
+  void Advance();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wiser::scenes

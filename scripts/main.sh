@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The main job: installs what is missing, builds, renders the reset scene from
+# every camera into out/render/ and runs the scripted grasp check.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+bash scripts/build.sh
+mkdir -p out
+./build/wiser render --out out/render --assets out/assets
+./build/wiser grasp-check --assets out/assets

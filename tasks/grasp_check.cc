@@ -1,0 +1,188 @@
+#include "tasks/grasp_check.h"
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "scenes/inverse_kinematics.h"
+
+namespace wiser::tasks {
+namespace {
+
+using scenes::JointVector;
+
+struct Waypoint {
+  Eigen::Vector3d p_WTcp;
+  double gripper;  // +1 open, -1 closed
+  int steps;       // control steps to get there
+};
+
+// Smooth (cosine) interpolation in joint space from a to b over n steps.
+std::vector<JointVector> Interpolate(const JointVector& a, const JointVector& b, int n) {
+  std::vector<JointVector> out;
+  for (int k = 1; k <= n; ++k) {
+    const double s = 0.5 - 0.5 * std::cos(std::numbers::pi * k / n);
+    JointVector q{};
+    for (int i = 0; i < scenes::kNumJoints; ++i) q[i] = a[i] + s * (b[i] - a[i]);
+    out.push_back(q);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<GraspCheckStep> PlanGraspCheck(std::shared_ptr<const scenes::World> world,
+                                           const GraspCheckOptions& options) {
+  if (options.cube_slot < 0 || options.cube_slot >= scenes::kNumCubes) {
+    throw std::invalid_argument("grasp check: cube slot " + std::to_string(options.cube_slot) +
+                                " is invalid; valid: 0..3");
+  }
+  scenes::RobotKinematics kinematics(world);
+  const JointVector q_reset(scenes::kResetJoints);
+  kinematics.SetJoints(q_reset);
+  // Gripper pointing straight down with the fingers closing along world x,
+  // so an opening finger never sweeps towards the neighbouring cubes (which
+  // sit along y); of the two such headings, the one nearer the reset pose.
+  const Eigen::Matrix3d R_reset = kinematics.TcpPose().linear();
+  const Eigen::Vector3d x =
+      R_reset.col(0).dot(Eigen::Vector3d::UnitY()) >= 0 ? Eigen::Vector3d::UnitY()
+                                                         : Eigen::Vector3d(-Eigen::Vector3d::UnitY());
+  const Eigen::Vector3d z(0, 0, -1);
+  Eigen::Matrix3d R_down;
+  R_down.col(0) = x;
+  R_down.col(1) = z.cross(x);
+  R_down.col(2) = z;
+
+  const Eigen::Vector3d p_cube0 = scenes::CubeRestPosition(options.cube_slot);
+  const Eigen::Vector3d up(0, 0, 1), side(0, 1, 0);
+  const int hold_steps = static_cast<int>(std::lround(options.hold_s * scenes::kControlHz));
+  const std::vector<Waypoint> plan = {
+      {p_cube0 + 0.05 * up, 1, 25},                                      // 0 above
+      {p_cube0, 1, 15},                                                  // 1 down
+      {p_cube0, -1, 6},                                                  // 2 close
+      {p_cube0 + options.lift_m * up, -1, 20},                           // 3 lift
+      {p_cube0 + options.lift_m * up + options.carry_m * side, -1, 30},  // 4 carry
+      {p_cube0 + options.lift_m * up + options.carry_m * side, -1, hold_steps},  // 5 hold
+      {p_cube0 + options.carry_m * side, -1, 20},                        // 6 lower
+      {p_cube0 + options.carry_m * side, 1, 10},                         // 7 open
+      {p_cube0 + options.carry_m * side + 0.06 * up, 1, 20},             // 8 retreat
+  };
+  std::vector<GraspCheckStep> steps;
+  JointVector q_prev = q_reset;
+  for (size_t w = 0; w < plan.size(); ++w) {
+    const Waypoint& wp = plan[w];
+    Eigen::Isometry3d X_target = Eigen::Isometry3d::Identity();
+    X_target.linear() = R_down;
+    X_target.translation() = wp.p_WTcp;
+    const scenes::IkResult ik = scenes::SolveTcpPose(kinematics, world->joints(), X_target, q_prev);
+    if (!ik.converged) {
+      throw std::runtime_error("grasp check: IK did not converge for waypoint " +
+                               std::to_string(w) + " (position error " +
+                               std::to_string(ik.position_error_m) + " m)");
+    }
+    for (const JointVector& q : Interpolate(q_prev, ik.q, wp.steps)) {
+      GraspCheckStep step;
+      step.phase = static_cast<GraspPhase>(w);
+      step.action.assign(q.begin(), q.begin() + scenes::kNumArmJoints);
+      step.action.push_back(wp.gripper);
+      steps.push_back(std::move(step));
+    }
+    q_prev = ik.q;
+  }
+  return steps;
+}
+
+GraspCheckResult RunGraspCheck(scenes::Simulation& sim, std::shared_ptr<const scenes::World> world,
+                               const GraspCheckOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<GraspCheckStep> steps = PlanGraspCheck(world, options);
+  sim.Reset();
+  const Eigen::Vector3d p_cube0 = sim.CubePoses()[options.cube_slot].translation();
+  GraspCheckResult result;
+  const std::vector<Eigen::Isometry3d> cubes0 = sim.CubePoses();
+  Eigen::Vector3d offset_at_lift = Eigen::Vector3d::Zero();
+  double grip_sum = 0, gap_sum = 0;
+  int grip_samples = 0;
+  for (const GraspCheckStep& step : steps) {
+    sim.Step(step.action);
+    const int w = static_cast<int>(step.phase);
+    const auto cubes = sim.CubePoses();
+    const auto robot = sim.Robot();
+    for (int c = 0; c < scenes::kNumCubes; ++c) {
+      if (c == options.cube_slot) continue;
+      result.max_other_motion_m = std::max(
+          result.max_other_motion_m, (cubes[c].translation() - cubes0[c].translation()).norm());
+    }
+    const Eigen::Vector3d offset =
+        cubes[options.cube_slot].translation() - robot.X_WTcp.translation();
+    if (w == 2) offset_at_lift = offset;  // last value: end of closing
+    if (w >= 3 && w <= 6) {
+      result.max_slip_m = std::max(result.max_slip_m, (offset - offset_at_lift).norm());
+      const auto contacts = sim.Contacts();
+      grip_sum += 0.5 * (contacts.finger_cube_normal_N[0][options.cube_slot] +
+                         contacts.finger_cube_normal_N[1][options.cube_slot]);
+      gap_sum += robot.q[7] + robot.q[8];
+      ++grip_samples;
+    }
+    if (w == 5) {
+      result.lift_height_m = cubes[options.cube_slot].translation().z() - p_cube0.z();
+      result.carried_m = cubes[options.cube_slot].translation().y() - p_cube0.y();
+    }
+  }
+  result.steps = sim.step_count();
+  const auto cubes = sim.CubePoses();
+  result.final_height_m = cubes[options.cube_slot].translation().z();
+  result.final_speed_m_s = sim.CubeVelocities()[options.cube_slot].norm();
+  result.final_table_force_N = sim.Contacts().cube_table_normal_N[options.cube_slot];
+  result.grip_force_N = grip_samples > 0 ? grip_sum / grip_samples : 0;
+  result.finger_gap_m = grip_samples > 0 ? gap_sum / grip_samples : 0;
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::ostringstream failure;
+  const double cube_weight = scenes::kCubeDensity * std::pow(scenes::kCubeEdge, 3) * 9.81;
+  if (result.lift_height_m < 0.9 * options.lift_m) {
+    failure << "cube rose only " << result.lift_height_m << " m (wanted " << options.lift_m << ")";
+  } else if (result.carried_m < 0.9 * options.carry_m) {
+    failure << "cube carried only " << result.carried_m << " m (wanted " << options.carry_m << ")";
+  } else if (result.max_slip_m > options.max_slip_m) {
+    failure << "held cube slipped " << result.max_slip_m << " m relative to the hand (limit "
+            << options.max_slip_m << ")";
+  } else if (result.max_other_motion_m > options.max_other_motion_m) {
+    failure << "another cube moved " << result.max_other_motion_m << " m (limit "
+            << options.max_other_motion_m << ")";
+  } else if (std::abs(result.final_height_m - scenes::kCubeZ) > options.rest_height_tolerance_m ||
+             result.final_speed_m_s > 0.01 || result.final_table_force_N < 0.5 * cube_weight) {
+    failure << "released cube is not resting on the table (z " << result.final_height_m
+            << " m, speed " << result.final_speed_m_s << " m/s, table force "
+            << result.final_table_force_N << " N)";
+  }
+  result.failure = failure.str();
+  result.passed = result.failure.empty();
+  return result;
+}
+
+std::string FormatGraspCheck(const GraspCheckResult& r, const GraspCheckOptions& o) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(4);
+  out << "grasp check (cube slot " << o.cube_slot << "): " << (r.passed ? "PASS" : "FAIL") << "\n";
+  if (!r.passed) out << "  failure: " << r.failure << "\n";
+  out << "  lift            " << r.lift_height_m << " m   (wanted " << o.lift_m << ")\n"
+      << "  carry           " << r.carried_m << " m   (wanted " << o.carry_m << ")\n"
+      << "  slip while held " << r.max_slip_m * 1000 << " mm  (limit " << o.max_slip_m * 1000
+      << ")\n"
+      << "  other cubes     " << r.max_other_motion_m * 1000 << " mm  (limit "
+      << o.max_other_motion_m * 1000 << ")\n"
+      << "  grip force      " << r.grip_force_N << " N per finger, finger gap " << r.finger_gap_m
+      << " m\n"
+      << "  after release   z " << r.final_height_m << " m, speed " << r.final_speed_m_s
+      << " m/s, table force " << r.final_table_force_N << " N\n"
+      << "  " << r.steps << " control steps in " << r.wall_s << " s wall\n";
+  return out.str();
+}
+
+}  // namespace wiser::tasks

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(scenes_test
+  scenes/urdf_model_test.cc
+  scenes/world_test.cc
+)
+target_link_libraries(scenes_test PRIVATE wiser_tasks wiser_render GTest::gtest_main GTest::gmock)
+gtest_discover_tests(scenes_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+add_executable(tasks_test tasks/grasp_check_test.cc)
+target_link_libraries(tasks_test PRIVATE wiser_tasks GTest::gtest_main)
+gtest_discover_tests(tasks_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+include(scenes/renderer_tests.cmake)
+
+add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/cli_test.sh
+         $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/cli_work)

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# CLI tests of the `wiser` binary: exit codes and messages.
+# usage: cli_test.sh WISER_BINARY WORK_DIR
+set -u
+wiser="$1"
+work="$2"
+mkdir -p "$work"
+failures=0
+check() {  # name, expected exit code, expected stderr/stdout substring, command...
+  local name="$1" code="$2" needle="$3"
+  shift 3
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  if [ "$rc" -ne "$code" ] || [[ "$out" != *"$needle"* ]]; then
+    echo "FAIL $name: exit $rc (wanted $code), output:"
+    echo "$out" | head -20
+    failures=$((failures + 1))
+  else
+    echo "ok   $name"
+  fi
+}
+check "no command is a usage error" 2 "usage: wiser <command>" "$wiser"
+check "unknown command" 2 "unknown command 'rendr'; valid: render" "$wiser" rendr
+check "unknown flag" 2 "unknown flag '--outt'; valid: --out" "$wiser" render --outt x
+check "bad int" 2 "--wrist-size: 'big' is invalid; valid: an integer in [16, 2048]" \
+  "$wiser" render --wrist-size big
+check "missing value" 2 "--out: missing value" "$wiser" render --out
+check "bad choice" 2 "--integrator: 'euler' is invalid; valid: rk-merson" \
+  "$wiser" bench sim --integrator euler
+check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim" "$wiser" bench gpu
+check "help exits 0" 0 "--cube-slot" "$wiser" grasp-check --help
+check "version" 0 "wiser 0.1.0" "$wiser" version
+check "render writes images" 0 "wrote main.png" "$wiser" render --out "$work/render" \
+  --assets "$work/assets"
+for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only.png segments.json; do
+  if [ ! -s "$work/render/$f" ]; then
+    echo "FAIL render output $f missing"
+    failures=$((failures + 1))
+  fi
+done
+echo "$(( 10 - failures >= 0 ? 10 - failures : 0 )) passed, $failures failed"
+[ "$failures" -eq 0 ]

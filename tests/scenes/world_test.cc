@@ -1,0 +1,199 @@
+#include "scenes/world.h"
+
+#include <filesystem>
+#include <fstream>
+#include <tuple>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "scenes/render/renderer.h"
+#include "scenes/simulation.h"
+#include "tests/scenes/panda_dh.h"
+
+namespace wiser::scenes {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string AssetDir() {
+  const auto dir = std::filesystem::temp_directory_path() / "wiser-test-assets";
+  return dir.string();
+}
+
+std::shared_ptr<const World> DefaultWorld() {
+  static std::shared_ptr<const World> world = World::Build(DefaultSceneDescription(AssetDir()));
+  return world;
+}
+
+JointVector ToJoints(const std::array<double, 7>& arm, double finger = 0.04) {
+  JointVector q{};
+  for (int i = 0; i < 7; ++i) q[i] = arm[i];
+  q[7] = q[8] = finger;
+  return q;
+}
+
+// Forward kinematics of the built Simbody system against an independent
+// computation from the Panda's published (modified) DH parameters.
+TEST(World, ForwardKinematicsMatchesPublishedDhParameters) {
+  const auto world = DefaultWorld();
+  RobotKinematics kinematics(world);
+  const std::vector<std::array<double, 7>> configurations = {
+      {0, 0, 0, -0.0698, 0, 0, 0},
+      {0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4},
+      {0.5, -0.3, 0.8, -2.0, 1.1, 1.5, -0.7},
+      {-2.1, 1.2, -1.9, -1.2, -2.4, 3.2, 2.5},
+      {2.8, -1.7, 2.8, -3.0, 2.8, 0.1, -2.8},
+  };
+  Eigen::Isometry3d X_WBase = Eigen::Isometry3d::Identity();
+  X_WBase.translation() = kRobotBase;
+  for (const auto& arm : configurations) {
+    kinematics.SetJoints(ToJoints(arm));
+    const auto dh_links = testing::PandaDhLinkFrames(arm);
+    for (int i = 0; i < 7; ++i) {
+      const Eigen::Isometry3d expected = X_WBase * dh_links[i];
+      const Eigen::Isometry3d actual = kinematics.LinkPose("panda_link" + std::to_string(i + 1));
+      EXPECT_LT((expected.translation() - actual.translation()).norm(), 1e-9) << "link " << i + 1;
+      EXPECT_LT((expected.linear() - actual.linear()).norm(), 1e-9) << "link " << i + 1;
+    }
+    const Eigen::Isometry3d tcp = X_WBase * testing::PandaDhTcp(arm);
+    EXPECT_LT((tcp.translation() - kinematics.TcpPose().translation()).norm(), 1e-9);
+    EXPECT_LT((tcp.linear() - kinematics.TcpPose().linear()).norm(), 1e-9);
+    const Eigen::Isometry3d hand = X_WBase * testing::PandaDhHand(arm);
+    EXPECT_LT((hand.translation() - kinematics.LinkPose("panda_hand").translation()).norm(), 1e-9);
+  }
+}
+
+TEST(World, JacobianMatchesFiniteDifferences) {
+  const auto world = DefaultWorld();
+  RobotKinematics kinematics(world);
+  JointVector q = ToJoints({0.3, 0.2, -0.4, -1.8, 0.5, 1.9, 0.6});
+  kinematics.SetJoints(q);
+  const auto J = kinematics.TcpJacobian();
+  const Eigen::Vector3d p0 = kinematics.TcpPose().translation();
+  for (int i = 0; i < 7; ++i) {
+    JointVector dq = q;
+    dq[i] += 1e-7;
+    kinematics.SetJoints(dq);
+    const Eigen::Vector3d v = (kinematics.TcpPose().translation() - p0) / 1e-7;
+    EXPECT_LT((v - J.block<3, 1>(3, i)).norm(), 1e-5) << "joint " << i;
+    kinematics.SetJoints(q);
+  }
+}
+
+TEST(World, BadDescriptionsAreRejectedWithTheValue) {
+  SceneDescription d = DefaultSceneDescription(AssetDir());
+  d.cubes.pop_back();
+  EXPECT_THAT([&] { World::Build(d); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                            HasSubstr("got 3 cubes; valid: exactly 4")));
+  d = DefaultSceneDescription(AssetDir());
+  d.cubes[2].rgb = Eigen::Vector3f(0.5f, 1.5f, 0.0f);
+  EXPECT_THAT([&] { World::Build(d); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("cube 2 ('blue') has colour")));
+  d = DefaultSceneDescription(AssetDir());
+  d.pictures[1].texture_path = "/nonexistent/giraffe.png";
+  EXPECT_THAT([&] { World::Build(d); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  HasSubstr("picture 1 ('card-triangle'): image: file '/nonexistent/giraffe.png' "
+                            "does not exist")));
+  const std::string not_image = AssetDir() + "/not-an-image.png";
+  {
+    std::ofstream(not_image) << "this is text";
+  }
+  d.pictures[1].texture_path = not_image;
+  EXPECT_THAT([&] { World::Build(d); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("is not a readable image")));
+  d = DefaultSceneDescription(AssetDir());
+  d.robot_urdf = "/nonexistent/xarm6.urdf";
+  EXPECT_THAT([&] { World::Build(d); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("/nonexistent/xarm6.urdf")));
+}
+
+TEST(Simulation, ActionsOfWrongLengthOrNonFiniteAreRejected) {
+  const auto world = DefaultWorld();
+  Simulation sim(world);
+  const std::vector<double> short_action(7, 0.0);
+  EXPECT_THAT([&] { sim.Step(short_action); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("got 7 numbers; valid: 8")));
+  std::vector<double> action(kResetJoints.begin(), kResetJoints.begin() + 7);
+  action.push_back(1.0);
+  action[3] = std::nan("");
+  EXPECT_THAT([&] { sim.Step(action); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("index 3 is nan")));
+  action[3] = -1.0;
+  action[7] = INFINITY;
+  EXPECT_THAT([&] { sim.Step(action); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("index 7 is inf")));
+  EXPECT_EQ(sim.step_count(), 0);
+}
+
+TEST(Simulation, TargetsAreClampedToLimitsAndGripperMapsLinearly) {
+  const auto world = DefaultWorld();
+  std::vector<double> action = {5.0, 0, 0, 0.5, 0, -1, 0, 0.0};
+  const JointVector t = ActionToJointTargets(*world, action);
+  EXPECT_DOUBLE_EQ(t[0], 2.8973);   // joint 1 upper limit
+  EXPECT_DOUBLE_EQ(t[3], -0.0698);  // joint 4 upper limit
+  EXPECT_DOUBLE_EQ(t[5], -0.0175);  // joint 6 lower limit
+  EXPECT_DOUBLE_EQ(t[7], 0.015);    // gripper 0 -> midpoint of [-0.01, 0.04]
+  EXPECT_DOUBLE_EQ(t[8], 0.015);
+  action[7] = 1.0;
+  EXPECT_DOUBLE_EQ(ActionToJointTargets(*world, action)[7], 0.04);
+  action[7] = -1.0;  // -0.01 m is below the URDF's 0 m finger limit: clamped
+  EXPECT_DOUBLE_EQ(ActionToJointTargets(*world, action)[7], 0.0);
+  action[7] = -0.6;  // -0.01 + 0.2 * 0.05 = 0.0
+  EXPECT_NEAR(ActionToJointTargets(*world, action)[7], 0.0, 1e-15);
+}
+
+TEST(Simulation, HoldingTheResetPoseKeepsEverythingStill) {
+  const auto world = DefaultWorld();
+  Simulation sim(world);
+  const auto cubes0 = sim.CubePoses();
+  std::vector<double> action(kResetJoints.begin(), kResetJoints.begin() + 7);
+  action.push_back(1.0);
+  for (int i = 0; i < 40; ++i) sim.Step(action);
+  EXPECT_NEAR(sim.time(), 2.0, 1e-12);
+  const auto robot = sim.Robot();
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(robot.q[i], kResetJoints[i], 2e-3) << "joint " << i;
+  EXPECT_NEAR(robot.q[7], 0.04, 1e-3);
+  const auto cubes = sim.CubePoses();
+  for (int c = 0; c < kNumCubes; ++c) {
+    EXPECT_LT((cubes[c].translation() - cubes0[c].translation()).norm(), 1e-3) << "cube " << c;
+    EXPECT_NEAR(cubes[c].translation().z(), 0.02, 5e-4) << "cube " << c;
+  }
+  const auto contacts = sim.Contacts();
+  const double weight = kCubeDensity * kCubeEdge * kCubeEdge * kCubeEdge * 9.81;
+  for (int c = 0; c < kNumCubes; ++c) {
+    EXPECT_NEAR(contacts.cube_table_normal_N[c], weight, 0.05 * weight) << "cube " << c;
+  }
+}
+
+TEST(Simulation, SameActionsGiveBitwiseIdenticalStatesAndImages) {
+  const auto world = DefaultWorld();
+  Renderer renderer(world->visuals());
+  const auto run = [&] {
+    Simulation sim(world);
+    for (int i = 0; i < 30; ++i) {
+      std::vector<double> action(kResetJoints.begin(), kResetJoints.begin() + 7);
+      action[0] += 0.01 * i;
+      action[3] += 0.005 * i;
+      action.push_back(i < 20 ? 1.0 : -1.0);
+      sim.Step(action);
+    }
+    RenderRequest all;
+    all.depth = all.segmentation = true;
+    auto main = renderer.Render(world->main_camera(), world->X_WMainCamera(), sim.VisualPoses(), all);
+    auto wrist = renderer.Render(world->wrist_camera(), sim.WristCameraPose(), sim.VisualPoses(), all);
+    return std::make_tuple(sim.StateBytes(), main.rgb, main.depth, main.segmentation, wrist.rgb);
+  };
+  const auto a = run();
+  const auto b = run();
+  EXPECT_EQ(std::get<0>(a), std::get<0>(b));
+  EXPECT_GT(std::get<0>(a).size(), 100u);
+  EXPECT_TRUE(std::get<1>(a) == std::get<1>(b));
+  EXPECT_TRUE(std::get<2>(a) == std::get<2>(b));
+  EXPECT_TRUE(std::get<3>(a) == std::get<3>(b));
+  EXPECT_TRUE(std::get<4>(a) == std::get<4>(b));
+}
+
+}  // namespace
+}  // namespace wiser::scenes
