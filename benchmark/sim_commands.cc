@@ -45,6 +45,7 @@ struct SceneFlags {
   std::string assets = "build/wiser-assets";
   int wrist_size = 128;
   scenes::PhysicsOptions physics;
+  double armature_scale = 1.0;
 
   void Register(FlagParser& flags) {
     flags.AddString("assets", &assets, "folder for generated picture files");
@@ -57,15 +58,24 @@ struct SceneFlags {
                     "integrator relative accuracy", 1e-6, 0.1);
     flags.AddDouble("finger-armature", &physics.finger_armature,
                     "reflected mass of the gripper drive, kg", 0, 10);
-    flags.AddDouble("armature", &physics.armature,
-                    "reflected rotor inertia per arm joint, kg m^2", 0, 10);
-    flags.AddDouble("pad-stiffness", &physics.contact_stiffness,
-                    "normal contact stiffness per point, N/m", 10, 1e6);
+    flags.AddBool("mimic-constraint", &physics.mimic_constraint,
+                  "enforce the second finger's mimic with a constraint");
+    flags.AddDouble("armature-scale", &armature_scale,
+                    "scale on the arm joints' reflected rotor inertias", 0, 100);
+    flags.AddDouble("contact-stiffness", &physics.contact_stiffness,
+                    "normal contact stiffness per point (cube-table, cube-cube), N/m", 10, 1e6);
+    flags.AddDouble("finger-stiffness", &physics.finger_stiffness,
+                    "normal contact stiffness per point (robot-cube), N/m", 10, 1e6);
+    flags.AddDouble("friction-stiffness", &physics.friction_stiffness,
+                    "tangential (stiction) spring per point, N/m", 10, 1e6);
+    flags.AddDouble("friction-damping", &physics.friction_damping,
+                    "tangential damping per point, N s/m", 0, 1e3);
   }
   std::shared_ptr<const scenes::World> Build() const {
     scenes::SceneDescription d = scenes::DefaultSceneDescription(assets);
     d.wrist_width = d.wrist_height = wrist_size;
     d.physics = physics;
+    for (double& a : d.physics.armature) a *= armature_scale;
     return scenes::World::Build(d);
   }
 };

@@ -24,6 +24,6 @@ target_compile_definitions(wiser_scenes PUBLIC
   WISER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # wiser_render: the only target that links OSMesa / GL.
-add_library(wiser_render render/renderer.cc render/meshes.cc render/render_bench.cc)
+add_library(wiser_render render/renderer.cc render/meshes.cc render/shaders.cc render/render_bench.cc)
 target_link_libraries(wiser_render PUBLIC wiser_scenes PRIVATE PkgConfig::OSMESA)
 target_compile_definitions(wiser_render PRIVATE GL_GLEXT_PROTOTYPES)

@@ -65,7 +65,11 @@ PenaltyContact::PenaltyContact(const SimTK::SimbodyMatterSubsystem& matter,
     return static_cast<int>(targets_.size()) - 1;
   };
   const auto add_pair = [&](int set, int target, double mu) {
-    pairs_.push_back(Pair{set, target, mu, num_slots_});
+    const bool robot_cube = (point_sets_[set].role == ContactRole::kCube && target >= 0 &&
+                             targets_[target].role != ContactRole::kCube) ||
+                            (point_sets_[set].role == ContactRole::kFinger && target >= 0);
+    const double kn = robot_cube ? options.finger_stiffness : options.contact_stiffness;
+    pairs_.push_back(Pair{set, target, mu, kn, num_slots_});
     num_slots_ += static_cast<int>(point_sets_[set].points.size());
   };
 
@@ -165,11 +169,12 @@ void PenaltyContact::Evaluate(const SimTK::State& state, std::vector<Anchor>* ne
     kin[b].X_GB = mobod.getBodyTransform(state);
     kin[b].V_GB = mobod.getBodyVelocity(state);
   }
-  const double kn = options_.contact_stiffness, cn = options_.contact_dissipation;
+  const double cn = options_.contact_dissipation;
   const double kt = options_.friction_stiffness, ct = options_.friction_damping;
 
   for (const Pair& pair : pairs_) {
     const ContactPointSet& set = point_sets_[pair.point_set];
+    const double kn = pair.kn;
     const BodyKinematics& A = kin[point_set_body_[pair.point_set]];
     const bool table = pair.target < 0;
     const ContactBox* box = table ? nullptr : &targets_[pair.target];
@@ -248,11 +253,11 @@ void PenaltyContact::Evaluate(const SimTK::State& state, std::vector<Anchor>* ne
       }
       const Vec3 F_G = fn * n_G + f_t;  // force on A at c_G
       if (body_forces != nullptr) {
-        const auto& mobod_A = matter_.getMobilizedBody(set.body);
-        mobod_A.applyForceToBodyPoint(state, ~A.X_GB * c_G, F_G, *body_forces);
+        // Spatial force at each body origin, in ground (what Simbody's
+        // applyForceToBodyPoint computes, without its per-call lookups).
+        (*body_forces)[set.body] += SimTK::SpatialVec((c_G - A.X_GB.p()) % F_G, F_G);
         if (!table) {
-          const auto& mobod_T = matter_.getMobilizedBody(box->body);
-          mobod_T.applyForceToBodyPoint(state, ~T->X_GB * c_G, -F_G, *body_forces);
+          (*body_forces)[box->body] -= SimTK::SpatialVec((c_G - T->X_GB.p()) % F_G, F_G);
         }
       }
       if (report != nullptr) {

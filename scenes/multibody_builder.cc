@@ -108,12 +108,14 @@ BuiltRobot AddUrdfRobot(const UrdfModel& model, SimTK::SimbodyMatterSubsystem& m
       R_LM = SimTK::Rotation(axis, SimTK::XAxis);
     } else {
       R_LM = SimTK::Rotation(axis, SimTK::ZAxis);
-      if (options.armature > 0) {
+      const auto it = options.armature.find(joint.name);
+      const double armature = it != options.armature.end() ? it->second : options.default_armature;
+      if (armature > 0) {
         // Rotor inertia about the joint axis; the transverse half keeps the
         // inertia physically valid (triangle inequality).
         SimTK::Mat33 I_M(0);
-        I_M(0, 0) = I_M(1, 1) = 0.5 * options.armature;
-        I_M(2, 2) = options.armature;
+        I_M(0, 0) = I_M(1, 1) = 0.5 * armature;
+        I_M(2, 2) = armature;
         const SimTK::Mat33 Rm = R_LM.asMat33();
         I += Rm * I_M * ~Rm;
       }

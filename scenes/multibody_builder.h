@@ -21,10 +21,12 @@ namespace wiser::scenes {
 
 struct MultibodyBuildOptions {
   SimTK::Transform X_WRoot;  // where the root link is welded to ground
-  // Reflected rotor inertia added about each revolute axis, kg m^2 (the value
-  // MuJoCo's Panda model uses). It removes the stiff poles of the light wrist
-  // links under PD damping and matches what a real geared joint feels like.
-  double armature = 0.1;
+  // Reflected rotor inertia added about each revolute axis, kg m^2, by joint
+  // name; joints not listed get `default_armature`. A geared joint's rotor
+  // dominates the light wrist links' inertia; leaving it out would also give
+  // the wrist stiff poles under PD damping.
+  std::map<std::string, double> armature;
+  double default_armature = 0.0;
   // Reflected mass of the drive of each prismatic joint, kg, lumped into the
   // joint's body at its centre of mass. A 15 g finger under the gripper's PD
   // damping (1e2 N s/m) has a 0.15 ms time constant that forces an explicit

@@ -220,5 +220,7 @@ std::uint64_t Simulation::StateHash() const {
 }
 
 long long Simulation::integrator_steps() const { return impl_->integrator->getNumStepsTaken(); }
+long long Simulation::integrator_attempts() const { return impl_->integrator->getNumStepsAttempted(); }
+long long Simulation::integrator_realizations() const { return impl_->integrator->getNumRealizations(); }
 
 }  // namespace wiser::scenes

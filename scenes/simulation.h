@@ -87,6 +87,8 @@ class Simulation {
 
   // Integrator statistics since Reset (steps taken, rejected), for benches.
   long long integrator_steps() const;
+  long long integrator_attempts() const;
+  long long integrator_realizations() const;
 
  private:
   void Advance();

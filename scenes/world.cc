@@ -175,7 +175,7 @@ void CheckDescription(const SceneDescription& d) {
   if (p.pad_grid < 2 || p.cube_face_grid < 2) {
     throw std::invalid_argument("scene: pad_grid and cube_face_grid must be >= 2");
   }
-  if (!(p.contact_stiffness > 0 && p.friction_stiffness > 0 && p.integrator_accuracy > 0 &&
+  if (!(p.contact_stiffness > 0 && p.finger_stiffness > 0 && p.friction_stiffness > 0 && p.integrator_accuracy > 0 &&
         p.max_step_s > 0)) {
     throw std::invalid_argument(
         "scene: contact/friction stiffness, integrator accuracy and max step must be > 0");
@@ -255,7 +255,18 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
   MultibodyBuildOptions build_options;
   build_options.X_WRoot =
       SimTK::Transform(SimTK::Vec3(kRobotBase.x(), kRobotBase.y(), kRobotBase.z()));
-  build_options.armature = description.physics.armature;
+  {
+    // Arm joints in URDF order are the first 7 revolute joints.
+    int arm_index = 0;
+    for (const auto& joint : w.urdf.joints) {
+      if (joint.type == JointType::kRevolute || joint.type == JointType::kContinuous) {
+        if (arm_index < kNumArmJoints) {
+          build_options.armature[joint.name] = description.physics.armature[arm_index];
+        }
+        ++arm_index;
+      }
+    }
+  }
   build_options.prismatic_reflected_mass = description.physics.finger_armature;
   build_options.mimic_constraints = description.physics.mimic_constraint;
   w.robot = AddUrdfRobot(w.urdf, w.matter, w.forces, build_options);
@@ -277,8 +288,16 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
     const auto& c = w.robot.coordinates[w.actuated[i]];
     w.joints[i] = JointInfo{c.joint, c.lower, c.upper};
   }
-  w.tcp = w.robot.Link("panda_hand_tcp");
-  w.wrist_camera = w.robot.Link("panda_wrist_camera");
+  const auto required_link = [&](const std::string& name, const std::string& role) {
+    try {
+      return w.robot.Link(name);
+    } catch (const std::out_of_range& e) {
+      throw std::out_of_range("urdf: " + urdf_path + ": the world needs link '" + name + "' (" +
+                              role + "); " + e.what());
+    }
+  };
+  w.tcp = required_link("panda_hand_tcp", "the TCP frame");
+  w.wrist_camera = required_link("panda_wrist_camera", "the wrist camera frame");
 
   // Cubes: free bodies.
   const double h = 0.5 * kCubeEdge;

@@ -35,7 +35,8 @@ struct PictureSpec {
 // Contact and integration parameters; see docs/simulation.md for the
 // measurements behind each default.
 struct PhysicsOptions {
-  double contact_stiffness = 2000.0;     // N/m per contact point (normal)
+  double contact_stiffness = 2000.0;     // N/m per point (normal): cube-table, cube-cube
+  double finger_stiffness = 1000.0;      // N/m per point (normal): robot-cube
   double contact_dissipation = 2.0;      // s/m, Hunt-Crossley
   double friction_stiffness = 1000.0;    // N/m per point (tangential spring)
   double friction_damping = 2.0;         // N s/m per point
@@ -50,7 +51,11 @@ struct PhysicsOptions {
   std::string integrator = "rk-merson";
   double integrator_accuracy = 1e-3;
   double max_step_s = 1.0 / kPhysicsHz;
-  double armature = 0.1;   // kg m^2 per arm joint
+  // Reflected rotor inertia of arm joints 1..7, kg m^2: the values Franka
+  // publishes for its FR3 drives (docs/simulation.md).
+  std::array<double, kNumArmJoints> armature = {0.605721456, 0.605721456, 0.462474144,
+                                                0.462474144, 0.205544064, 0.205544064,
+                                                0.205544064};
   double finger_armature = 0.2;  // kg per finger, reflected mass of the gripper drive
   // Enforce the second finger's URDF mimic with a constraint. Off by default:
   // both fingers get the same PD target, as in the original simulator, and

@@ -13,10 +13,10 @@ namespace {
 
 void AddVertex(Mesh& mesh, double x, double y, double z, double nx, double ny, double nz,
                double s = 0, double t = 0) {
-  mesh.vertices.push_back(MeshVertex{
-      {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)},
-      {static_cast<float>(nx), static_cast<float>(ny), static_cast<float>(nz)},
-      {static_cast<float>(s), static_cast<float>(t)}});
+  mesh.vertices.push_back(
+      MeshVertex{{static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)},
+                 {static_cast<float>(nx), static_cast<float>(ny), static_cast<float>(nz)},
+                 {static_cast<float>(s), static_cast<float>(t)}});
 }
 
 void AddTriangle(Mesh& mesh, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
@@ -83,7 +83,8 @@ void AddDisc(Mesh& mesh, double z, bool up, int slices) {
 
 void CheckTessellation(const char* what, int slices, int stacks) {
   if (slices < 3 || stacks < 1) {
-    throw std::invalid_argument(std::string("meshes: ") + what + " needs slices >= 3 and stacks >= 1, got " +
+    throw std::invalid_argument(std::string("meshes: ") + what +
+                                " needs slices >= 3 and stacks >= 1, got " +
                                 std::to_string(slices) + " and " + std::to_string(stacks));
   }
 }
@@ -103,7 +104,8 @@ Mesh UnitBox() {
       u[(axis + 1) % 3] = 1;
       v[(axis + 2) % 3] = sign;
       const auto base = static_cast<std::uint32_t>(mesh.vertices.size());
-      for (const auto& [a, b] : {std::pair{-1, -1}, std::pair{1, -1}, std::pair{1, 1}, std::pair{-1, 1}}) {
+      for (const auto& [a, b] :
+           {std::pair{-1, -1}, std::pair{1, -1}, std::pair{1, 1}, std::pair{-1, 1}}) {
         AddVertex(mesh, n[0] + a * u[0] + b * v[0], n[1] + a * u[1] + b * v[1],
                   n[2] + a * u[2] + b * v[2], n[0], n[1], n[2]);
       }
@@ -164,7 +166,8 @@ Mesh UnitCapsule(double half_length, int slices, int cap_stacks) {
 
 Mesh UnitPlane() {
   Mesh mesh;
-  for (const auto& [x, y] : {std::pair{-1, -1}, std::pair{1, -1}, std::pair{1, 1}, std::pair{-1, 1}}) {
+  for (const auto& [x, y] :
+       {std::pair{-1, -1}, std::pair{1, -1}, std::pair{1, 1}, std::pair{-1, 1}}) {
     AddVertex(mesh, x, y, 0, 0, 0, 1, 0.5 * (x + 1), 0.5 * (1 - y));
   }
   AddTriangle(mesh, 0, 1, 2);

@@ -20,7 +20,7 @@ struct MeshVertex {
 
 struct Mesh {
   std::vector<MeshVertex> vertices;
-  std::vector<std::uint32_t> indices;  // triangles, three per face
+  std::vector<std::uint32_t> indices;  // three per triangle
 };
 
 // Tessellation of the round shapes as drawn: smooth enough silhouettes at
@@ -28,8 +28,8 @@ struct Mesh {
 inline constexpr int kRoundSlices = 16;  // around the z axis
 inline constexpr int kSphereStacks = 8;  // pole to pole
 inline constexpr int kCapStacks = 4;     // per capsule hemisphere
-// Coarser tessellation for the shadow-map pass, where small triangles cost
-// more than the whole colour pass's shading of the same shapes.
+// Coarser tessellation for the shadow-map pass: its cost is mostly per
+// triangle, and shadow outlines need less detail.
 inline constexpr int kShadowRoundSlices = 8;
 inline constexpr int kShadowSphereStacks = 4;
 inline constexpr int kShadowCapStacks = 2;

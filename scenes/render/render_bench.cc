@@ -9,10 +9,12 @@
 
 namespace wiser::scenes {
 
-RenderTiming TimeRenderer(Renderer& renderer, const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
-                          const std::vector<Eigen::Isometry3d>& X_WB, const RenderRequest& request, int frames) {
+RenderTiming TimeRenderer(Renderer& renderer, const CameraSpec& camera,
+                          const Eigen::Isometry3d& X_WC, const std::vector<Eigen::Isometry3d>& X_WB,
+                          const RenderRequest& request, int frames) {
   if (frames < 1) {
-    throw std::invalid_argument("TimeRenderer: frames " + std::to_string(frames) + " is not positive; valid: >= 1");
+    throw std::invalid_argument("TimeRenderer: frames " + std::to_string(frames) +
+                                " is not positive; valid: >= 1");
   }
   // Warm-up: the first frames compile shader variants and allocate the
   // framebuffer for this size.
@@ -31,7 +33,8 @@ RenderTiming TimeRenderer(Renderer& renderer, const CameraSpec& camera, const Ei
   RenderTiming timing;
   timing.frames = frames;
   timing.median_ms = n % 2 == 1 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);
-  const auto rank = static_cast<std::size_t>(std::ceil(0.9 * static_cast<double>(n)));  // nearest rank, 1-based
+  const auto rank =
+      static_cast<std::size_t>(std::ceil(0.9 * static_cast<double>(n)));  // nearest rank, 1-based
   timing.p90_ms = ms[std::max<std::size_t>(rank, 1) - 1];
   return timing;
 }

@@ -23,7 +23,8 @@ struct RenderTiming {
 // Renders 3 warm-up frames, then `frames` timed frames of the same camera,
 // poses and request, and returns their statistics in milliseconds.
 // Throws std::invalid_argument if frames < 1, and whatever Render() throws.
-RenderTiming TimeRenderer(Renderer& renderer, const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
-                          const std::vector<Eigen::Isometry3d>& X_WB, const RenderRequest& request, int frames);
+RenderTiming TimeRenderer(Renderer& renderer, const CameraSpec& camera,
+                          const Eigen::Isometry3d& X_WC, const std::vector<Eigen::Isometry3d>& X_WB,
+                          const RenderRequest& request, int frames);
 
 }  // namespace wiser::scenes

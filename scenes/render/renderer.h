@@ -44,9 +44,11 @@ struct RendererOptions {
 class Renderer {
  public:
   // Creates the OSMesa context and uploads geometry and textures.
-  // Throws std::runtime_error with the reason if no context can be created
-  // (e.g. OSMesa missing) or the scene is invalid (bad texture index, empty
-  // texture, zero segment id).
+  // Throws std::runtime_error with the reason if no usable context can be
+  // created (OSMesa missing, GALLIUM_DRIVER naming an unknown driver, OpenGL
+  // older than 4.3), and std::invalid_argument naming the bad value if the
+  // scene is invalid (bad texture index, empty texture, zero segment id, bad
+  // shape dimensions).
   explicit Renderer(const SceneVisuals& visuals, RendererOptions options = {});
   ~Renderer();
   Renderer(const Renderer&) = delete;

@@ -6,7 +6,9 @@ wiser="$1"
 work="$2"
 mkdir -p "$work"
 failures=0
+checks=0
 check() {  # name, expected exit code, expected stderr/stdout substring, command...
+  checks=$((checks + 1))
   local name="$1" code="$2" needle="$3"
   shift 3
   local out rc
@@ -31,6 +33,10 @@ check "bad choice" 2 "--integrator: 'euler' is invalid; valid: rk-merson" \
 check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim" "$wiser" bench gpu
 check "help exits 0" 0 "--cube-slot" "$wiser" grasp-check --help
 check "version" 0 "wiser 0.1.0" "$wiser" version
+check "unknown GL driver is a clear error, not a crash" 1 "GALLIUM_DRIVER='bogus' is not a driver" \
+  env GALLIUM_DRIVER=bogus "$wiser" render --out "$work/bogus" --assets "$work/assets"
+check "unwritable asset folder" 1 "test cards: cannot create '/proc/nonexistent-dir'" \
+  "$wiser" render --out "$work/bad" --assets /proc/nonexistent-dir
 check "render writes images" 0 "wrote main.png" "$wiser" render --out "$work/render" \
   --assets "$work/assets"
 for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only.png segments.json; do
@@ -39,5 +45,5 @@ for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only
     failures=$((failures + 1))
   fi
 done
-echo "$(( 10 - failures >= 0 ? 10 - failures : 0 )) passed, $failures failed"
+echo "$(( checks - failures )) passed, $failures failed"
 [ "$failures" -eq 0 ]

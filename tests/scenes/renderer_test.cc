@@ -25,7 +25,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-Shape MakeShape(ShapeType type, const Eigen::Vector3d& dims, const Eigen::Vector3d& p_BS = Eigen::Vector3d::Zero()) {
+Shape MakeShape(ShapeType type, const Eigen::Vector3d& dims,
+                const Eigen::Vector3d& p_BS = Eigen::Vector3d::Zero()) {
   Shape shape;
   shape.type = type;
   shape.dims = dims;
@@ -34,7 +35,8 @@ Shape MakeShape(ShapeType type, const Eigen::Vector3d& dims, const Eigen::Vector
 }
 
 VisualBody MakeBody(const std::string& name, std::uint16_t segment_id, const Shape& shape,
-                    const Eigen::Vector4f& rgba = {0.8f, 0.8f, 0.8f, 1.0f}, bool is_robot = false, int texture = -1) {
+                    const Eigen::Vector4f& rgba = {0.8f, 0.8f, 0.8f, 1.0f}, bool is_robot = false,
+                    int texture = -1) {
   VisualBody body;
   body.name = name;
   body.segment_id = segment_id;
@@ -103,12 +105,15 @@ TEST(RendererTest, ReportsGlRendererAndVersion) {
 // (i + 0.5, j + 0.5) and v counted from the top row.
 TEST(RendererTest, ProjectionMatchesPinholeModel) {
   const double radius = 0.012;
-  const std::vector<Eigen::Vector3d> points_W = {
-      {0.0, 0.0, 0.0}, {0.15, 0.05, 0.02}, {-0.2, -0.1, 0.05}, {0.05, -0.18, -0.03}, {-0.1, 0.2, 0.1}};
+  const std::vector<Eigen::Vector3d> points_W = {{0.0, 0.0, 0.0},
+                                                 {0.15, 0.05, 0.02},
+                                                 {-0.2, -0.1, 0.05},
+                                                 {0.05, -0.18, -0.03},
+                                                 {-0.1, 0.2, 0.1}};
   SceneVisuals visuals;
   for (std::size_t i = 0; i < points_W.size(); ++i) {
-    visuals.bodies.push_back(
-        MakeBody("ball" + std::to_string(i), static_cast<std::uint16_t>(i + 1), MakeShape(ShapeType::kSphere, {radius, 0, 0})));
+    visuals.bodies.push_back(MakeBody("ball" + std::to_string(i), static_cast<std::uint16_t>(i + 1),
+                                      MakeShape(ShapeType::kSphere, {radius, 0, 0})));
   }
   std::vector<Eigen::Isometry3d> X_WB;
   for (const auto& p : points_W) X_WB.push_back(At(p));
@@ -147,10 +152,13 @@ TEST(RendererTest, DepthIsDistanceAlongOpticalAxis) {
   Renderer renderer(visuals);
   const CameraSpec camera = MakeCamera(160, 120, 60);
   const double distance = 0.7;
-  const ImageDepth depth = renderer.Render(camera, TopDownCamera(distance), IdentityPoses(visuals), kAll).depth;
+  const ImageDepth depth =
+      renderer.Render(camera, TopDownCamera(distance), IdentityPoses(visuals), kAll).depth;
   ASSERT_EQ(depth.width, 160);
   ASSERT_EQ(depth.height, 120);
-  auto at = [&](int col, int row) { return depth.data[static_cast<std::size_t>(row) * depth.width + col]; };
+  auto at = [&](int col, int row) {
+    return depth.data[static_cast<std::size_t>(row) * depth.width + col];
+  };
   EXPECT_NEAR(at(80, 60), distance, 1e-3);
   // Along the axis, not along the ray: the same at an off-centre pixel.
   EXPECT_NEAR(at(100, 75), distance, 1e-3);
@@ -196,17 +204,20 @@ TEST(RendererTest, SegmentationLabelsEachBody) {
 
 TEST(RendererTest, RobotOnlyDrawsOnlyRobotOnBlack) {
   SceneVisuals visuals;
-  visuals.bodies.push_back(MakeBody("table", 1, MakeShape(ShapeType::kBox, {0.5, 0.5, 0.02}, {0, 0, -0.02})));
-  visuals.bodies.push_back(MakeBody("cube", 2, MakeShape(ShapeType::kBox, {0.02, 0.02, 0.02}, {0.1, 0, 0.02}),
-                                    {1, 0, 0, 1}));
-  visuals.bodies.push_back(MakeBody("link", 3, MakeShape(ShapeType::kCapsule, {0.03, 0.05, 0}, {-0.1, 0, 0.1}),
+  visuals.bodies.push_back(
+      MakeBody("table", 1, MakeShape(ShapeType::kBox, {0.5, 0.5, 0.02}, {0, 0, -0.02})));
+  visuals.bodies.push_back(MakeBody(
+      "cube", 2, MakeShape(ShapeType::kBox, {0.02, 0.02, 0.02}, {0.1, 0, 0.02}), {1, 0, 0, 1}));
+  visuals.bodies.push_back(MakeBody("link", 3,
+                                    MakeShape(ShapeType::kCapsule, {0.03, 0.05, 0}, {-0.1, 0, 0.1}),
                                     {0.9, 0.9, 0.9, 1}, /*is_robot=*/true));
   Renderer renderer(visuals);
   const CameraSpec camera = MakeCamera(128, 96, 60);
   const Eigen::Isometry3d X_WC = LookAt({0.5, 0, 0.4}, {0, 0, 0}, {0, 0, 1});
   const RenderOutput full = renderer.Render(camera, X_WC, IdentityPoses(visuals), kAll);
   const RenderOutput robot =
-      renderer.Render(camera, X_WC, IdentityPoses(visuals), RenderRequest{RenderMode::kRobotOnly, true, true, true});
+      renderer.Render(camera, X_WC, IdentityPoses(visuals),
+                      RenderRequest{RenderMode::kRobotOnly, true, true, true});
   int robot_pixels = 0;
   for (std::size_t i = 0; i < robot.segmentation.data.size(); ++i) {
     const std::uint16_t id = robot.segmentation.data[i];
@@ -240,20 +251,24 @@ TEST(RendererTest, TextureAppearsUpright) {
     for (int col = 0; col < 8; ++col) {
       std::array<std::uint8_t, 3> c;
       if (row < 4) {
-        c = col < 4 ? std::array<std::uint8_t, 3>{255, 0, 0} : std::array<std::uint8_t, 3>{0, 255, 0};
+        c = col < 4 ? std::array<std::uint8_t, 3>{255, 0, 0}
+                    : std::array<std::uint8_t, 3>{0, 255, 0};
       } else {
-        c = col < 4 ? std::array<std::uint8_t, 3>{0, 0, 255} : std::array<std::uint8_t, 3>{255, 255, 255};
+        c = col < 4 ? std::array<std::uint8_t, 3>{0, 0, 255}
+                    : std::array<std::uint8_t, 3>{255, 255, 255};
       }
       for (int k = 0; k < 3; ++k) texture.data[3 * (row * 8 + col) + k] = c[k];
     }
   }
   SceneVisuals visuals;
   visuals.textures.push_back(texture);
-  visuals.bodies.push_back(MakeBody("card", 4, MakeShape(ShapeType::kPlane, {0.1, 0.1, 0}), {1, 1, 1, 1},
+  visuals.bodies.push_back(MakeBody("card", 4, MakeShape(ShapeType::kPlane, {0.1, 0.1, 0}),
+                                    {1, 1, 1, 1},
                                     /*is_robot=*/false, /*texture=*/0));
   Renderer renderer(visuals);
   const CameraSpec camera = MakeCamera(100, 100, 30);
-  const ImageRgb8 image = renderer.Render(camera, TopDownCamera(0.5), IdentityPoses(visuals), kAll).rgb;
+  const ImageRgb8 image =
+      renderer.Render(camera, TopDownCamera(0.5), IdentityPoses(visuals), kAll).rgb;
   // The 0.2 m card spans about 75 px; sample each quadrant's middle.
   auto dominant = [&](int col, int row) {
     const auto c = RgbAt(image, col, row);
@@ -269,9 +284,10 @@ TEST(RendererTest, TextureAppearsUpright) {
 // mostly unclipped, and a red cube stays saturated.
 TEST(RendererTest, LightingKeepsWhiteBelowSaturationAndColoursSaturated) {
   SceneVisuals visuals;
-  visuals.bodies.push_back(MakeBody("floor", 1, MakeShape(ShapeType::kPlane, {1, 1, 0}), {1, 1, 1, 1}));
-  visuals.bodies.push_back(MakeBody("cube", 2, MakeShape(ShapeType::kBox, {0.02, 0.02, 0.02}, {-0.1, 0, 0.02}),
-                                    {1, 0, 0, 1}));
+  visuals.bodies.push_back(
+      MakeBody("floor", 1, MakeShape(ShapeType::kPlane, {1, 1, 0}), {1, 1, 1, 1}));
+  visuals.bodies.push_back(MakeBody(
+      "cube", 2, MakeShape(ShapeType::kBox, {0.02, 0.02, 0.02}, {-0.1, 0, 0.02}), {1, 0, 0, 1}));
   Renderer renderer(visuals);
   const CameraSpec camera = MakeCamera(224, 112, 38);
   const Eigen::Isometry3d X_WC = LookAt({0.47, 0, 0.2}, {0.02, 0, 0.08}, {0, 0, 1});
@@ -304,8 +320,10 @@ TEST(RendererTest, LightingKeepsWhiteBelowSaturationAndColoursSaturated) {
 
 TEST(RendererTest, KeyLightCastsShadow) {
   SceneVisuals visuals;
-  visuals.bodies.push_back(MakeBody("floor", 1, MakeShape(ShapeType::kPlane, {0.4, 0.4, 0}), {1, 1, 1, 1}));
-  visuals.bodies.push_back(MakeBody("block", 2, MakeShape(ShapeType::kBox, {0.03, 0.03, 0.03}, {0, 0, 0.1})));
+  visuals.bodies.push_back(
+      MakeBody("floor", 1, MakeShape(ShapeType::kPlane, {0.4, 0.4, 0}), {1, 1, 1, 1}));
+  visuals.bodies.push_back(
+      MakeBody("block", 2, MakeShape(ShapeType::kBox, {0.03, 0.03, 0.03}, {0, 0, 0.1})));
   const CameraSpec camera = MakeCamera(120, 120, 60);
   const Eigen::Isometry3d X_WC = TopDownCamera(0.6);
   auto brightness_at = [&](const ImageRgb8& image, const Eigen::Vector3d& p_W) {
@@ -328,19 +346,23 @@ TEST(RendererTest, KeyLightCastsShadow) {
 SceneVisuals SmallScene() {
   SceneVisuals visuals;
   ImageRgb8 texture{4, 4, std::vector<std::uint8_t>(4 * 4 * 3)};
-  for (std::size_t i = 0; i < texture.data.size(); ++i) texture.data[i] = static_cast<std::uint8_t>(i * 37);
+  for (std::size_t i = 0; i < texture.data.size(); ++i)
+    texture.data[i] = static_cast<std::uint8_t>(i * 37);
   visuals.textures.push_back(texture);
-  visuals.bodies.push_back(MakeBody("table", 1, MakeShape(ShapeType::kBox, {0.4, 0.4, 0.02}, {0, 0, -0.02})));
-  visuals.bodies.push_back(MakeBody("card", 2, MakeShape(ShapeType::kPlane, {0.08, 0.08, 0}, {0.1, 0, 0.001}),
+  visuals.bodies.push_back(
+      MakeBody("table", 1, MakeShape(ShapeType::kBox, {0.4, 0.4, 0.02}, {0, 0, -0.02})));
+  visuals.bodies.push_back(MakeBody("card", 2,
+                                    MakeShape(ShapeType::kPlane, {0.08, 0.08, 0}, {0.1, 0, 0.001}),
                                     {1, 1, 1, 1}, false, 0));
-  visuals.bodies.push_back(MakeBody("cube", 3, MakeShape(ShapeType::kBox, {0.02, 0.02, 0.02}, {-0.1, 0.1, 0.02}),
-                                    {0, 1, 0, 1}));
-  visuals.bodies.push_back(MakeBody("arm", 4, MakeShape(ShapeType::kCapsule, {0.04, 0.1, 0}, {-0.2, 0, 0.15}),
+  visuals.bodies.push_back(MakeBody(
+      "cube", 3, MakeShape(ShapeType::kBox, {0.02, 0.02, 0.02}, {-0.1, 0.1, 0.02}), {0, 1, 0, 1}));
+  visuals.bodies.push_back(MakeBody("arm", 4,
+                                    MakeShape(ShapeType::kCapsule, {0.04, 0.1, 0}, {-0.2, 0, 0.15}),
                                     {0.9, 0.9, 0.9, 1}, true));
-  visuals.bodies.back().geometries.push_back(
-      VisualGeometry{MakeShape(ShapeType::kCylinder, {0.03, 0.05, 0}, {-0.2, -0.1, 0.1}), {0.2, 0.2, 0.2, 1}, -1});
-  visuals.bodies.push_back(MakeBody("ball", 5, MakeShape(ShapeType::kSphere, {0.03, 0, 0}, {0, -0.12, 0.03}),
-                                    {0, 0, 1, 1}));
+  visuals.bodies.back().geometries.push_back(VisualGeometry{
+      MakeShape(ShapeType::kCylinder, {0.03, 0.05, 0}, {-0.2, -0.1, 0.1}), {0.2, 0.2, 0.2, 1}, -1});
+  visuals.bodies.push_back(MakeBody(
+      "ball", 5, MakeShape(ShapeType::kSphere, {0.03, 0, 0}, {0, -0.12, 0.03}), {0, 0, 1, 1}));
   return visuals;
 }
 
@@ -366,9 +388,22 @@ TEST(RendererTest, SameInputsGiveIdenticalBytes) {
   EXPECT_TRUE(first.rgb == fresh.rgb);
   EXPECT_TRUE(first.depth == fresh.depth);
   EXPECT_TRUE(first.segmentation == fresh.segmentation);
-  // A frame rendered alone equals the same frame rendered with others.
-  Renderer moved_only(visuals);
-  EXPECT_TRUE(moved_only.Render(camera, X_WC, poses_b, kAll).rgb == moved.rgb);
+  // A frame rendered alone equals the same frame rendered after others: the
+  // shadow map's reuse of still bodies (here the arm moves on, then the cube
+  // and the ball too, then all stop) must not leak history into the image.
+  std::vector<std::vector<Eigen::Isometry3d>> sequence = {poses_a, poses_b, poses_b, poses_b,
+                                                          poses_b};
+  sequence[2][3] = At({0.06, 0.02, 0.01});
+  sequence[3][3] = At({0.07, 0.03, 0.02});
+  sequence[3][2] = At({0.0, -0.03, 0.0});
+  sequence[3][4] = At({0.02, 0.0, 0.0});
+  sequence[4] = sequence[3];
+  for (std::size_t k = 0; k < sequence.size(); ++k) {
+    const RenderOutput in_sequence = renderer.Render(camera, X_WC, sequence[k], kAll);
+    Renderer alone(visuals);
+    EXPECT_TRUE(alone.Render(camera, X_WC, sequence[k], kAll).rgb == in_sequence.rgb)
+        << "frame " << k;
+  }
 }
 
 TEST(RendererTest, AnySizeWithOneRendererAndOnlyRequestedOutputs) {
@@ -386,15 +421,16 @@ TEST(RendererTest, AnySizeWithOneRendererAndOnlyRequestedOutputs) {
   EXPECT_EQ(large.segmentation.data.size(), 448u * 224u);
   EXPECT_TRUE(small.rgb == small_again.rgb);
 
-  const RenderOutput rgb_only = renderer.Render(MakeCamera(64, 48, 50), X_WC, X_WB, RenderRequest{});
+  const RenderOutput rgb_only =
+      renderer.Render(MakeCamera(64, 48, 50), X_WC, X_WB, RenderRequest{});
   EXPECT_EQ(rgb_only.rgb.data.size(), 64u * 48u * 3u);
   EXPECT_TRUE(rgb_only.depth.data.empty());
   EXPECT_TRUE(rgb_only.segmentation.data.empty());
   // Colour is the same whether or not labels and depth come with it.
   const RenderOutput all = renderer.Render(MakeCamera(64, 48, 50), X_WC, X_WB, kAll);
   EXPECT_TRUE(rgb_only.rgb == all.rgb);
-  const RenderOutput depth_only =
-      renderer.Render(MakeCamera(64, 48, 50), X_WC, X_WB, RenderRequest{RenderMode::kFull, false, true, false});
+  const RenderOutput depth_only = renderer.Render(
+      MakeCamera(64, 48, 50), X_WC, X_WB, RenderRequest{RenderMode::kFull, false, true, false});
   EXPECT_TRUE(depth_only.rgb.data.empty());
   EXPECT_TRUE(depth_only.depth == all.depth);
 }
@@ -405,28 +441,35 @@ TEST(RendererTest, RejectsBadFrameArguments) {
   const Eigen::Isometry3d X_WC = LookAt({0.6, 0.1, 0.4}, {0, 0, 0}, {0, 0, 1});
   const std::vector<Eigen::Isometry3d> X_WB = IdentityPoses(visuals);
   auto render = [&](const CameraSpec& camera, const std::vector<Eigen::Isometry3d>& poses) {
-    return [&renderer, camera, poses, X_WC] { renderer.Render(camera, X_WC, poses, RenderRequest{}); };
+    return
+        [&renderer, camera, poses, X_WC] { renderer.Render(camera, X_WC, poses, RenderRequest{}); };
   };
   const CameraSpec good = MakeCamera(32, 32, 60);
   EXPECT_THAT(MessageOf<std::invalid_argument>(render(good, {Eigen::Isometry3d::Identity()})),
               HasSubstr("renderer: got 1 body poses, scene has 5 bodies"));
   CameraSpec camera = good;
   camera.width = 0;
-  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)), HasSubstr("size 0x32 is not positive"));
+  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)),
+              HasSubstr("size 0x32 is not positive"));
   camera = good;
   camera.height = -4;
-  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)), HasSubstr("size 32x-4 is not positive"));
+  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)),
+              HasSubstr("size 32x-4 is not positive"));
   for (const double fov : {0.0, 180.0, -10.0, std::nan("")}) {
     camera = good;
     camera.fov_y_deg = fov;
-    EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)), HasSubstr("is outside (0, 180)")) << fov;
+    EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)),
+                HasSubstr("is outside (0, 180)"))
+        << fov;
   }
   camera = good;
   camera.near_m = 0;
-  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)), HasSubstr("near_m 0.000000 / far_m 100"));
+  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)),
+              HasSubstr("near_m 0.000000 / far_m 100"));
   camera = good;
   camera.width = 1 << 20;
-  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)), HasSubstr("exceeds the renderer's maximum"));
+  EXPECT_THAT(MessageOf<std::invalid_argument>(render(camera, X_WB)),
+              HasSubstr("exceeds the renderer's maximum"));
 }
 
 TEST(RendererTest, RejectsBadScenes) {
@@ -443,12 +486,14 @@ TEST(RendererTest, RejectsBadScenes) {
   EXPECT_THAT(MessageOf<std::invalid_argument>(construct(visuals)),
               HasSubstr("body 1 'card' geometry 0 has texture index 3; valid: -1 (none) or 0..0"));
   visuals.bodies[1].geometries[0].texture = -2;
-  EXPECT_THAT(MessageOf<std::invalid_argument>(construct(visuals)), HasSubstr("has texture index -2"));
+  EXPECT_THAT(MessageOf<std::invalid_argument>(construct(visuals)),
+              HasSubstr("has texture index -2"));
 
   visuals = SmallScene();
   visuals.bodies[2].geometries[0].texture = 0;
-  EXPECT_THAT(MessageOf<std::invalid_argument>(construct(visuals)),
-              HasSubstr("body 2 'cube' geometry 0 is a box with texture 0; only planes can be textured"));
+  EXPECT_THAT(
+      MessageOf<std::invalid_argument>(construct(visuals)),
+      HasSubstr("body 2 'cube' geometry 0 is a box with texture 0; only planes can be textured"));
 
   visuals = SmallScene();
   visuals.textures[0] = ImageRgb8{};
@@ -475,12 +520,14 @@ TEST(RendererTest, TimeRendererCountsFrames) {
   Renderer renderer(visuals);
   const CameraSpec camera = MakeCamera(64, 32, 50);
   const Eigen::Isometry3d X_WC = LookAt({0.6, 0.1, 0.4}, {0, 0, 0}, {0, 0, 1});
-  const RenderTiming timing = TimeRenderer(renderer, camera, X_WC, IdentityPoses(visuals), RenderRequest{}, 5);
+  const RenderTiming timing =
+      TimeRenderer(renderer, camera, X_WC, IdentityPoses(visuals), RenderRequest{}, 5);
   EXPECT_EQ(timing.frames, 5);
   EXPECT_GT(timing.median_ms, 0);
   EXPECT_GE(timing.p90_ms, timing.median_ms);
-  EXPECT_THAT(MessageOf<std::invalid_argument>(
-                  [&] { TimeRenderer(renderer, camera, X_WC, IdentityPoses(visuals), RenderRequest{}, 0); }),
+  EXPECT_THAT(MessageOf<std::invalid_argument>([&] {
+                TimeRenderer(renderer, camera, X_WC, IdentityPoses(visuals), RenderRequest{}, 0);
+              }),
               HasSubstr("TimeRenderer: frames 0 is not positive"));
 }
 

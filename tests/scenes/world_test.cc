@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <tuple>
 
 #include <gmock/gmock.h>
@@ -109,6 +110,30 @@ TEST(World, BadDescriptionsAreRejectedWithTheValue) {
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("/nonexistent/xarm6.urdf")));
 }
 
+// A URDF without the frames the world needs (the TCP) is rejected with the
+// missing name and the valid ones.
+TEST(World, UrdfWithoutTheTcpFrameIsRejected) {
+  std::ifstream in(BundledPandaUrdf());
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto cut = [&xml](const std::string& from, const std::string& to) {
+    const size_t a = xml.find(from);
+    const size_t b = xml.find(to, a);
+    ASSERT_NE(a, std::string::npos);
+    ASSERT_NE(b, std::string::npos);
+    xml.erase(a, b + to.size() - a);
+  };
+  cut("<link name=\"panda_hand_tcp\"/>", "<link name=\"panda_hand_tcp\"/>");
+  cut("<joint name=\"panda_hand_tcp_joint\"", "</joint>");
+  const std::string path = AssetDir() + "/no-tcp.urdf";
+  std::ofstream(path) << xml;
+  SceneDescription d = DefaultSceneDescription(AssetDir());
+  d.robot_urdf = path;
+  EXPECT_THAT([&] { World::Build(d); },
+              ::testing::ThrowsMessage<std::out_of_range>(
+                  HasSubstr("no-tcp.urdf: the world needs link 'panda_hand_tcp' (the TCP "
+                            "frame); robot: no link 'panda_hand_tcp'; valid: ")));
+}
+
 TEST(Simulation, ActionsOfWrongLengthOrNonFiniteAreRejected) {
   const auto world = DefaultWorld();
   Simulation sim(world);
@@ -193,6 +218,139 @@ TEST(Simulation, SameActionsGiveBitwiseIdenticalStatesAndImages) {
   EXPECT_TRUE(std::get<2>(a) == std::get<2>(b));
   EXPECT_TRUE(std::get<3>(a) == std::get<3>(b));
   EXPECT_TRUE(std::get<4>(a) == std::get<4>(b));
+}
+
+}  // namespace
+}  // namespace wiser::scenes
+
+namespace wiser::scenes {
+namespace {
+
+// Centroid (column, row) of the pixels carrying `id`, and their count.
+std::tuple<double, double, int> Centroid(const ImageLabel& labels, std::uint16_t id) {
+  double u = 0, v = 0;
+  int n = 0;
+  for (int r = 0; r < labels.height; ++r) {
+    for (int c = 0; c < labels.width; ++c) {
+      if (labels.data[r * labels.width + c] == id) {
+        u += c;
+        v += r;
+        ++n;
+      }
+    }
+  }
+  return {n ? u / n : -1, n ? v / n : -1, n};
+}
+
+std::uint16_t SegmentId(const World& world, SegmentKind kind, int slot) {
+  for (const auto& s : world.segments()) {
+    if (s.kind == kind && s.slot == slot) return s.id;
+  }
+  return 0;
+}
+
+// The main camera sees four cubes in a row nearer the robot and three
+// pictures nearer the camera, with image-left = world -y; each projects where
+// the pinhole model puts it.
+TEST(World, MainCameraSeesTheLayoutWhereThePinholeModelPutsIt) {
+  const auto world = DefaultWorld();
+  Simulation sim(world);
+  Renderer renderer(world->visuals());
+  RenderRequest request;
+  request.segmentation = true;
+  const auto out =
+      renderer.Render(world->main_camera(), world->X_WMainCamera(), sim.VisualPoses(), request);
+  const CameraSpec camera = world->main_camera();
+  EXPECT_NEAR(camera.fy(), 325.27, 0.01);
+  const Eigen::Isometry3d X_CW = world->X_WMainCamera().inverse();
+  double previous_u = -1;
+  for (int c = 0; c < kNumCubes; ++c) {
+    const auto [u, v, n] = Centroid(out.segmentation, SegmentId(*world, SegmentKind::kCube, c));
+    ASSERT_GT(n, 50) << "cube " << c;
+    EXPECT_GT(u, previous_u) << "cube slots run left to right";
+    previous_u = u;
+    const Eigen::Vector3d p_C = X_CW * CubeRestPosition(c);
+    EXPECT_NEAR(u, camera.fx() * p_C.x() / p_C.z() + camera.cx(), 3.0) << "cube " << c;
+    EXPECT_NEAR(v, camera.fy() * p_C.y() / p_C.z() + camera.cy(), 4.0) << "cube " << c;
+  }
+  previous_u = -1;
+  double cube_row = std::get<1>(Centroid(out.segmentation, SegmentId(*world, SegmentKind::kCube, 0)));
+  for (int p = 0; p < kNumPictures; ++p) {
+    const auto [u, v, n] =
+        Centroid(out.segmentation, SegmentId(*world, SegmentKind::kPicture, p));
+    ASSERT_GT(n, 500) << "picture " << p;
+    EXPECT_GT(u, previous_u);
+    previous_u = u;
+    EXPECT_GT(v, cube_row) << "pictures are nearer the camera (lower in the image)";
+  }
+  EXPECT_GT(std::get<2>(Centroid(out.segmentation, SegmentId(*world, SegmentKind::kTable, -1))),
+            10000);
+}
+
+// Robot-only renders at any configuration come from kinematics alone and
+// agree with the simulator's own poses at the same configuration.
+TEST(World, RobotOnlyRenderNeedsNoPhysics) {
+  const auto world = DefaultWorld();
+  Simulation sim(world);
+  RobotKinematics kinematics(world);
+  Renderer renderer(world->visuals());
+  RenderRequest request;
+  request.mode = RenderMode::kRobotOnly;
+  request.segmentation = true;
+  kinematics.SetJoints(JointVector(kResetJoints));
+  const auto from_kinematics =
+      renderer.Render(world->main_camera(), world->X_WMainCamera(), kinematics.VisualPoses(), request);
+  const auto from_sim =
+      renderer.Render(world->main_camera(), world->X_WMainCamera(), sim.VisualPoses(), request);
+  EXPECT_TRUE(from_kinematics.rgb == from_sim.rgb);
+  // Only robot links appear.
+  std::set<std::uint16_t> ids(from_sim.segmentation.data.begin(), from_sim.segmentation.data.end());
+  for (const auto id : ids) {
+    if (id == 0) continue;
+    EXPECT_EQ(world->segments()[id - 1].kind, SegmentKind::kRobotLink) << "id " << id;
+  }
+  EXPECT_GT(ids.size(), 2u);
+  // Another configuration (hand lowered towards the table) renders differently.
+  JointVector q(kResetJoints);
+  q[1] += 0.3;
+  q[3] += 0.3;
+  kinematics.SetJoints(q);
+  const auto moved =
+      renderer.Render(world->main_camera(), world->X_WMainCamera(), kinematics.VisualPoses(), request);
+  EXPECT_FALSE(moved.rgb == from_sim.rgb);
+}
+
+TEST(Simulation, MimicConstraintKeepsTheFingersEqual) {
+  SceneDescription d = DefaultSceneDescription(AssetDir());
+  d.physics.mimic_constraint = true;
+  const auto world = World::Build(d);
+  Simulation sim(world);
+  std::vector<double> action(kResetJoints.begin(), kResetJoints.begin() + 7);
+  action.push_back(-0.2);
+  for (int i = 0; i < 10; ++i) sim.Step(action);
+  const auto robot = sim.Robot();
+  EXPECT_LT(robot.q[7], 0.035);  // closing
+  EXPECT_NEAR(robot.q[7], robot.q[8], 1e-6);
+}
+
+TEST(Simulation, FingersFollowTheirTargetsWithoutTheConstraint) {
+  const auto world = DefaultWorld();
+  Simulation sim(world);
+  std::vector<double> action(kResetJoints.begin(), kResetJoints.begin() + 7);
+  action.push_back(0.0);  // 0.015 m
+  for (int i = 0; i < 40; ++i) sim.Step(action);
+  const auto robot = sim.Robot();
+  EXPECT_NEAR(robot.q[7], 0.015, 1e-3);
+  EXPECT_NEAR(robot.q[7], robot.q[8], 1e-6);  // same target, same gains, symmetric
+}
+
+TEST(Simulation, ResetRejectsNonFiniteJoints) {
+  const auto world = DefaultWorld();
+  Simulation sim(world);
+  JointVector q(kResetJoints);
+  q[2] = NAN;
+  EXPECT_THAT([&] { sim.Reset(q); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("reset joint 2")));
 }
 
 }  // namespace
