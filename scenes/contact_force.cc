@@ -88,11 +88,22 @@ PenaltyContact::PenaltyContact(const SimTK::SimbodyMatterSubsystem& matter,
     for (size_t other = 0; other < scene.cubes.size(); ++other) {
       if (other != c) add_pair(set, cube_targets[other], options.mu_cube_cube);
     }
+    // Cube points meet the hand's boxes but not the finger pads: a cube
+    // point entering a pad box from its top would take the pad's top face as
+    // the nearest one and hold a slipping cube up like a shelf. Pads meet
+    // cubes through their own points below.
     for (size_t r = 0; r < scene.robot_boxes.size(); ++r) {
+      if (scene.robot_boxes[r].role == ContactRole::kFinger) continue;
       add_pair(set, robot_targets[r], options.mu_finger_cube);
     }
   }
-  for (const auto& pad : scene.pads) {
+  for (ContactPointSet pad : scene.pads) {
+    // The pad's corners too, so a finger landing on a cube's top is stopped.
+    for (const auto& box : scene.robot_boxes) {
+      if (box.role == ContactRole::kFinger && box.index == pad.index && box.body == pad.body) {
+        for (const auto& corner : BoxCorners(box)) pad.points.push_back(corner);
+      }
+    }
     const int set = add_points(pad);
     pad_body_.push_back(point_set_body_[set]);
     for (int target : cube_targets) add_pair(set, target, options.mu_finger_cube);

@@ -3,8 +3,10 @@
 // One Force::Custom element evaluates every contact in the scene as sample
 // points against boxes or the table plane:
 //   - 26 points on each cube's surface vs the table plane, vs the other cubes'
-//     boxes, and vs the robot's collision boxes (hand, finger pads);
-//   - a grid on each finger pad's inner face vs each cube's box;
+//     boxes, and vs the hand's collision boxes (not the finger pads, whose
+//     nearest-face normals would hold a slipping cube up like a shelf);
+//   - a grid on each finger pad's inner face, plus the pad's corners, vs each
+//     cube's box;
 //   - the corners of the robot's collision boxes vs the table plane.
 // Normal force per point: fn = kn d (1 + cn d') >= 0 (linear spring with
 // Hunt-Crossley damping). Friction per point: a tangential spring of stiffness
