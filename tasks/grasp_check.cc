@@ -7,32 +7,11 @@
 #include <stdexcept>
 #include <vector>
 
-#include "scenes/inverse_kinematics.h"
+#include "tasks/waypoint_planner.h"
 
 namespace wiser::tasks {
-namespace {
 
 using scenes::JointVector;
-
-struct Waypoint {
-  Eigen::Vector3d p_WTcp;
-  double gripper;  // +1 open, -1 closed
-  int steps;       // control steps to get there
-};
-
-// Smooth (cosine) interpolation in joint space from a to b over n steps.
-std::vector<JointVector> Interpolate(const JointVector& a, const JointVector& b, int n) {
-  std::vector<JointVector> out;
-  for (int k = 1; k <= n; ++k) {
-    const double s = 0.5 - 0.5 * std::cos(std::numbers::pi * k / n);
-    JointVector q{};
-    for (int i = 0; i < scenes::kNumJoints; ++i) q[i] = a[i] + s * (b[i] - a[i]);
-    out.push_back(q);
-  }
-  return out;
-}
-
-}  // namespace
 
 std::vector<GraspCheckStep> PlanGraspCheck(std::shared_ptr<const scenes::World> world,
                                            const GraspCheckOptions& options) {
@@ -42,55 +21,27 @@ std::vector<GraspCheckStep> PlanGraspCheck(std::shared_ptr<const scenes::World> 
   }
   scenes::RobotKinematics kinematics(world);
   const JointVector q_reset(scenes::kResetJoints);
-  kinematics.SetJoints(q_reset);
-  // Gripper pointing straight down with the fingers closing along world x,
-  // so an opening finger never sweeps towards the neighbouring cubes (which
-  // sit along y); of the two such headings, the one nearer the reset pose.
-  const Eigen::Matrix3d R_reset = kinematics.TcpPose().linear();
-  const Eigen::Vector3d x =
-      R_reset.col(0).dot(Eigen::Vector3d::UnitY()) >= 0 ? Eigen::Vector3d::UnitY()
-                                                         : Eigen::Vector3d(-Eigen::Vector3d::UnitY());
-  const Eigen::Vector3d z(0, 0, -1);
-  Eigen::Matrix3d R_down;
-  R_down.col(0) = x;
-  R_down.col(1) = z.cross(x);
-  R_down.col(2) = z;
-
+  const Eigen::Matrix3d R_down = TopDownGraspRotation(kinematics, q_reset);
   const Eigen::Vector3d p_cube0 = scenes::CubeRestPosition(options.cube_slot);
   const Eigen::Vector3d up(0, 0, 1), side(0, 1, 0);
   const int hold_steps = static_cast<int>(std::lround(options.hold_s * scenes::kControlHz));
-  const std::vector<Waypoint> plan = {
-      {p_cube0 + 0.05 * up, 1, 25},                                      // 0 above
-      {p_cube0, 1, 15},                                                  // 1 down
-      {p_cube0, -1, 6},                                                  // 2 close
-      {p_cube0 + options.lift_m * up, -1, 20},                           // 3 lift
-      {p_cube0 + options.lift_m * up + options.carry_m * side, -1, 30},  // 4 carry
-      {p_cube0 + options.lift_m * up + options.carry_m * side, -1, hold_steps},  // 5 hold
-      {p_cube0 + options.carry_m * side, -1, 20},                        // 6 lower
-      {p_cube0 + options.carry_m * side, 1, 10},                         // 7 open
-      {p_cube0 + options.carry_m * side + 0.06 * up, 1, 20},             // 8 retreat
+  const Eigen::Vector3d lifted = p_cube0 + options.lift_m * up;
+  const Eigen::Vector3d carried = lifted + options.carry_m * side;
+  const std::vector<TcpWaypoint> plan = {
+      {p_cube0 + 0.05 * up, 1, 25},                          // above
+      {p_cube0, 1, 15},                                      // down
+      {p_cube0, -1, 6},                                      // close
+      {lifted, -1, 20},                                      // lift
+      {carried, -1, 30},                                     // carry
+      {carried, -1, std::max(hold_steps, 1)},                // hold
+      {p_cube0 + options.carry_m * side, -1, 20},            // lower
+      {p_cube0 + options.carry_m * side, 1, 10},             // open
+      {p_cube0 + options.carry_m * side + 0.06 * up, 1, 20}, // retreat
   };
   std::vector<GraspCheckStep> steps;
-  JointVector q_prev = q_reset;
-  for (size_t w = 0; w < plan.size(); ++w) {
-    const Waypoint& wp = plan[w];
-    Eigen::Isometry3d X_target = Eigen::Isometry3d::Identity();
-    X_target.linear() = R_down;
-    X_target.translation() = wp.p_WTcp;
-    const scenes::IkResult ik = scenes::SolveTcpPose(kinematics, world->joints(), X_target, q_prev);
-    if (!ik.converged) {
-      throw std::runtime_error("grasp check: IK did not converge for waypoint " +
-                               std::to_string(w) + " (position error " +
-                               std::to_string(ik.position_error_m) + " m)");
-    }
-    for (const JointVector& q : Interpolate(q_prev, ik.q, wp.steps)) {
-      GraspCheckStep step;
-      step.phase = static_cast<GraspPhase>(w);
-      step.action.assign(q.begin(), q.begin() + scenes::kNumArmJoints);
-      step.action.push_back(wp.gripper);
-      steps.push_back(std::move(step));
-    }
-    q_prev = ik.q;
+  for (const PlannedStep& planned :
+       PlanThroughWaypoints(kinematics, world->joints(), q_reset, R_down, plan)) {
+    steps.push_back({static_cast<GraspPhase>(planned.waypoint), planned.action});
   }
   return steps;
 }

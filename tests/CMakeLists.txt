@@ -8,8 +8,12 @@ add_executable(scenes_test
 target_link_libraries(scenes_test PRIVATE wiser_tasks wiser_render GTest::gtest_main GTest::gmock)
 gtest_discover_tests(scenes_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
-add_executable(tasks_test tasks/grasp_check_test.cc)
-target_link_libraries(tasks_test PRIVATE wiser_tasks GTest::gtest_main)
+add_executable(tasks_test
+  tasks/grasp_check_test.cc
+  tasks/metrics_test.cc
+  tasks/expert_test.cc
+)
+target_link_libraries(tasks_test PRIVATE wiser_tasks GTest::gtest_main GTest::gmock)
 gtest_discover_tests(tasks_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 include(scenes/renderer_tests.cmake)

@@ -1,0 +1,64 @@
+#include "tasks/expert.h"
+
+#include <stdexcept>
+
+#include "tasks/waypoint_planner.h"
+
+namespace wiser::tasks {
+
+std::vector<std::vector<double>> PlanExpert(std::shared_ptr<const scenes::World> world,
+                                            int cube_slot, int picture_slot,
+                                            const scenes::JointVector& start,
+                                            const Eigen::Vector3d& p_WCube,
+                                            const ExpertOptions& o) {
+  if (cube_slot < 0 || cube_slot >= scenes::kNumCubes || picture_slot < 0 ||
+      picture_slot >= scenes::kNumPictures) {
+    throw std::invalid_argument("expert: cube slot " + std::to_string(cube_slot) +
+                                " / picture slot " + std::to_string(picture_slot) +
+                                " is invalid; valid: 0..3 / 0..2");
+  }
+  const int motion_steps = o.reach_steps + o.descend_steps + o.close_steps + o.lift_steps +
+                           o.carry_steps + o.lower_steps;
+  if (motion_steps >= o.episode_steps) {
+    throw std::invalid_argument("expert: the schedule takes " + std::to_string(motion_steps) +
+                                " steps; valid: fewer than the episode's " +
+                                std::to_string(o.episode_steps));
+  }
+  scenes::RobotKinematics kinematics(world);
+  const Eigen::Matrix3d R_down = TopDownGraspRotation(kinematics, start);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d goal = scenes::GoalPoint(picture_slot) + o.place_clearance_m * up;
+  const std::vector<TcpWaypoint> waypoints = {
+      {p_WCube + o.above_m * up, 1, o.reach_steps},
+      {p_WCube, 1, o.descend_steps},
+      {p_WCube, -1, o.close_steps},
+      {p_WCube + o.lift_m * up, -1, o.lift_steps},
+      {goal + (p_WCube.z() + o.lift_m - goal.z()) * up, -1, o.carry_steps},
+      {goal, -1, o.lower_steps},
+      {goal, -1, o.episode_steps - motion_steps},  // keep holding
+  };
+  std::vector<std::vector<double>> actions;
+  for (PlannedStep& step :
+       PlanThroughWaypoints(kinematics, world->joints(), start, R_down, waypoints)) {
+    actions.push_back(std::move(step.action));
+  }
+  return actions;
+}
+
+ExpertEpisode RunExpertEpisode(scenes::Simulation& sim, std::shared_ptr<const scenes::World> world,
+                               int cube_slot, int picture_slot, const scenes::JointVector& start,
+                               const ExpertOptions& options) {
+  sim.Reset(start);
+  ExpertEpisode episode;
+  episode.actions = PlanExpert(world, cube_slot, picture_slot, start,
+                               sim.CubePoses()[cube_slot].translation(), options);
+  EpisodeMetricsAccumulator metrics(cube_slot, picture_slot);
+  for (const auto& action : episode.actions) {
+    sim.Step(action);
+    metrics.Add(MetricInputFrom(sim));
+  }
+  episode.metrics = metrics.result();
+  return episode;
+}
+
+}  // namespace wiser::tasks

@@ -1,0 +1,57 @@
+// The privileged expert: solves every WISER task from its start state.
+//
+// It knows the target cube's pose and the goal point (simulator truth) and
+// plans, with IK on the robot model and smooth joint-space trajectories, the
+// phases of the original expert: reach 5 cm above the cube (open), descend to
+// the cube centre (open), close for 6 steps, lift 8 cm (closed), move so the
+// cube centre reaches the goal point (closed), and keep holding until the
+// episode ends. It emits ordinary 8-number pd_joint_pos actions at 20 Hz,
+// the same as any policy. Stateless functions; thread-safe given separate
+// worlds or kinematics objects.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scenes/simulation.h"
+#include "tasks/metrics.h"
+
+namespace wiser::tasks {
+
+struct ExpertOptions {
+  double above_m = 0.05;     // pre-grasp height above the cube centre
+  double lift_m = 0.08;
+  double place_clearance_m = 0.002;  // TCP above the goal point when placing
+  int reach_steps = 25;
+  int descend_steps = 15;
+  int close_steps = 6;
+  int lift_steps = 14;
+  int carry_steps = 30;   // to above the goal, at lift height
+  int lower_steps = 15;   // then down onto the picture; hold for the rest
+  int episode_steps = scenes::kEpisodeSteps;
+};
+
+// The expert's actions for moving the cube in `cube_slot` (at p_WCube) onto
+// picture `picture_slot`, starting from joint configuration `start`; exactly
+// options.episode_steps actions. Throws std::invalid_argument for bad slots or
+// a schedule longer than the episode, std::runtime_error if IK fails.
+std::vector<std::vector<double>> PlanExpert(std::shared_ptr<const scenes::World> world,
+                                            int cube_slot, int picture_slot,
+                                            const scenes::JointVector& start,
+                                            const Eigen::Vector3d& p_WCube,
+                                            const ExpertOptions& options = {});
+
+struct ExpertEpisode {
+  std::vector<std::vector<double>> actions;
+  EpisodeMetrics metrics;
+};
+
+// Resets `sim` to `start`, plans the expert for the task and runs it,
+// computing the metrics at every step.
+ExpertEpisode RunExpertEpisode(scenes::Simulation& sim, std::shared_ptr<const scenes::World> world,
+                               int cube_slot, int picture_slot, const scenes::JointVector& start,
+                               const ExpertOptions& options = {});
+
+}  // namespace wiser::tasks
