@@ -11,5 +11,6 @@ namespace wiser::benchmark {
 int RenderCommand(const std::vector<std::string>& args);
 int GraspCheckCommand(const std::vector<std::string>& args);
 int BenchCommand(const std::vector<std::string>& args);
+int ExpertCommand(const std::vector<std::string>& args);
 
 }  // namespace wiser::benchmark

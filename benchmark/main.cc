@@ -22,6 +22,8 @@ const Command kCommands[] = {
      wiser::benchmark::RenderCommand},
     {"grasp-check", "scripted pick, carry, hold and release of one cube (physics check)",
      wiser::benchmark::GraspCheckCommand},
+    {"expert", "run the privileged expert on the selected tasks; Grasp / Reach / Success table",
+     wiser::benchmark::ExpertCommand},
     {"bench", "speed benchmarks: `wiser bench sim`", wiser::benchmark::BenchCommand},
 };
 

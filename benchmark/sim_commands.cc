@@ -12,6 +12,8 @@
 
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
+#include "benchmark/task_flags.h"
+#include "tasks/scene_setup.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/grasp_check.h"
@@ -84,17 +86,37 @@ struct SceneFlags {
 
 int RenderCommand(const std::vector<std::string>& args) {
   std::string out_dir = "wiser-render";
+  std::string category;
   SceneFlags scene;
+  TaskFlags task_flags;
   FlagParser flags("render", "Render the reset state: main.png, wrist.png, depth, segmentation\n"
-                             "and robot-only images, plus segments.json (id -> object).");
+                             "and robot-only images, plus segments.json (id -> object). With\n"
+                             "--category, the catalog's scene of that category and --split.");
   flags.AddString("out", &out_dir, "output folder (created if missing)");
+  flags.AddString("category", &category,
+                  "render this catalog category's scene (empty: the test-card scene)");
   scene.Register(flags);
+  task_flags.Register(flags, "train");
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
     return 0;
   }
   std::filesystem::create_directories(out_dir);
-  const auto world = scene.Build();
+  std::shared_ptr<const scenes::World> world;
+  if (category.empty()) {
+    world = scene.Build();
+  } else {
+    if (task_flags.split == "both") throw UsageError("--split: give train or test with --category");
+    const tasks::Catalog catalog = task_flags.Load();
+    const tasks::Scene& s = catalog.Find(tasks::ParseSplit(task_flags.split), category);
+    scenes::SceneDescription d = tasks::DescribeScene(s, task_flags.picture_cache);
+    d.wrist_width = d.wrist_height = scene.wrist_size;
+    d.physics = scene.physics;
+    world = scenes::World::Build(d);
+    std::cout << "scene " << task_flags.split << "/" << category << ":";
+    for (const auto& p : s.pictures) std::cout << " " << p.id;
+    std::cout << "\n";
+  }
   scenes::Simulation sim(world);
   scenes::Renderer renderer(world->visuals());
   const auto poses = sim.VisualPoses();

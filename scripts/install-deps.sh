@@ -8,7 +8,8 @@ packages=(
   libsimbody-dev libeigen3-dev liburdfdom-dev libconsole-bridge-dev
   libosmesa6-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
-  nlohmann-json3-dev
+  nlohmann-json3-dev libyaml-cpp-dev
+  libfreetype-dev fonts-noto-color-emoji fonts-dejavu-core
   libgtest-dev libgmock-dev
 )
 

@@ -1,9 +1,17 @@
 # wiser_tasks: task catalog, pictures, metrics, the privileged expert,
 # demonstrations, and the scripted grasp check. Depends on wiser_scenes.
 add_library(wiser_tasks
+  asset_pack.cc
+  catalog.cc
+  expert.cc
   grasp_check.cc
   metrics.cc
-  expert.cc
+  picture_shapes.cc
+  pictures.cc
+  scene_setup.cc
+  task_selection.cc
   waypoint_planner.cc
 )
-target_link_libraries(wiser_tasks PUBLIC wiser_scenes nlohmann_json::nlohmann_json)
+target_link_libraries(wiser_tasks
+  PUBLIC wiser_scenes nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp Freetype::Freetype opencv::core opencv::imgproc opencv::imgcodecs)

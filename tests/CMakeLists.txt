@@ -9,6 +9,9 @@ target_link_libraries(scenes_test PRIVATE wiser_tasks wiser_render GTest::gtest_
 gtest_discover_tests(scenes_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 add_executable(tasks_test
+  tasks/asset_pack_test.cc
+  tasks/catalog_test.cc
+  tasks/pictures_test.cc
   tasks/grasp_check_test.cc
   tasks/metrics_test.cc
   tasks/expert_test.cc

@@ -11,21 +11,15 @@
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tests/scenes/panda_dh.h"
+#include "tests/support/test_world.h"
 
 namespace wiser::scenes {
 namespace {
 
 using ::testing::HasSubstr;
 
-std::string AssetDir() {
-  const auto dir = std::filesystem::temp_directory_path() / "wiser-test-assets";
-  return dir.string();
-}
-
-std::shared_ptr<const World> DefaultWorld() {
-  static std::shared_ptr<const World> world = World::Build(DefaultSceneDescription(AssetDir()));
-  return world;
-}
+std::string AssetDir() { return wiser::testing::TestAssetDir(); }
+std::shared_ptr<const World> DefaultWorld() { return wiser::testing::DefaultTestWorld(); }
 
 JointVector ToJoints(const std::array<double, 7>& arm, double finger = 0.04) {
   JointVector q{};

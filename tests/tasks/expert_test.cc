@@ -1,18 +1,20 @@
 #include "tasks/expert.h"
 
+#include <cmath>
+
+#include "tasks/scene_setup.h"
+
 #include <filesystem>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include "tests/support/test_world.h"
+
 namespace wiser::tasks {
 namespace {
 
-std::shared_ptr<const scenes::World> DefaultWorld() {
-  static auto world = scenes::World::Build(scenes::DefaultSceneDescription(
-      (std::filesystem::temp_directory_path() / "wiser-test-assets").string()));
-  return world;
-}
+std::shared_ptr<const scenes::World> DefaultWorld() { return testing::DefaultTestWorld(); }
 
 // A few tasks from the reset pose and from noisy starts (the full 576 + demo
 // starts run in `wiser expert` and `wiser demos`, not in CI).
@@ -53,6 +55,65 @@ TEST(Expert, RejectsBadSlotsAndSchedules) {
   EXPECT_THROW(PlanExpert(world, 0, 0, scenes::JointVector(scenes::kResetJoints),
                           scenes::CubeRestPosition(0), long_schedule),
                std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace wiser::tasks
+
+namespace wiser::tasks {
+namespace {
+
+// Open-loop replay: the recorded actions of an expert episode, replayed in a
+// fresh simulator built from the same description, reproduce the final
+// state bitwise and the same metrics.
+TEST(Expert, OpenLoopReplayReproducesTheEpisodeBitwise) {
+  const auto description = scenes::DefaultSceneDescription(
+      testing::TestAssetDir());
+  const auto world = scenes::World::Build(description);
+  scenes::Simulation sim(world);
+  const TaskId id{Split::kTrain, "animal", 5};
+  const scenes::JointVector start = DemoStart(id, 3, 42);
+  const ExpertEpisode recorded = RunExpertEpisode(sim, world, 1, 2, start);
+  const std::string final_state = sim.StateBytes();
+
+  const auto fresh_world = scenes::World::Build(description);
+  scenes::Simulation replay(fresh_world);
+  replay.Reset(start);
+  EpisodeMetricsAccumulator metrics(1, 2);
+  for (const auto& action : recorded.actions) {
+    replay.Step(action);
+    metrics.Add(MetricInputFrom(replay));
+  }
+  EXPECT_EQ(replay.StateBytes(), final_state);
+  EXPECT_EQ(replay.StateHash(), sim.StateHash());
+  const EpisodeMetrics& m = metrics.result();
+  EXPECT_EQ(m.success, recorded.metrics.success);
+  EXPECT_EQ(m.grasp, recorded.metrics.grasp);
+  EXPECT_EQ(m.first_grasp_step, recorded.metrics.first_grasp_step);
+  EXPECT_EQ(m.cube_to_goal_m, recorded.metrics.cube_to_goal_m);
+}
+
+TEST(DemoStart, IsResetForEpisodeZeroAndSeededNoiseOtherwise) {
+  const TaskId id{Split::kTrain, "fruit", 7};
+  EXPECT_EQ(DemoStart(id, 0, 1), scenes::JointVector(scenes::kResetJoints));
+  const scenes::JointVector a = DemoStart(id, 2, 1);
+  EXPECT_EQ(a, DemoStart(id, 2, 1));        // same inputs, same start
+  EXPECT_NE(a, DemoStart(id, 3, 1));        // another episode
+  EXPECT_NE(a, DemoStart(id, 2, 2));        // another seed
+  EXPECT_NE(a, DemoStart({Split::kTrain, "fruit", 8}, 2, 1));  // another task
+  EXPECT_EQ(a[7], 0.04);                    // fingers open, untouched
+  EXPECT_EQ(a[8], 0.04);
+  // The noise has the documented scale: over many starts, std ~ 0.05 rad.
+  double sum2 = 0;
+  int n = 0;
+  for (int e = 1; e <= 200; ++e) {
+    const scenes::JointVector q = DemoStart(id, e, 9);
+    for (int i = 0; i < scenes::kNumArmJoints; ++i, ++n) {
+      const double d = q[i] - scenes::kResetJoints[i];
+      sum2 += d * d;
+    }
+  }
+  EXPECT_NEAR(std::sqrt(sum2 / n), 0.05, 0.004);
 }
 
 }  // namespace

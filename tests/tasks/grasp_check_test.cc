@@ -4,14 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/test_world.h"
+
 namespace wiser::tasks {
 namespace {
 
-std::shared_ptr<const scenes::World> DefaultWorld() {
-  static auto world = scenes::World::Build(scenes::DefaultSceneDescription(
-      (std::filesystem::temp_directory_path() / "wiser-test-assets").string()));
-  return world;
-}
+std::shared_ptr<const scenes::World> DefaultWorld() { return testing::DefaultTestWorld(); }
 
 // The acceptance test of the physics: close on the cube in slot 1, lift 8 cm,
 // carry 20 cm sideways, hold 3 s, lower, open.
@@ -35,7 +33,7 @@ TEST(GraspCheck, HeldCubeFollowsTheHandAndIsReleasedOntoTheTable) {
 // the check is not satisfied by construction.
 TEST(GraspCheck, TooLittleFrictionDropsTheCube) {
   scenes::SceneDescription d = scenes::DefaultSceneDescription(
-      (std::filesystem::temp_directory_path() / "wiser-test-assets").string());
+      testing::TestAssetDir());
   d.physics.mu_finger_cube = 0.005;  // 2 fingers x 20 N x 0.005 = 0.2 N < 0.63 N weight
   const auto world = scenes::World::Build(d);
   scenes::Simulation sim(world);

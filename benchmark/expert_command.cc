@@ -1,0 +1,172 @@
+// `wiser expert`: the privileged expert on the selected tasks, with the
+// per-split Grasp / Reach / Success table.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "benchmark/cli_flags.h"
+#include "benchmark/commands.h"
+#include "benchmark/task_flags.h"
+#include "scenes/simulation.h"
+#include "tasks/expert.h"
+#include "tasks/scene_setup.h"
+
+namespace wiser::benchmark {
+namespace {
+
+struct Job {
+  const tasks::Task* task = nullptr;
+  int episode = 0;  // start index (0 = reset)
+};
+
+struct Outcome {
+  tasks::EpisodeMetrics metrics;
+  std::string error;
+};
+
+}  // namespace
+
+int ExpertCommand(const std::vector<std::string>& args) {
+  TaskFlags task_flags;
+  std::string starts = "reset";
+  int jobs = 2;
+  int seed = 0;
+  FlagParser flags("expert",
+                   "Run the privileged expert on the selected tasks and print the per-split\n"
+                   "Grasp / Reach / Success table (values at the final step). Exit 1 if any\n"
+                   "episode fails.");
+  task_flags.Register(flags);
+  flags.AddChoice("starts", &starts,
+                  "start states: reset (each task once) or demo (the demonstration starts: 6 "
+                  "per train task, 1 per test task)",
+                  {"reset", "demo"});
+  flags.AddInt("jobs", &jobs, "worker threads, each with its own simulator", 1, 64);
+  flags.AddInt("seed", &seed, "seed of the demonstration start noise", 0, 1 << 30);
+  if (!flags.Parse(args)) {
+    std::cout << flags.Help();
+    return 0;
+  }
+  const tasks::Catalog catalog = task_flags.Load();
+  const std::vector<const tasks::Task*> selected =
+      tasks::SelectTasks(catalog, task_flags.Selection());
+  if (selected.empty()) throw UsageError("no task matches the selection");
+
+  std::vector<Job> work;
+  for (const tasks::Task* task : selected) {
+    const int n = starts == "demo" && task->id.split == tasks::Split::kTrain ? 6 : 1;
+    for (int e = 0; e < n; ++e) work.push_back({task, e});
+  }
+  std::vector<Outcome> outcomes(work.size());
+  // Workers take whole scenes so each builds a world once per scene.
+  std::vector<std::vector<size_t>> by_scene;
+  {
+    std::map<std::pair<int, int>, size_t> scene_index;
+    for (size_t i = 0; i < work.size(); ++i) {
+      const tasks::Task& t = *work[i].task;
+      const tasks::Scene& scene = catalog.Find(t.id.split, t.id.category);
+      const auto key = std::make_pair(scene.category_index, static_cast<int>(scene.split));
+      auto [it, inserted] = scene_index.emplace(key, by_scene.size());
+      if (inserted) by_scene.emplace_back();
+      by_scene[it->second].push_back(i);
+    }
+  }
+  std::mutex mutex;  // guards next_scene and the progress counter
+  size_t next_scene = 0, done = 0;
+  const auto start_time = std::chrono::steady_clock::now();
+  const auto worker = [&] {
+    for (;;) {
+      size_t s;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (next_scene >= by_scene.size()) return;
+        s = next_scene++;
+      }
+      const tasks::Task& first = *work[by_scene[s].front()].task;
+      const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
+      std::shared_ptr<const scenes::World> world;
+      std::string scene_error;
+      try {
+        world = scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
+      } catch (const std::exception& e) {
+        scene_error = e.what();
+      }
+      std::unique_ptr<scenes::Simulation> sim;
+      if (world) sim = std::make_unique<scenes::Simulation>(world);
+      for (const size_t i : by_scene[s]) {
+        const Job& job = work[i];
+        if (!scene_error.empty()) {
+          outcomes[i].error = scene_error;
+        } else {
+          try {
+            const scenes::JointVector q =
+                tasks::DemoStart(job.task->id, job.episode, static_cast<std::uint64_t>(seed));
+            outcomes[i].metrics = tasks::RunExpertEpisode(*sim, world, job.task->id.cube_slot(),
+                                                          job.task->id.picture_slot(), q)
+                                      .metrics;
+            outcomes[i].metrics.per_step.clear();
+          } catch (const std::exception& e) {
+            outcomes[i].error = e.what();
+          }
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        ++done;
+        if (done % 12 == 0 || done == work.size()) {
+          std::fprintf(stderr, "\rexpert: %zu/%zu episodes", done, work.size());
+        }
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(by_scene.size())); ++j) {
+    threads.emplace_back(worker);
+  }
+  for (auto& t : threads) t.join();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  std::fprintf(stderr, "\n");
+
+  struct Totals {
+    int n = 0, grasp = 0, reach = 0, success = 0, success_once = 0, errors = 0;
+  };
+  std::map<tasks::Split, Totals> totals;
+  int failures = 0;
+  for (size_t i = 0; i < work.size(); ++i) {
+    Totals& t = totals[work[i].task->id.split];
+    const Outcome& o = outcomes[i];
+    ++t.n;
+    if (!o.error.empty()) {
+      ++t.errors;
+      ++failures;
+      std::printf("error  %s start %d: %s\n", work[i].task->id.ToString().c_str(), work[i].episode,
+                  o.error.c_str());
+      continue;
+    }
+    t.grasp += o.metrics.grasp;
+    t.reach += o.metrics.reach;
+    t.success += o.metrics.success;
+    t.success_once += o.metrics.success_once;
+    if (!o.metrics.success) {
+      ++failures;
+      std::printf("failed %s start %d: grasp %d reach %d, cube %.4f m from goal, held cube %d\n",
+                  work[i].task->id.ToString().c_str(), work[i].episode, o.metrics.grasp,
+                  o.metrics.reach, o.metrics.cube_to_goal_m, o.metrics.held_cube_end);
+    }
+  }
+  std::printf("wiser expert  (catalog %s, starts %s, %zu episodes, %.1f s wall, %d jobs)\n",
+              catalog.version.c_str(), starts.c_str(), work.size(), wall_s, jobs);
+  std::printf("| split | episodes | grasp | reach | success | success once | errors |\n");
+  std::printf("|-------|----------|-------|-------|---------|--------------|--------|\n");
+  for (const auto& [split, t] : totals) {
+    const auto rate = [&](int k) { return t.n ? static_cast<double>(k) / t.n : 0.0; };
+    std::printf("| %-5s | %8d | %5.3f | %5.3f | %7.3f | %12.3f | %6d |\n", tasks::SplitName(split),
+                t.n, rate(t.grasp), rate(t.reach), rate(t.success), rate(t.success_once),
+                t.errors);
+  }
+  return failures == 0 ? 0 : 1;
+}
+
+}  // namespace wiser::benchmark

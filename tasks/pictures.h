@@ -1,0 +1,35 @@
+// Pictures for the WISER scenes, generated from Debian packages.
+//
+// A PictureSource (a small JSON object, see catalog.h) says how to make one:
+//   {"emoji": "1F992"}                       a colour emoji (fonts-noto-color-emoji),
+//                                             one code point, hex
+//   {"text": "7", "color": "#1A1A1A"}        text in DejaVu Sans Bold, fitted to the card
+//   {"shape": "triangle", "color": "#D02020"} a filled shape
+//   {"flag": {...}}                           a flag drawn from stripes / disc / cross
+//   {"file": "/path/x.png"}                  an image file (asset packs), used as is
+// Every picture is square RGB on a white background. Rendering is
+// deterministic; CachedPicture stores PNGs under a cache folder named by a
+// hash of the source, so a picture is drawn once. Functions are thread-safe
+// (no shared state beyond the file system; FreeType faces are per call).
+#pragma once
+
+#include <string>
+
+#include "scenes/image.h"
+#include "tasks/catalog.h"
+
+namespace wiser::tasks {
+
+// Renders `source` as a size_px x size_px RGB image on white. Throws
+// std::invalid_argument naming the bad field and value (unknown kind, a code
+// point the emoji font lacks, a bad colour, an unknown shape), and
+// std::runtime_error if a font file is missing (naming the file and the
+// Debian package that provides it).
+scenes::ImageRgb8 RenderPicture(const PictureSource& source, int size_px = 256);
+
+// The PNG file for `source`: for {"file": ...} the file itself (checked to
+// exist); otherwise cache_dir/<kind>-<hash>.png, rendered and written
+// atomically if not already there.
+std::string CachedPicture(const PictureSource& source, const std::string& cache_dir);
+
+}  // namespace wiser::tasks
