@@ -9,15 +9,25 @@ namespace wiser::benchmark {
 FlagParser::FlagParser(std::string command, std::string summary)
     : command_(std::move(command)), summary_(std::move(summary)) {}
 
+void FlagParser::Add(Flag flag) {
+  for (const auto& f : flags_) {
+    if (f.name == flag.name) {
+      throw std::logic_error("wiser " + command_ + ": flag --" + flag.name +
+                             " is registered twice");
+    }
+  }
+  flags_.push_back(std::move(flag));
+}
+
 void FlagParser::AddString(const std::string& name, std::string* value, const std::string& help) {
-  flags_.push_back({name, help, *value, "any text", false,
+  Add({name, help, *value, "any text", false,
                     [value](const std::string& text) { *value = text; }});
 }
 
 void FlagParser::AddInt(const std::string& name, int* value, const std::string& help, int min,
                         int max) {
   const std::string valid = "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
-  flags_.push_back({name, help, std::to_string(*value), valid, false,
+  Add({name, help, std::to_string(*value), valid, false,
                     [=](const std::string& text) {
                       int parsed = 0;
                       const auto [end, ec] =
@@ -37,7 +47,7 @@ void FlagParser::AddDouble(const std::string& name, double* value, const std::st
   valid << "a number in [" << min << ", " << max << "]";
   std::ostringstream def;
   def << *value;
-  flags_.push_back({name, help, def.str(), valid.str(), false,
+  Add({name, help, def.str(), valid.str(), false,
                     [=, valid = valid.str()](const std::string& text) {
                       double parsed = 0;
                       const auto [end, ec] =
@@ -52,7 +62,7 @@ void FlagParser::AddDouble(const std::string& name, double* value, const std::st
 }
 
 void FlagParser::AddBool(const std::string& name, bool* value, const std::string& help) {
-  flags_.push_back({name, help, *value ? "true" : "false", "true or false", true,
+  Add({name, help, *value ? "true" : "false", "true or false", true,
                     [=](const std::string& text) {
                       if (text == "true" || text == "1") {
                         *value = true;
@@ -69,7 +79,7 @@ void FlagParser::AddChoice(const std::string& name, std::string* value, const st
                            std::vector<std::string> choices) {
   std::string valid;
   for (const auto& c : choices) valid += (valid.empty() ? "" : ", ") + c;
-  flags_.push_back({name, help, *value, valid, false, [=](const std::string& text) {
+  Add({name, help, *value, valid, false, [=](const std::string& text) {
                       for (const auto& c : choices) {
                         if (c == text) {
                           *value = text;

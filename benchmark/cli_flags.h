@@ -45,6 +45,8 @@ class FlagParser {
     bool is_bool = false;
     std::function<void(const std::string&)> set;
   };
+  void Add(Flag flag);  // throws std::logic_error for a name registered twice
+
   std::string command_;
   std::string summary_;
   std::vector<Flag> flags_;

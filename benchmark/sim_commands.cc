@@ -44,13 +44,13 @@ void WriteTextAtomically(const std::string& path, const std::string& text) {
 }
 
 struct SceneFlags {
-  std::string assets = "build/wiser-assets";
+  std::string cards_dir = "wiser-cache/cards";
   int wrist_size = 128;
   scenes::PhysicsOptions physics;
   double armature_scale = 1.0;
 
   void Register(FlagParser& flags) {
-    flags.AddString("assets", &assets, "folder for generated picture files");
+    flags.AddString("cards-dir", &cards_dir, "folder for the test-card scene's generated pictures");
     flags.AddInt("wrist-size", &wrist_size,
                  "wrist camera width and height in pixels (224 reproduces the original code)",
                  16, 2048);
@@ -74,7 +74,7 @@ struct SceneFlags {
                     "tangential damping per point, N s/m", 0, 1e3);
   }
   std::shared_ptr<const scenes::World> Build() const {
-    scenes::SceneDescription d = scenes::DefaultSceneDescription(assets);
+    scenes::SceneDescription d = scenes::DefaultSceneDescription(cards_dir);
     d.wrist_width = d.wrist_height = wrist_size;
     d.physics = physics;
     for (double& a : d.physics.armature) a *= armature_scale;

@@ -6,5 +6,5 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 bash scripts/build.sh
 mkdir -p out
-./build/wiser render --out out/render --assets out/assets
-./build/wiser grasp-check --assets out/assets
+./build/wiser render --out out/render --cards-dir out/cards
+./build/wiser grasp-check --cards-dir out/cards

@@ -34,11 +34,11 @@ check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim" "$wiser" bench
 check "help exits 0" 0 "--cube-slot" "$wiser" grasp-check --help
 check "version" 0 "wiser 0.1.0" "$wiser" version
 check "unknown GL driver is a clear error, not a crash" 1 "GALLIUM_DRIVER='bogus' is not a driver" \
-  env GALLIUM_DRIVER=bogus "$wiser" render --out "$work/bogus" --assets "$work/assets"
+  env GALLIUM_DRIVER=bogus "$wiser" render --out "$work/bogus" --cards-dir "$work/cards"
 check "unwritable asset folder" 1 "test cards: cannot create '/proc/nonexistent-dir'" \
-  "$wiser" render --out "$work/bad" --assets /proc/nonexistent-dir
+  "$wiser" render --out "$work/bad" --cards-dir /proc/nonexistent-dir
 check "render writes images" 0 "wrote main.png" "$wiser" render --out "$work/render" \
-  --assets "$work/assets"
+  --cards-dir "$work/cards"
 for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only.png segments.json; do
   if [ ! -s "$work/render/$f" ]; then
     echo "FAIL render output $f missing"
