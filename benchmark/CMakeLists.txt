@@ -1,5 +1,6 @@
 # wiser_benchmark: episode runner and CLI. The `wiser` binary.
-add_library(wiser_benchmark cli_flags.cc sim_commands.cc task_flags.cc expert_command.cc)
+add_library(wiser_benchmark cli_flags.cc sim_commands.cc task_flags.cc expert_command.cc
+  demos_command.cc)
 target_link_libraries(wiser_benchmark PUBLIC wiser_tasks wiser_render)
 target_compile_definitions(wiser_benchmark PUBLIC
   WISER_VERSION="${PROJECT_VERSION}" WISER_GIT_REVISION="${WISER_GIT_REVISION}")

@@ -12,5 +12,7 @@ int RenderCommand(const std::vector<std::string>& args);
 int GraspCheckCommand(const std::vector<std::string>& args);
 int BenchCommand(const std::vector<std::string>& args);
 int ExpertCommand(const std::vector<std::string>& args);
+int DemosCommand(const std::vector<std::string>& args);
+int BenchDemos(const std::vector<std::string>& args);  // `wiser bench demos`
 
 }  // namespace wiser::benchmark

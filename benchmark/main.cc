@@ -1,5 +1,7 @@
 // Entry point of the `wiser` binary: dispatches subcommands and turns
 // exceptions into exit codes (0 ran, 1 harness/config error, 2 usage error).
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -24,7 +26,10 @@ const Command kCommands[] = {
      wiser::benchmark::GraspCheckCommand},
     {"expert", "run the privileged expert on the selected tasks; Grasp / Reach / Success table",
      wiser::benchmark::ExpertCommand},
-    {"bench", "speed benchmarks: `wiser bench sim`", wiser::benchmark::BenchCommand},
+    {"demos", "write the demonstration dataset (HDF5 per category and split, resumable)",
+     wiser::benchmark::DemosCommand},
+    {"bench", "speed benchmarks: `wiser bench sim`, `wiser bench demos`",
+     wiser::benchmark::BenchCommand},
 };
 
 void PrintUsage(std::FILE* out) {
@@ -37,6 +42,12 @@ void PrintUsage(std::FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Camera frames (100-300 KB each) are allocated and freed every step; with
+  // glibc's default 128 KB mmap threshold each one is a fresh mmap and a
+  // storm of page faults (a fifth of demo recording time). Keep them on the
+  // heap instead.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
     PrintUsage(args.empty() ? stderr : stdout);

@@ -168,13 +168,16 @@ int GraspCheckCommand(const std::vector<std::string>& args) {
 }
 
 int BenchCommand(const std::vector<std::string>& args) {
+  if (!args.empty() && args[0] == "demos") {
+    return BenchDemos(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
   if (args.empty() || args[0] != "sim") {
     if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
-      std::cout << "usage: wiser bench sim [flags]\n";
+      std::cout << "usage: wiser bench sim|demos [flags]   (wiser bench sim --help)\n";
       return 0;
     }
     throw UsageError("unknown benchmark '" + (args.empty() ? std::string() : args[0]) +
-                     "'; valid: sim");
+                     "'; valid: sim, demos");
   }
   int repeats = 5;
   int frames = 50;

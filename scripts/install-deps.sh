@@ -10,7 +10,9 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   nlohmann-json3-dev libyaml-cpp-dev
   libfreetype-dev fonts-noto-color-emoji fonts-dejavu-core
+  libhdf5-dev
   libgtest-dev libgmock-dev
+  python3-h5py python3-numpy
 )
 
 missing=()

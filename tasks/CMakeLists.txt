@@ -3,6 +3,8 @@
 add_library(wiser_tasks
   asset_pack.cc
   catalog.cc
+  demo_file.cc
+  demo_recorder.cc
   expert.cc
   grasp_check.cc
   metrics.cc
@@ -13,5 +15,5 @@ add_library(wiser_tasks
   waypoint_planner.cc
 )
 target_link_libraries(wiser_tasks
-  PUBLIC wiser_scenes nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp Freetype::Freetype opencv::core opencv::imgproc opencv::imgcodecs)
+  PUBLIC wiser_scenes wiser_render nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::HDF5 yaml-cpp Freetype::Freetype opencv::core opencv::imgproc opencv::imgcodecs)

@@ -11,6 +11,7 @@ gtest_discover_tests(scenes_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_executable(tasks_test
   tasks/asset_pack_test.cc
   tasks/catalog_test.cc
+  tasks/demo_file_test.cc
   tasks/pictures_test.cc
   tasks/grasp_check_test.cc
   tasks/metrics_test.cc
@@ -20,6 +21,10 @@ target_link_libraries(tasks_test PRIVATE wiser_tasks GTest::gtest_main GTest::gm
 gtest_discover_tests(tasks_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 include(scenes/renderer_tests.cmake)
+
+add_test(NAME demos_h5py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tasks/demos_test.py
+         $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/demos_work)
+set_tests_properties(demos_h5py PROPERTIES TIMEOUT 300)
 
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/cli_test.sh
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/cli_work)

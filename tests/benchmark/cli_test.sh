@@ -30,7 +30,7 @@ check "bad int" 2 "--wrist-size: 'big' is invalid; valid: an integer in [16, 204
 check "missing value" 2 "--out: missing value" "$wiser" render --out
 check "bad choice" 2 "--integrator: 'euler' is invalid; valid: rk-merson" \
   "$wiser" bench sim --integrator euler
-check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim" "$wiser" bench gpu
+check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim, demos" "$wiser" bench gpu
 check "help exits 0" 0 "--cube-slot" "$wiser" grasp-check --help
 check "version" 0 "wiser 0.1.0" "$wiser" version
 check "unknown GL driver is a clear error, not a crash" 1 "GALLIUM_DRIVER='bogus' is not a driver" \

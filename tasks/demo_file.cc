@@ -1,0 +1,271 @@
+#include "tasks/demo_file.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include <hdf5.h>
+
+namespace wiser::tasks {
+namespace {
+
+constexpr int kSchemaVersion = 1;
+
+[[noreturn]] void Fail(const std::string& path, const std::string& what) {
+  throw std::runtime_error("demos: " + path + ": " + what);
+}
+
+// Closes an HDF5 handle when it leaves scope.
+class Handle {
+ public:
+  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  ~Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+void SilenceHdf5() {
+  // Our own messages name the file and the dataset; HDF5's stack dump on
+  // stderr would only repeat them.
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
+
+// Variable-length UTF-8 strings: h5py reads them as Python str.
+void WriteStringAttribute(hid_t object, const std::string& name, const std::string& value,
+                          const std::string& path) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle attribute(H5Acreate2(object, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
+                              H5P_DEFAULT),
+                   H5Aclose);
+  const char* text = value.c_str();
+  if (!attribute.ok() || H5Awrite(attribute.get(), type.get(), &text) < 0) {
+    Fail(path, "cannot write attribute '" + name + "'");
+  }
+}
+
+template <typename T>
+void WriteNumberAttribute(hid_t object, const std::string& name, hid_t type, const T* values,
+                          hsize_t count, const std::string& path) {
+  Handle space(count == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &count, nullptr),
+               H5Sclose);
+  Handle attribute(H5Acreate2(object, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                   H5Aclose);
+  if (!attribute.ok() || H5Awrite(attribute.get(), type, values) < 0) {
+    Fail(path, "cannot write attribute '" + name + "'");
+  }
+}
+
+template <typename T>
+void WriteDataset(hid_t group, const std::string& name, hid_t type, const std::vector<T>& data,
+                  const std::vector<hsize_t>& dims, bool compress, const std::string& path) {
+  hsize_t count = 1;
+  for (const hsize_t d : dims) count *= d;
+  if (count != data.size()) {
+    Fail(path, "dataset '" + name + "' has " + std::to_string(data.size()) + " values for " +
+                   std::to_string(count) + " cells");
+  }
+  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  Handle properties(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (compress && count > 0) {
+    std::vector<hsize_t> chunk = dims;
+    chunk[0] = 1;  // one frame per chunk
+    H5Pset_chunk(properties.get(), static_cast<int>(chunk.size()), chunk.data());
+    if (sizeof(T) > 1) H5Pset_shuffle(properties.get());
+    H5Pset_deflate(properties.get(), 1);
+  }
+  Handle dataset(H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, properties.get(),
+                            H5P_DEFAULT),
+                 H5Dclose);
+  if (!dataset.ok() ||
+      (count > 0 && H5Dwrite(dataset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)) {
+    Fail(path, "cannot write dataset '" + name + "'");
+  }
+}
+
+std::string ReadStringAttribute(hid_t object, const std::string& name, const std::string& where) {
+  Handle attribute(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose);
+  if (!attribute.ok()) Fail(where, "missing attribute '" + name + "'");
+  Handle memory(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(memory.get(), H5T_VARIABLE);
+  H5Tset_cset(memory.get(), H5T_CSET_UTF8);
+  char* text = nullptr;
+  if (H5Aread(attribute.get(), memory.get(), &text) < 0 || text == nullptr) {
+    Fail(where, "cannot read string attribute '" + name + "'");
+  }
+  std::string value(text);
+  H5free_memory(text);
+  return value;
+}
+
+template <typename T>
+std::vector<T> ReadDataset(hid_t group, const std::string& name, hid_t type,
+                           std::vector<hsize_t>* dims, const std::string& where) {
+  Handle dataset(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!dataset.ok()) Fail(where, "missing dataset '" + name + "'");
+  Handle space(H5Dget_space(dataset.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  std::vector<hsize_t> d(std::max(rank, 0));
+  H5Sget_simple_extent_dims(space.get(), d.data(), nullptr);
+  hsize_t count = 1;
+  for (const hsize_t x : d) count *= x;
+  std::vector<T> data(count);
+  if (count > 0 && H5Dread(dataset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0) {
+    Fail(where, "cannot read dataset '" + name + "'");
+  }
+  if (dims != nullptr) *dims = d;
+  return data;
+}
+
+}  // namespace
+
+std::string DemoTrajectory::GroupName() const {
+  char name[64];
+  std::snprintf(name, sizeof name, "task_%02d_start_%d", id.index, episode);
+  return name;
+}
+
+DemoFileWriter::DemoFileWriter(const std::string& path, const DemoFileInfo& info)
+    : path_(path), partial_(path + ".partial") {
+  SilenceHdf5();
+  std::filesystem::remove(partial_);
+  file_ = H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0) Fail(partial_, "cannot create the file");
+  const int schema = kSchemaVersion;
+  WriteNumberAttribute(file_, "schema_version", H5T_NATIVE_INT, &schema, 1, partial_);
+  WriteStringAttribute(file_, "category", info.category, partial_);
+  WriteStringAttribute(file_, "split", SplitName(info.split), partial_);
+  WriteStringAttribute(file_, "catalog_version", info.catalog_version, partial_);
+  WriteStringAttribute(file_, "segments", info.segments_json, partial_);
+}
+
+DemoFileWriter::~DemoFileWriter() {
+  if (file_ >= 0) H5Fclose(file_);
+  if (!committed_) {
+    std::error_code ec;
+    std::filesystem::remove(partial_, ec);
+  }
+}
+
+void DemoFileWriter::Add(const DemoTrajectory& t) {
+  const std::string where = partial_ + ":" + t.GroupName();
+  Handle group(H5Gcreate2(file_, t.GroupName().c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               H5Gclose);
+  if (!group.ok()) Fail(where, "cannot create the group (duplicate trajectory?)");
+  const hid_t g = group.get();
+  const hsize_t T = static_cast<hsize_t>(t.frames);
+  const hsize_t mh = t.main_height, mw = t.main_width, wh = t.wrist_height, ww = t.wrist_width;
+  WriteStringAttribute(g, "task_id", t.id.ToString(), where);
+  WriteStringAttribute(g, "instruction", t.instruction, where);
+  WriteStringAttribute(g, "outcome", t.success ? "success" : "failure", where);
+  WriteStringAttribute(g, "final_state_hash", t.final_state_hash, where);
+  WriteNumberAttribute(g, "seed", H5T_NATIVE_UINT64, &t.seed, 1, where);
+  WriteNumberAttribute(g, "episode", H5T_NATIVE_INT, &t.episode, 1, where);
+  WriteNumberAttribute(g, "start_joint_positions", H5T_NATIVE_DOUBLE,
+                       t.start_joint_positions.data(), t.start_joint_positions.size(), where);
+  WriteDataset(g, "main_rgb", H5T_NATIVE_UINT8, t.main_rgb, {T, mh, mw, 3}, true, where);
+  WriteDataset(g, "wrist_rgb", H5T_NATIVE_UINT8, t.wrist_rgb, {T, wh, ww, 3}, true, where);
+  WriteDataset(g, "main_robot_only_rgb", H5T_NATIVE_UINT8, t.main_robot_only_rgb, {T, mh, mw, 3},
+               true, where);
+  WriteDataset(g, "main_segmentation", H5T_NATIVE_UINT16, t.main_segmentation, {T, mh, mw}, true,
+               where);
+  WriteDataset(g, "joint_positions", H5T_NATIVE_DOUBLE, t.joint_positions, {T, 9}, false, where);
+  WriteDataset(g, "joint_velocities", H5T_NATIVE_DOUBLE, t.joint_velocities, {T, 9}, false, where);
+  WriteDataset(g, "actions", H5T_NATIVE_DOUBLE, t.actions, {T, 8}, false, where);
+  WriteDataset(g, "tcp_pose", H5T_NATIVE_DOUBLE, t.tcp_pose, {T, 7}, false, where);
+  WriteDataset(g, "grasp", H5T_NATIVE_UINT8, t.grasp, {T}, false, where);
+  WriteDataset(g, "reach", H5T_NATIVE_UINT8, t.reach, {T}, false, where);
+  WriteDataset(g, "success", H5T_NATIVE_UINT8, t.success_flags, {T}, false, where);
+}
+
+void DemoFileWriter::Commit() {
+  if (H5Fclose(file_) < 0) {
+    file_ = -1;
+    Fail(partial_, "closing the file failed");
+  }
+  file_ = -1;
+  std::filesystem::rename(partial_, path_);
+  committed_ = true;
+}
+
+std::vector<std::string> ListDemoTrajectories(const std::string& path) {
+  SilenceHdf5();
+  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) Fail(path, "not a readable HDF5 file");
+  hsize_t count = 0;
+  H5Gget_num_objs(file.get(), &count);
+  std::vector<std::string> names;
+  for (hsize_t i = 0; i < count; ++i) {
+    char name[256];
+    if (H5Gget_objname_by_idx(file.get(), i, name, sizeof name) > 0) names.emplace_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+DemoTrajectory ReadDemoTrajectory(const std::string& path, const std::string& group_name,
+                                  bool with_images) {
+  SilenceHdf5();
+  const std::string where = path + ":" + group_name;
+  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) Fail(path, "not a readable HDF5 file");
+  Handle group(H5Gopen2(file.get(), group_name.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!group.ok()) Fail(where, "no such trajectory");
+  const hid_t g = group.get();
+  DemoTrajectory t;
+  t.id = TaskId::Parse(ReadStringAttribute(g, "task_id", where));
+  t.instruction = ReadStringAttribute(g, "instruction", where);
+  t.success = ReadStringAttribute(g, "outcome", where) == "success";
+  t.final_state_hash = ReadStringAttribute(g, "final_state_hash", where);
+  {
+    Handle a(H5Aopen(g, "seed", H5P_DEFAULT), H5Aclose);
+    if (!a.ok() || H5Aread(a.get(), H5T_NATIVE_UINT64, &t.seed) < 0) Fail(where, "bad 'seed'");
+    Handle b(H5Aopen(g, "episode", H5P_DEFAULT), H5Aclose);
+    if (!b.ok() || H5Aread(b.get(), H5T_NATIVE_INT, &t.episode) < 0) Fail(where, "bad 'episode'");
+    t.start_joint_positions.resize(9);
+    Handle c(H5Aopen(g, "start_joint_positions", H5P_DEFAULT), H5Aclose);
+    if (!c.ok() || H5Aread(c.get(), H5T_NATIVE_DOUBLE, t.start_joint_positions.data()) < 0) {
+      Fail(where, "bad 'start_joint_positions'");
+    }
+  }
+  std::vector<hsize_t> dims;
+  t.actions = ReadDataset<double>(g, "actions", H5T_NATIVE_DOUBLE, &dims, where);
+  t.frames = dims.empty() ? 0 : static_cast<int>(dims[0]);
+  t.joint_positions = ReadDataset<double>(g, "joint_positions", H5T_NATIVE_DOUBLE, nullptr, where);
+  t.joint_velocities =
+      ReadDataset<double>(g, "joint_velocities", H5T_NATIVE_DOUBLE, nullptr, where);
+  t.tcp_pose = ReadDataset<double>(g, "tcp_pose", H5T_NATIVE_DOUBLE, nullptr, where);
+  t.grasp = ReadDataset<std::uint8_t>(g, "grasp", H5T_NATIVE_UINT8, nullptr, where);
+  t.reach = ReadDataset<std::uint8_t>(g, "reach", H5T_NATIVE_UINT8, nullptr, where);
+  t.success_flags = ReadDataset<std::uint8_t>(g, "success", H5T_NATIVE_UINT8, nullptr, where);
+  if (with_images) {
+    t.main_rgb = ReadDataset<std::uint8_t>(g, "main_rgb", H5T_NATIVE_UINT8, &dims, where);
+    if (dims.size() == 4) {
+      t.main_height = static_cast<int>(dims[1]);
+      t.main_width = static_cast<int>(dims[2]);
+    }
+    t.wrist_rgb = ReadDataset<std::uint8_t>(g, "wrist_rgb", H5T_NATIVE_UINT8, &dims, where);
+    if (dims.size() == 4) {
+      t.wrist_height = static_cast<int>(dims[1]);
+      t.wrist_width = static_cast<int>(dims[2]);
+    }
+    t.main_robot_only_rgb =
+        ReadDataset<std::uint8_t>(g, "main_robot_only_rgb", H5T_NATIVE_UINT8, nullptr, where);
+    t.main_segmentation =
+        ReadDataset<std::uint16_t>(g, "main_segmentation", H5T_NATIVE_UINT16, nullptr, where);
+  }
+  return t;
+}
+
+}  // namespace wiser::tasks

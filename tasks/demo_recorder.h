@@ -1,0 +1,27 @@
+// Records expert demonstrations with every camera image, for the dataset.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "scenes/render/renderer.h"
+#include "scenes/simulation.h"
+#include "tasks/catalog.h"
+#include "tasks/demo_file.h"
+
+namespace wiser::tasks {
+
+// Runs the expert on `task` from DemoStart(task.id, episode, seed) and
+// returns the trajectory: per frame t the main RGB, wrist RGB, robot-only
+// main image, main segmentation, joint positions and velocities and TCP pose
+// observed BEFORE action t, the action t, and the metrics after it.
+// `sim` and `renderer` must belong to `world` (the scene of the task).
+DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
+                          std::shared_ptr<const scenes::World> world, const Task& task,
+                          int episode, std::uint64_t seed);
+
+// Number of demonstrations per task: 6 for train (1 reset + 5 noisy starts),
+// 1 for test (the ground-truth futures GT-MPC scores).
+int DemosPerTask(Split split);
+
+}  // namespace wiser::tasks
