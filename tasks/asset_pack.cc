@@ -23,22 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct PaletteEntry {
-  const char* name;
-  float r, g, b;
-};
-
-// The original's cube colours (train: red..yellow, test: purple..grey).
-constexpr std::array<PaletteEntry, 8> kPalette{{
-    {"red", 1.0f, 0.0f, 0.0f},
-    {"green", 0.0f, 1.0f, 0.0f},
-    {"blue", 0.0f, 0.0f, 1.0f},
-    {"yellow", 1.0f, 1.0f, 0.0f},
-    {"purple", 0.706f, 0.0f, 1.0f},
-    {"orange", 1.0f, 0.549f, 0.0f},
-    {"cyan", 0.0f, 1.0f, 1.0f},
-    {"grey", 0.157f, 0.157f, 0.157f},
-}};
+constexpr const auto& kPalette = kCubePalette;  // the original's cube colours
 
 constexpr const char* kValidColours =
     "4 distinct colours, each one of red, green, blue, yellow, purple, orange, cyan, grey "

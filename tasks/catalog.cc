@@ -24,19 +24,8 @@ constexpr std::array<const char*, kNumCategories> kCategoryNames = {
     "clothing",    "tools",     "landscape", "shapes",       "traffic_sign", "animal_extra",
     "kitchenware", "weather",   "num_extra", "building",     "office",       "food_extra"};
 
-struct ColourSpec {
-  const char* name;
-  float r, g, b;
-};
 // Slot order of the base colours; permutation i of these gives category i.
-constexpr std::array<ColourSpec, 8> kColours = {{{"red", 1, 0, 0},
-                                                 {"green", 0, 1, 0},
-                                                 {"blue", 0, 0, 1},
-                                                 {"yellow", 1, 1, 0},
-                                                 {"purple", 0.706f, 0, 1},
-                                                 {"orange", 1, 0.549f, 0},
-                                                 {"cyan", 0, 1, 1},
-                                                 {"grey", 0.157f, 0.157f, 0.157f}}};
+constexpr const auto& kColours = kCubePalette;
 constexpr double kRgbTolerance = 1e-6;
 
 constexpr std::array<Split, 2> kSplits = {Split::kTrain, Split::kTest};
@@ -226,7 +215,7 @@ struct Parser {
     }
     for (const auto& [name, rgb] : colours.items()) {
       const auto it = std::find_if(kColours.begin(), kColours.end(),
-                                   [&](const ColourSpec& c) { return name == c.name; });
+                                   [&](const PaletteColour& c) { return name == c.name; });
       Where wn;
       wn.field = "colours." + name;
       wn.path = wn.field;
@@ -383,7 +372,7 @@ struct Parser {
       w.field = "cubes";
       const std::string name = check.String(cubes[i], w, "a colour name");
       const auto it = std::find_if(kColours.begin(), kColours.end(),
-                                   [&](const ColourSpec& c) { return name == c.name; });
+                                   [&](const PaletteColour& c) { return name == c.name; });
       if (it == kColours.end()) {
         check.Fail(w, "unknown colour '" + name + "'", Join(AllColourNames()));
       }

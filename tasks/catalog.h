@@ -43,6 +43,22 @@ struct TaskId {
   bool operator<(const TaskId& o) const;
 };
 
+// The benchmark's eight cube colours, RGB in [0, 1]: train scenes use a
+// permutation of the first four, test scenes the same permutation of the last
+// four (permutation i, in Python itertools.permutations order, for category i).
+struct PaletteColour {
+  const char* name;
+  float r, g, b;
+};
+inline constexpr std::array<PaletteColour, 8> kCubePalette = {{{"red", 1, 0, 0},
+                                                             {"green", 0, 1, 0},
+                                                             {"blue", 0, 0, 1},
+                                                             {"yellow", 1, 1, 0},
+                                                             {"purple", 0.706f, 0, 1},
+                                                             {"orange", 1, 0.549f, 0},
+                                                             {"cyan", 0, 1, 1},
+                                                             {"grey", 0.157f, 0.157f, 0.157f}}};
+
 struct CubeColor {
   std::string name;  // e.g. "red"
   Eigen::Vector3f rgb{0, 0, 0};
