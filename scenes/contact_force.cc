@@ -276,6 +276,8 @@ void PenaltyContact::Evaluate(const SimTK::State& state, std::vector<Anchor>* ne
         const Eigen::Vector3d F(F_G[0], F_G[1], F_G[2]);
         if (set.role == ContactRole::kCube && target_role == ContactRole::kTable) {
           report->cube_table_normal_N[set.index] += fn;
+        } else if (set.role == ContactRole::kFinger && target_role == ContactRole::kTable) {
+          report->finger_table_normal_N[set.index] += fn;
         } else if (set.role == ContactRole::kCube && target_role == ContactRole::kFinger) {
           // F acts on the cube (A), from the finger.
           report->finger_cube_normal_N[box->index][set.index] += fn;

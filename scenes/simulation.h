@@ -34,6 +34,8 @@ struct ContactReport {
   std::array<std::array<Eigen::Vector3d, kNumCubes>, 2> finger_cube_force_W{};
   // Normal force between cube c and the table (N).
   std::array<double, kNumCubes> cube_table_normal_N{};
+  // Normal force between finger f's pad and the table (N).
+  std::array<double, 2> finger_table_normal_N{};
   // Closing direction of each finger in W (unit): the direction its pad moves
   // when the gripper closes.
   std::array<Eigen::Vector3d, 2> finger_closing_W{};

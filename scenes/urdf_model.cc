@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -110,9 +111,17 @@ UrdfModel LoadUrdf(const std::string& path) {
 
 UrdfModel ParseUrdf(const std::string& xml, const std::string& source) {
   CapturingHandler handler;
-  console_bridge::useOutputHandler(&handler);
-  urdf::ModelInterfaceSharedPtr parsed = urdf::parseURDF(xml);
-  console_bridge::restorePreviousOutputHandler();
+  urdf::ModelInterfaceSharedPtr parsed;
+  {
+    // console_bridge's output handler is one process-wide setting: worlds are
+    // built on several threads at once (wiser expert, wiser demos), so the
+    // swap-parse-restore must not interleave.
+    static std::mutex handler_mutex;  // guards console_bridge's global handler
+    std::lock_guard<std::mutex> lock(handler_mutex);
+    console_bridge::useOutputHandler(&handler);
+    parsed = urdf::parseURDF(xml);
+    console_bridge::restorePreviousOutputHandler();
+  }
   if (!parsed) {
     Fail(source, "not a valid URDF" +
                      (handler.messages().empty() ? std::string() : " (" + handler.messages() + ")"));

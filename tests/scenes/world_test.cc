@@ -349,3 +349,32 @@ TEST(Simulation, ResetRejectsNonFiniteJoints) {
 
 }  // namespace
 }  // namespace wiser::scenes
+
+namespace wiser::scenes {
+namespace {
+
+// Pressing the open gripper down onto the table shows up as finger-table
+// contact, and the table stops the fingers (they do not pass through it).
+TEST(Simulation, FingersPressingTheTableAreReported) {
+  const auto world = DefaultWorld();
+  Simulation sim(world);
+  RobotKinematics kinematics(world);
+  JointVector q(kResetJoints);
+  // Lower the hand by bending the shoulder and elbow until the TCP is 1 cm
+  // below the table top (a target the table must resist).
+  for (int i = 0; i < 200; ++i) {
+    kinematics.SetJoints(q);
+    if (kinematics.TcpPose().translation().z() < -0.01) break;
+    q[1] += 0.005;
+    q[3] += 0.004;
+  }
+  std::vector<double> action(q.begin(), q.begin() + 7);
+  action.push_back(1.0);
+  for (int i = 0; i < 40; ++i) sim.Step(action);
+  const ContactReport contacts = sim.Contacts();
+  EXPECT_GT(contacts.finger_table_normal_N[0] + contacts.finger_table_normal_N[1], 1.0);
+  EXPECT_GT(sim.Robot().X_WTcp.translation().z(), -0.005);
+}
+
+}  // namespace
+}  // namespace wiser::scenes
