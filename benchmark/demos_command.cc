@@ -17,6 +17,7 @@
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
 #include "benchmark/task_flags.h"
+#include "scenes/atomic_file.h"
 #include "scenes/render/renderer.h"
 #include "tasks/demo_recorder.h"
 #include "tasks/scene_setup.h"
@@ -65,13 +66,7 @@ void WriteIndex(const std::string& dir, const std::vector<FileJob>& files,
   }
   index["files"] = entries;
   const std::string path = (std::filesystem::path(dir) / "index.json").string();
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << index.dump(2) << "\n";
-    if (!out) throw std::runtime_error("demos: cannot write " + tmp);
-  }
-  std::filesystem::rename(tmp, path);
+  scenes::WriteFileAtomically(path, index.dump(2) + "\n");
 }
 
 // Is `path` a finished file holding exactly `groups`?

@@ -14,6 +14,7 @@
 #include "benchmark/commands.h"
 #include "benchmark/task_flags.h"
 #include "tasks/scene_setup.h"
+#include "scenes/atomic_file.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/grasp_check.h"
@@ -34,13 +35,7 @@ double Median(std::vector<double> values) {
 }
 
 void WriteTextAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-  }
-  std::filesystem::rename(tmp, path);
+  scenes::WriteFileAtomically(path, text);
 }
 
 struct SceneFlags {

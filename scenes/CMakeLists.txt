@@ -1,6 +1,7 @@
 # wiser_scenes: robot description, world model, contact physics, control.
 # The only target that includes Simbody and urdfdom.
 add_library(wiser_scenes
+  atomic_file.cc
   image.cc
   visual.cc
   urdf_model.cc

@@ -9,6 +9,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "scenes/atomic_file.h"
+
 namespace wiser::scenes {
 
 ImageRgb8 ReadImageRgb(const std::string& path) {
@@ -69,15 +71,7 @@ void WritePng(const std::string& path, const ImageRgb8& image) {
   if (!cv::imencode(".png", bgr, bytes)) {
     throw std::runtime_error("image: PNG encoding failed for '" + path + "'");
   }
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) throw std::runtime_error("image: cannot open '" + tmp + "' for writing");
-  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("image: short write to '" + tmp + "'");
-  }
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
 ImageRgb8 DepthToRgb(const ImageDepth& depth, float min_m, float max_m) {

@@ -1,7 +1,5 @@
 #include "tasks/pictures.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,9 +9,9 @@
 #include <functional>
 #include <optional>
 #include <stdexcept>
-#include <thread>
 #include <vector>
 
+#include "scenes/atomic_file.h"
 #include "tasks/picture_shapes.h"
 
 namespace wiser::tasks {
@@ -411,19 +409,12 @@ std::string CachedPicture(const PictureSource& source, const std::string& cache_
                              "': " + (ec ? ec.message() : "not a folder"));
   }
   const scenes::ImageRgb8 image = Draw(p, kCachedSizePx);
-  // Write under a name of this process and thread, then rename: concurrent
-  // writers of the same picture (threads or processes) never share a
-  // temporary file, and readers only ever see a complete PNG.
-  const std::string part = path.string() + "." + std::to_string(::getpid()) + "-" +
-                           Hex16(std::hash<std::thread::id>{}(std::this_thread::get_id())) +
-                           ".part";
+  // A temporary name of this process, thread and call, then a rename:
+  // concurrent writers of the same picture never share a temporary file, and
+  // readers only ever see a complete PNG.
+  const std::string part = scenes::UniqueTemporaryPath(path.string());
   scenes::WritePng(part, image);
-  fs::rename(part, path, ec);
-  if (ec) {
-    fs::remove(part);
-    throw std::runtime_error("picture: cannot move '" + part + "' to '" + path.string() +
-                             "': " + ec.message());
-  }
+  scenes::CommitTemporaryFile(part, path.string());
   return path.string();
 }
 
