@@ -28,3 +28,4 @@ target_compile_definitions(wiser_scenes PUBLIC
 add_library(wiser_render render/renderer.cc render/meshes.cc render/shaders.cc render/render_bench.cc)
 target_link_libraries(wiser_render PUBLIC wiser_scenes PRIVATE PkgConfig::OSMESA)
 target_compile_definitions(wiser_render PRIVATE GL_GLEXT_PROTOTYPES)
+add_subdirectory(point_cloud)
