@@ -23,7 +23,7 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 # Debian's small OpenCV module packages (libopencv-core-dev, ...) ship no CMake
 # config (only the 654 MiB libopencv-dev does): import the modules directly.
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(module core imgproc imgcodecs)
+foreach(module core imgproc imgcodecs videoio)
   find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
   add_library(opencv::${module} UNKNOWN IMPORTED)
   set_target_properties(opencv::${module} PROPERTIES
@@ -31,6 +31,20 @@ foreach(module core imgproc imgcodecs)
     INTERFACE_INCLUDE_DIRECTORIES ${OPENCV_INCLUDE_DIR})
 endforeach()
 find_package(nlohmann_json REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(msgpack REQUIRED CONFIG)  # Debian's libmsgpack-cxx-dev: target msgpackc-cxx
+find_package(Threads REQUIRED)
+# PCL: only the header folder and the two libraries the point cloud needs.
+# PCL's pkg-config files put the OpenMPI HDF5 headers on the include path,
+# which clash with the serial HDF5 the demonstration files use.
+find_path(PCL_INCLUDE_DIR pcl/filters/voxel_grid.h PATH_SUFFIXES pcl-1.13 REQUIRED)
+foreach(module common filters)
+  find_library(PCL_${module}_LIBRARY pcl_${module} REQUIRED)
+  add_library(pcl::${module} UNKNOWN IMPORTED)
+  set_target_properties(pcl::${module} PROPERTIES
+    IMPORTED_LOCATION ${PCL_${module}_LIBRARY}
+    INTERFACE_INCLUDE_DIRECTORIES ${PCL_INCLUDE_DIR})
+endforeach()
 find_package(yaml-cpp REQUIRED)
 find_package(Freetype REQUIRED)
 find_package(PkgConfig REQUIRED)

@@ -7,12 +7,15 @@ packages=(
   cmake g++ make pkg-config git
   libsimbody-dev libeigen3-dev liburdfdom-dev libconsole-bridge-dev
   libosmesa6-dev
-  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   nlohmann-json3-dev libyaml-cpp-dev
   libfreetype-dev fonts-noto-color-emoji fonts-dejavu-core
   libhdf5-dev
+  libboost-dev libmsgpack-cxx-dev
+  libpcl-dev
   libgtest-dev libgmock-dev
-  python3-h5py python3-numpy
+  chromium
+  python3-h5py python3-numpy python3-msgpack python3-websockets
 )
 
 missing=()
