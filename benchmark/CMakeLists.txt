@@ -1,9 +1,13 @@
 # wiser_benchmark: episode runner and CLI. The `wiser` binary.
 add_library(wiser_benchmark cli_flags.cc sim_commands.cc task_flags.cc expert_command.cc
-  demos_command.cc)
-target_link_libraries(wiser_benchmark PUBLIC wiser_tasks wiser_render)
+  demos_command.cc run_log.cc episode_runner.cc evaluation.cc replay.cc eval_commands.cc
+  bench_socket.cc)
+target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_tasks wiser_render
+  PRIVATE opencv::core opencv::imgproc opencv::imgcodecs opencv::videoio msgpackc-cxx Boost::boost
+          Threads::Threads)
 target_compile_definitions(wiser_benchmark PUBLIC
-  WISER_VERSION="${PROJECT_VERSION}" WISER_GIT_REVISION="${WISER_GIT_REVISION}")
+  WISER_VERSION="${PROJECT_VERSION}" WISER_GIT_REVISION="${WISER_GIT_REVISION}"
+  WISER_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 
 add_executable(wiser main.cc)
 target_link_libraries(wiser PRIVATE wiser_benchmark)

@@ -14,5 +14,10 @@ int BenchCommand(const std::vector<std::string>& args);
 int ExpertCommand(const std::vector<std::string>& args);
 int DemosCommand(const std::vector<std::string>& args);
 int BenchDemos(const std::vector<std::string>& args);  // `wiser bench demos`
+int EvalCommand(const std::vector<std::string>& args);
+int ServeCommand(const std::vector<std::string>& args);
+int ReplayCommand(const std::vector<std::string>& args);
+int MergeCommand(const std::vector<std::string>& args);
+int BenchSocket(const std::vector<std::string>& args);  // `wiser bench socket`
 
 }  // namespace wiser::benchmark

@@ -28,13 +28,20 @@ const Command kCommands[] = {
      wiser::benchmark::ExpertCommand},
     {"demos", "write the demonstration dataset (HDF5 per category and split, resumable)",
      wiser::benchmark::DemosCommand},
-    {"bench", "speed benchmarks: `wiser bench sim`, `wiser bench demos`",
-     wiser::benchmark::BenchCommand},
+    {"eval", "evaluate a policy (built-in, or a WebSocket policy server) into a run folder",
+     wiser::benchmark::EvalCommand},
+    {"serve", "listen for a policy that dials in, and evaluate it into a run folder",
+     wiser::benchmark::ServeCommand},
+    {"replay", "re-simulate a run folder from its actions and verify its results",
+     wiser::benchmark::ReplayCommand},
+    {"merge", "join shard run folders into one run", wiser::benchmark::MergeCommand},
+    {"bench", "speed benchmarks: `wiser bench sim|demos|socket`", wiser::benchmark::BenchCommand},
 };
 
 void PrintUsage(std::FILE* out) {
-  std::fprintf(out, "usage: wiser <command> [flags]   (wiser <command> --help for its flags)\n\n"
-                    "commands:\n");
+  std::fprintf(out,
+               "usage: wiser <command> [flags]   (wiser <command> --help for its flags)\n\n"
+               "commands:\n");
   for (const auto& c : kCommands) std::fprintf(out, "  %-12s %s\n", c.name, c.summary);
   std::fprintf(out, "  %-12s %s\n", "version", "print the version and git revision");
 }

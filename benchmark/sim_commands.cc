@@ -13,11 +13,11 @@
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
 #include "benchmark/task_flags.h"
-#include "tasks/scene_setup.h"
 #include "scenes/atomic_file.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/grasp_check.h"
+#include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
 namespace {
@@ -47,12 +47,12 @@ struct SceneFlags {
   void Register(FlagParser& flags) {
     flags.AddString("cards-dir", &cards_dir, "folder for the test-card scene's generated pictures");
     flags.AddInt("wrist-size", &wrist_size,
-                 "wrist camera width and height in pixels (224 reproduces the original code)",
-                 16, 2048);
+                 "wrist camera width and height in pixels (224 reproduces the original code)", 16,
+                 2048);
     flags.AddChoice("integrator", &physics.integrator, "physics integrator",
                     {"rk-merson", "rk3", "rk2", "rk-feldberg", "verlet"});
-    flags.AddDouble("accuracy", &physics.integrator_accuracy,
-                    "integrator relative accuracy", 1e-6, 0.1);
+    flags.AddDouble("accuracy", &physics.integrator_accuracy, "integrator relative accuracy", 1e-6,
+                    0.1);
     flags.AddDouble("finger-armature", &physics.finger_armature,
                     "reflected mass of the gripper drive, kg", 0, 10);
     flags.AddBool("mimic-constraint", &physics.mimic_constraint,
@@ -84,9 +84,10 @@ int RenderCommand(const std::vector<std::string>& args) {
   std::string category;
   SceneFlags scene;
   TaskFlags task_flags;
-  FlagParser flags("render", "Render the reset state: main.png, wrist.png, depth, segmentation\n"
-                             "and robot-only images, plus segments.json (id -> object). With\n"
-                             "--category, the catalog's scene of that category and --split.");
+  FlagParser flags("render",
+                   "Render the reset state: main.png, wrist.png, depth, segmentation\n"
+                   "and robot-only images, plus segments.json (id -> object). With\n"
+                   "--category, the catalog's scene of that category and --split.");
   flags.AddString("out", &out_dir, "output folder (created if missing)");
   flags.AddString("category", &category,
                   "render this catalog category's scene (empty: the test-card scene)");
@@ -123,7 +124,9 @@ int RenderCommand(const std::vector<std::string>& args) {
   robot_only.mode = scenes::RenderMode::kRobotOnly;
   const auto robot =
       renderer.Render(world->main_camera(), world->X_WMainCamera(), poses, robot_only);
-  const auto path = [&](const char* name) { return (std::filesystem::path(out_dir) / name).string(); };
+  const auto path = [&](const char* name) {
+    return (std::filesystem::path(out_dir) / name).string();
+  };
   scenes::WritePng(path("main.png"), main.rgb);
   scenes::WritePng(path("main_depth.png"), scenes::DepthToRgb(main.depth, 0.2f, 1.6f));
   scenes::WritePng(path("main_segmentation.png"), scenes::LabelsToRgb(main.segmentation));
@@ -166,13 +169,16 @@ int BenchCommand(const std::vector<std::string>& args) {
   if (!args.empty() && args[0] == "demos") {
     return BenchDemos(std::vector<std::string>(args.begin() + 1, args.end()));
   }
+  if (!args.empty() && args[0] == "socket") {
+    return BenchSocket(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
   if (args.empty() || args[0] != "sim") {
     if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
-      std::cout << "usage: wiser bench sim|demos [flags]   (wiser bench sim --help)\n";
+      std::cout << "usage: wiser bench sim|demos|socket [flags]   (wiser bench sim --help)\n";
       return 0;
     }
     throw UsageError("unknown benchmark '" + (args.empty() ? std::string() : args[0]) +
-                     "'; valid: sim, demos");
+                     "'; valid: sim, demos, socket");
   }
   int repeats = 5;
   int frames = 50;
@@ -209,7 +215,8 @@ int BenchCommand(const std::vector<std::string>& args) {
   }
 
   if (physics_only) {
-    std::printf("| physics steps/s (100 Hz steps, no rendering)  | %10.0f |\n", Median(steps_per_s));
+    std::printf("| physics steps/s (100 Hz steps, no rendering)  | %10.0f |\n",
+                Median(steps_per_s));
     std::printf("| integrator steps per episode                  | %10.0f |\n",
                 Median(integrator_steps));
     std::printf("| 120-step episode, no rendering (s)            | %10.3f |\n", Median(episode_s));
@@ -252,8 +259,8 @@ int BenchCommand(const std::vector<std::string>& args) {
     rendered_episode_s.push_back(Seconds(start));
   }
 
-  std::printf("wiser bench sim  (%d repeats, %d frames per camera; renderer %s)\n", repeats,
-              frames, renderer.GlRenderer().c_str());
+  std::printf("wiser bench sim  (%d repeats, %d frames per camera; renderer %s)\n", repeats, frames,
+              renderer.GlRenderer().c_str());
   std::printf("| measurement                                   | median     |\n");
   std::printf("|-----------------------------------------------|------------|\n");
   std::printf("| physics steps/s (100 Hz steps, no rendering)  | %10.0f |\n", Median(steps_per_s));

@@ -1,4 +1,7 @@
-# wiser_policies: the policy interface, socket transports and built-in
-# policies. Depends on wiser_tasks. (Filled in by the policy issues.)
-add_library(wiser_policies INTERFACE)
-target_link_libraries(wiser_policies INTERFACE wiser_tasks)
+# wiser_policies: the policy interface, the openpi message codec, socket
+# policies (over wiser_transport) and built-in policies. Depends on
+# wiser_tasks; no renderer, no episode loop (that is benchmark/).
+add_subdirectory(transport)
+add_library(wiser_policies policy.cc openpi_messages.cc socket_policy.cc expert_policy.cc)
+target_link_libraries(wiser_policies PUBLIC wiser_tasks wiser_transport wiser_point_cloud
+                      nlohmann_json::nlohmann_json)

@@ -9,6 +9,14 @@
 
 namespace wiser::scenes {
 
+std::string PhysicsLibraryVersions() {
+  int major = 0, minor = 0, build = 0;
+  SimTK_version_SimTKcommon(&major, &minor, &build);
+  return "Simbody " + std::to_string(major) + "." + std::to_string(minor) + "." +
+         std::to_string(build) + ", Eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." +
+         std::to_string(EIGEN_MAJOR_VERSION) + "." + std::to_string(EIGEN_MINOR_VERSION);
+}
+
 using internal::ToEigen;
 
 namespace {

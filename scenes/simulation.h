@@ -48,6 +48,9 @@ struct ContactReport {
 // into the URDF joint limits (so the closed target -0.01 becomes 0.0 m).
 JointVector ActionToJointTargets(const World& world, const std::vector<double>& action);
 
+// "Simbody 3.7.0 (SimTKcommon build N), Eigen 3.4.0", for run provenance.
+std::string PhysicsLibraryVersions();
+
 class Simulation {
  public:
   explicit Simulation(std::shared_ptr<const World> world);

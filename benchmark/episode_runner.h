@@ -1,0 +1,82 @@
+// The episode runner: the WISER protocol for one episode of any Policy.
+//
+// Reset to the retract pose, then 120 control steps at 20 Hz: the policy is
+// queried at step 0 and after every `replan_steps` executed actions, and
+// answers with an action chunk whose first min(replan_steps, H) rows are
+// executed. Observations are rendered only at query steps (and at every step
+// when a video is recorded). Metrics are computed after every step; tables
+// use the values at the final step. The result is one JSON episode record
+// (run_log.h) holding everything needed to replay and report the episode.
+//
+// An EpisodeRunner owns one simulator and one renderer for the scene it last
+// ran (rebuilt when the scene changes): use one per worker thread.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "policies/policy.h"
+#include "scenes/render/renderer.h"
+#include "scenes/simulation.h"
+#include "tasks/catalog.h"
+#include "tasks/metrics.h"
+
+namespace wiser::benchmark {
+
+struct RunnerOptions {
+  int replan_steps = 20;  // resolved (flag, else policy, else 20)
+  int episode_steps = scenes::kEpisodeSteps;
+  int wrist_size = 128;  // wrist camera width = height (px)
+  std::string picture_cache = "wiser-cache/pictures";
+  std::string video_dir;   // if set: write split_category_index_epN.mp4 here
+  std::string frames_dir;  // if set: write the first and last main-camera frames (JPEG)
+  scenes::PointCloudOptions point_cloud;
+};
+
+struct EpisodeJob {
+  const tasks::Task* task = nullptr;
+  int episode = 0;         // round index
+  std::uint64_t seed = 0;  // MixSeed(run seed, task id, episode)
+  int plan_index = 0;      // position in the run's plan (for canonical order)
+};
+
+// File stem of an episode's media: "test_animal_04_ep0".
+std::string EpisodeStem(const tasks::TaskId& id, int episode);
+
+class EpisodeRunner {
+ public:
+  EpisodeRunner(const tasks::Catalog& catalog, RunnerOptions options);
+  ~EpisodeRunner();
+
+  // Runs one episode and returns its record. Policy errors end the episode
+  // with outcome "error" and a reason; they are not thrown. Throws only for
+  // harness failures (the scene cannot be built, media cannot be written).
+  nlohmann::json Run(policies::Policy& policy, const policies::PolicyInfo& info,
+                     const EpisodeJob& job);
+
+  // The GL renderer string of the current scene's renderer (for the run
+  // context); builds the first scene's renderer if none exists yet.
+  std::string GlRenderer(const tasks::Task& any_task);
+
+ private:
+  void UseScene(const tasks::Task& task);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// What every record and replay agrees on: the final metrics and diagnostics
+// of an episode (EpisodeMetrics at the final step, plus how far each cube
+// moved) as JSON.
+nlohmann::json MetricsJson(const tasks::EpisodeMetrics& metrics, const scenes::Simulation& sim);
+
+// Re-simulates `record` (its start joints and actions) in `sim` (a simulator
+// of the record's scene) and returns {"metrics": ..., "final_state_hash": ...}
+// as the runner would have recorded them. Throws std::runtime_error naming
+// the field for a malformed record.
+nlohmann::json ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
+                            const nlohmann::json& record);
+
+}  // namespace wiser::benchmark

@@ -1,0 +1,359 @@
+#include "benchmark/evaluation.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <boost/version.hpp>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <msgpack/version.hpp>
+#include <mutex>
+#include <opencv2/core/version.hpp>
+#include <thread>
+
+#include "benchmark/run_log.h"
+#include "scenes/point_cloud/point_cloud.h"
+#include "tasks/scene_setup.h"
+
+namespace wiser::benchmark {
+namespace {
+namespace fs = std::filesystem;
+
+int ParseNonNegative(const std::string& text, const std::string& what) {
+  size_t used = 0;
+  int v = -1;
+  try {
+    v = std::stoi(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || v < 0) {
+    throw std::invalid_argument(what + " '" + text + "' is not a non-negative integer");
+  }
+  return v;
+}
+
+nlohmann::json ConfigJson(const tasks::Catalog& catalog, const EvaluationConfig& c) {
+  return {{"policy", c.policy},
+          {"label", c.label},
+          {"catalog_version", catalog.version},
+          {"selection",
+           {{"split", c.split_text}, {"categories", c.categories_text}, {"filter", c.filter_text}}},
+          {"rounds", c.rounds},
+          {"seed", c.seed},
+          {"replan_steps_flag", c.replan_steps},
+          {"episode_steps", scenes::kEpisodeSteps},
+          {"cameras",
+           {{"main", {scenes::kMainCameraWidth, scenes::kMainCameraHeight}},
+            {"wrist", {c.wrist_size, c.wrist_size}}}},
+          {"shard", c.shard.ToString()}};
+}
+
+nlohmann::json OperationalJson(const EvaluationConfig& c) {
+  return {{"endpoint", c.endpoint},
+          {"jobs", c.jobs},
+          {"step_timeout_s", c.step_timeout_s},
+          {"connect_timeout_s", c.connect_timeout_s},
+          {"max_message_mb", c.max_message_mb},
+          {"on_error", c.on_error},
+          {"videos", c.videos},
+          {"frames", c.frames},
+          {"picture_cache", c.picture_cache}};
+}
+
+nlohmann::json PolicyInfoJson(const policies::PolicyInfo& info) {
+  return {{"name", info.name},
+          {"protocol", info.protocol},
+          {"endpoint", info.endpoint},
+          {"metadata", info.metadata},
+          {"declared_replan_steps",
+           info.replan_steps ? nlohmann::json(*info.replan_steps) : nlohmann::json(nullptr)},
+          {"observations", info.observations.ToJson()},
+          {"episode_events", info.episode_events},
+          {"parameters", info.parameters}};
+}
+
+// The record of an episode that never started (the policy could not be
+// reached or refused the handshake).
+nlohmann::json UnstartedRecord(const EpisodeJob& job, const policies::PolicyError& e) {
+  const tasks::Task& t = *job.task;
+  return {{"task_id", t.id.ToString()},
+          {"split", tasks::SplitName(t.id.split)},
+          {"category", t.id.category},
+          {"index", t.id.index},
+          {"episode", job.episode},
+          {"plan_index", job.plan_index},
+          {"seed", job.seed},
+          {"instruction", t.instruction},
+          {"cube_by_colour", t.cube_by_colour},
+          {"picture_literal", t.picture_literal},
+          {"outcome", "error"},
+          {"reason", policies::ErrorReasonName(e.reason())},
+          {"detail", e.what()},
+          {"actions", nlohmann::json::array()},
+          {"metrics", {{"grasp", false}, {"reach", false}, {"success", false}}},
+          {"queries", nlohmann::json::array()}};
+}
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+}  // namespace
+
+Shard ParseShard(const std::string& text) {
+  const size_t slash = text.find('/');
+  if (slash == std::string::npos) {
+    throw std::invalid_argument("shard '" + text + "' must look like i/n, e.g. 0/4");
+  }
+  Shard s;
+  s.index = ParseNonNegative(text.substr(0, slash), "shard index in '" + text + "':");
+  s.count = ParseNonNegative(text.substr(slash + 1), "shard count in '" + text + "':");
+  if (s.count < 1 || s.index >= s.count) {
+    throw std::invalid_argument("shard '" + text + "': need 0 <= i < n");
+  }
+  return s;
+}
+
+Shard ShardFromEnvironment() {
+  const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
+  const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
+  if (id == nullptr && count == nullptr) return {};
+  if (id == nullptr || count == nullptr) {
+    throw std::invalid_argument(
+        "SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT must both be set to shard from SLURM "
+        "(or pass --shard i/n)");
+  }
+  const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
+  Shard s;
+  const int first = min ? ParseNonNegative(min, "SLURM_ARRAY_TASK_MIN") : 0;
+  s.index = ParseNonNegative(id, "SLURM_ARRAY_TASK_ID") - first;
+  s.count = ParseNonNegative(count, "SLURM_ARRAY_TASK_COUNT");
+  if (s.count < 1 || s.index < 0 || s.index >= s.count) {
+    throw std::invalid_argument("SLURM array task " + std::string(id) + " (min " +
+                                std::to_string(first) + ") is outside a count of " + count);
+  }
+  return s;
+}
+
+std::vector<EpisodeJob> PlanEpisodes(const tasks::Catalog& catalog, const EvaluationConfig& c) {
+  const std::vector<const tasks::Task*> tasks = tasks::SelectTasks(catalog, c.selection);
+  std::vector<EpisodeJob> plan;
+  int index = 0;
+  for (int round = 0; round < c.rounds; ++round) {
+    for (const tasks::Task* t : tasks) {
+      if (index % c.shard.count == c.shard.index) {
+        EpisodeJob job;
+        job.task = t;
+        job.episode = round;
+        job.seed = tasks::MixSeed(c.seed, t->id.ToString(), static_cast<std::uint64_t>(round));
+        job.plan_index = index;
+        plan.push_back(job);
+      }
+      ++index;
+    }
+  }
+  return plan;
+}
+
+nlohmann::json BuildContext(const std::vector<std::string>& command_line) {
+  char host[256] = {0};
+  if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
+  return {{"wiser_version", WISER_VERSION},
+          {"git_revision", WISER_GIT_REVISION},
+          {"build_type", WISER_BUILD_TYPE},
+          {"compiler", std::string("GCC ") + __VERSION__},
+          {"libraries",
+           {{"physics", scenes::PhysicsLibraryVersions()},
+            {"opencv", CV_VERSION},
+            {"boost", BOOST_LIB_VERSION},
+            {"msgpack", msgpack_version()},
+            {"pcl", scenes::PclVersion()}}},
+          {"date", UtcNow()},
+          {"host", host},
+          {"command_line", command_line}};
+}
+
+void PrintRunSummary(const std::string& title, const std::vector<nlohmann::json>& records) {
+  struct Totals {
+    int n = 0, grasp = 0, reach = 0, success = 0, errors = 0;
+    double steps = 0, wall = 0;
+  };
+  std::map<std::string, Totals> by_split;
+  for (const auto& r : records) {
+    Totals& t = by_split[r.value("split", "?")];
+    ++t.n;
+    const auto& m = r["metrics"];
+    t.grasp += m.value("grasp", false);
+    t.reach += m.value("reach", false);
+    t.success += m.value("success", false);
+    t.errors += r.value("outcome", "") == "error";
+    if (r.contains("timing")) {
+      t.steps += static_cast<double>(r["actions"].size());
+      t.wall += r["timing"].value("wall_s", 0.0);
+    }
+  }
+  std::printf("%s\n", title.c_str());
+  std::printf("| split | episodes | grasp | reach | success | errors | env steps/s |\n");
+  std::printf("|-------|----------|-------|-------|---------|--------|-------------|\n");
+  for (const char* split : {"train", "test"}) {
+    const auto it = by_split.find(split);
+    if (it == by_split.end()) continue;
+    const Totals& t = it->second;
+    const auto rate = [&](int k) { return t.n ? static_cast<double>(k) / t.n : 0.0; };
+    std::printf("| %-5s | %8d | %5.3f | %5.3f | %7.3f | %6d | %11.1f |\n", split, t.n,
+                rate(t.grasp), rate(t.reach), rate(t.success), t.errors,
+                t.wall > 0 ? t.steps / t.wall : 0.0);
+  }
+}
+
+EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
+                               const policies::PolicyFactory& factory) {
+  const std::vector<EpisodeJob> plan = PlanEpisodes(catalog, config);
+  if (plan.empty()) throw std::invalid_argument("no episode to run: the selection is empty");
+  nlohmann::json header = {{"schema_version", kRunSchemaVersion},
+                           {"config", ConfigJson(catalog, config)},
+                           {"operational", OperationalJson(config)},
+                           {"context", BuildContext(config.command_line)}};
+  header["context"]["planned_episodes"] = plan.size();
+  RunLog log(config.run_dir, header);
+  const bool resumed = !log.finished().empty();
+  std::vector<EpisodeJob> todo;
+  for (const EpisodeJob& job : plan) {
+    if (!log.finished().count(EpisodeKey(job.task->id.ToString(), job.episode))) {
+      todo.push_back(job);
+    }
+  }
+  EvaluationResult result;
+  result.episodes_kept = static_cast<int>(plan.size() - todo.size());
+  std::fprintf(stderr, "eval: %zu episodes planned (shard %s), %d already in %s, %zu to run\n",
+               plan.size(), config.shard.ToString().c_str(), result.episodes_kept,
+               config.run_dir.c_str(), todo.size());
+
+  std::mutex mutex;  // guards next, result, the header's context and stderr lines
+  size_t next = 0;
+  int successes = 0;
+  std::atomic<bool> stop{false};
+  bool context_written = false;
+  std::string harness_error;
+  const auto worker = [&] {
+    std::unique_ptr<policies::Policy> policy;
+    std::unique_ptr<EpisodeRunner> runner;
+    policies::PolicyInfo info;
+    for (;;) {
+      EpisodeJob job;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (stop || next >= todo.size()) return;
+        job = todo[next++];
+      }
+      nlohmann::json record;
+      try {
+        if (!runner) {
+          if (!policy) policy = factory();
+          info = policy->Start();
+          RunnerOptions options;
+          options.replan_steps = config.replan_steps > 0 ? config.replan_steps
+                                 : info.replan_steps     ? *info.replan_steps
+                                                         : 20;
+          options.wrist_size = config.wrist_size;
+          options.picture_cache = config.picture_cache;
+          if (config.videos) options.video_dir = (fs::path(config.run_dir) / "videos").string();
+          if (config.frames) options.frames_dir = (fs::path(config.run_dir) / "frames").string();
+          runner = std::make_unique<EpisodeRunner>(catalog, options);
+          const std::string gl = runner->GlRenderer(*job.task);
+          std::lock_guard<std::mutex> lock(mutex);
+          nlohmann::json h = log.header();
+          nlohmann::json& context = h["context"];
+          if (context.contains("replan_steps") &&
+              context["replan_steps"].get<int>() != options.replan_steps) {
+            harness_error = "the run in " + config.run_dir + " used replan_steps " +
+                            context["replan_steps"].dump() + ", the policy now gives " +
+                            std::to_string(options.replan_steps) +
+                            "; use another --run-dir or --replan-steps " +
+                            context["replan_steps"].dump();
+            stop = true;
+            return;
+          }
+          if (!context_written) {
+            if (!context.contains("replan_steps")) {
+              context["replan_steps"] = options.replan_steps;
+              context["policy"] = PolicyInfoJson(info);
+              context["gl_renderer"] = gl;
+              context["protocol"] = info.protocol;
+            }
+            if (resumed) context["resumed_at"].push_back(UtcNow());
+            log.WriteHeader(h);
+            context_written = true;
+            std::fprintf(stderr, "eval: policy %s (%s), replan_steps %d%s\n", info.name.c_str(),
+                         info.protocol.c_str(), options.replan_steps,
+                         config.replan_steps > 0 ? " (--replan-steps)"
+                         : info.replan_steps     ? " (declared by the policy)"
+                                                 : " (default)");
+          }
+        }
+        record = runner->Run(*policy, info, job);
+      } catch (const policies::PolicyError& e) {
+        record = UnstartedRecord(job, e);
+        policy.reset();  // start over with a fresh connection next time
+        runner.reset();
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mutex);
+        harness_error =
+            job.task->id.ToString() + " episode " + std::to_string(job.episode) + ": " + e.what();
+        stop = true;
+        return;
+      }
+      log.Append(record);
+      std::lock_guard<std::mutex> lock(mutex);
+      ++result.episodes_run;
+      const bool error = record["outcome"] == "error";
+      successes += record["outcome"] == "success";
+      if (error) {
+        ++result.errors;
+        const std::string reason = record["reason"].get<std::string>();
+        std::fprintf(stderr, "\neval: %s episode %d: error %s: %s\n",
+                     job.task->id.ToString().c_str(), job.episode, reason.c_str(),
+                     CanonicalJson(record["detail"]).c_str());
+        const bool stops_run = reason == "connect_failed" || reason == "handshake_invalid";
+        if (stops_run || config.on_error == "stop") {
+          stop = true;
+          result.stopped = true;
+          result.stop_reason = stops_run ? reason +
+                                               " (the policy cannot be reached or refused "
+                                               "the protocol)"
+                                         : "--on-error stop";
+        }
+      }
+      std::fprintf(stderr, "\reval: %d/%zu episodes, %d success, %d errors", result.episodes_run,
+                   todo.size(), successes, result.errors);
+    }
+  };
+  std::vector<std::thread> threads;
+  const int jobs = std::max(1, std::min<int>(config.jobs, static_cast<int>(todo.size())));
+  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+  std::fprintf(stderr, "\n");
+  if (!harness_error.empty()) throw std::runtime_error(harness_error);
+  if (result.stopped) {
+    std::fprintf(stderr, "eval: stopped after %d episodes: %s\n", result.episodes_run,
+                 result.stop_reason.c_str());
+  }
+  const RunContents run = ReadRun(config.run_dir);
+  PrintRunSummary("wiser eval  " + config.label + "  (" + std::to_string(run.records.size()) +
+                      " of " + std::to_string(plan.size()) + " planned episodes in " +
+                      config.run_dir + ")",
+                  run.records);
+  return result;
+}
+
+}  // namespace wiser::benchmark

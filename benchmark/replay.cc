@@ -1,0 +1,119 @@
+#include "benchmark/replay.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "benchmark/episode_runner.h"
+#include "benchmark/evaluation.h"
+#include "benchmark/run_log.h"
+#include "scenes/atomic_file.h"
+#include "tasks/scene_setup.h"
+
+namespace wiser::benchmark {
+
+nlohmann::json ReplayVerdict::ToJson() const {
+  return {{"schema_version", 1},          {"verdict", ok() ? "verified" : "mismatch"},
+          {"episodes", episodes},         {"verified", verified},
+          {"unverifiable", unverifiable}, {"mismatches", mismatches},
+          {"problems", problems}};
+}
+
+ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
+                        const std::string& picture_cache, int jobs) {
+  const RunContents run = ReadRun(run_dir);
+  ReplayVerdict verdict;
+  verdict.run_dir = run_dir;
+  verdict.problems = run.problems;
+  const std::string version = run.header["config"].value("catalog_version", "");
+  if (version != catalog.version) {
+    verdict.problems.push_back("the run used catalog version '" + version + "', this catalog is '" +
+                               catalog.version + "'");
+  }
+  verdict.episodes = static_cast<int>(run.records.size());
+  // Group records by scene so each worker builds a world once per scene.
+  std::map<std::pair<std::string, std::string>, std::vector<const nlohmann::json*>> by_scene;
+  for (const auto& r : run.records) {
+    by_scene[{r.value("split", ""), r.value("category", "")}].push_back(&r);
+  }
+  std::vector<std::vector<const nlohmann::json*>> groups;
+  for (auto& [key, list] : by_scene) groups.push_back(std::move(list));
+
+  std::mutex mutex;  // guards next and verdict
+  size_t next = 0;
+  const auto worker = [&] {
+    for (;;) {
+      size_t g;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (next >= groups.size()) return;
+        g = next++;
+      }
+      std::shared_ptr<const scenes::World> world;
+      std::unique_ptr<scenes::Simulation> sim;
+      for (const nlohmann::json* record : groups[g]) {
+        const std::string key =
+            EpisodeKey(record->value("task_id", "?"), record->value("episode", -1));
+        std::string mismatch;
+        bool unverifiable = false;
+        try {
+          const tasks::Task& task = catalog.Find(tasks::TaskId::Parse(record->at("task_id")));
+          if (!record->contains("start_joints")) {
+            unverifiable = true;
+          } else {
+            if (!sim) {
+              const tasks::Scene& scene = catalog.Find(task.id.split, task.id.category);
+              world = scenes::World::Build(tasks::DescribeScene(scene, picture_cache));
+              sim = std::make_unique<scenes::Simulation>(world);
+            }
+            const nlohmann::json replayed = ReplayRecord(*sim, task, *record);
+            if (replayed["final_state_hash"] != record->value("final_state_hash", "")) {
+              mismatch = "final_state_hash " + replayed["final_state_hash"].get<std::string>() +
+                         " (replayed) vs " + CanonicalJson(record->value("final_state_hash", "")) +
+                         " (recorded)";
+            }
+            for (const auto& d : JsonDifferences(
+                     replayed["metrics"], record->value("metrics", nlohmann::json()), "metrics")) {
+              mismatch += (mismatch.empty() ? "" : "; ") + d + " (replayed vs recorded)";
+            }
+          }
+        } catch (const std::exception& e) {
+          mismatch = std::string("cannot replay: ") + e.what();
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        if (unverifiable) {
+          ++verdict.unverifiable;
+        } else if (mismatch.empty()) {
+          ++verdict.verified;
+        } else {
+          verdict.mismatches.push_back(key + ": " + mismatch);
+        }
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 0; j < std::max(1, std::min<int>(jobs, static_cast<int>(groups.size()))); ++j) {
+    threads.emplace_back(worker);
+  }
+  for (auto& t : threads) t.join();
+  std::sort(verdict.mismatches.begin(), verdict.mismatches.end());
+  nlohmann::json out = verdict.ToJson();
+  out["context"] = BuildContext({"wiser", "replay", run_dir});
+  scenes::WriteFileAtomically(
+      (std::filesystem::path(run_dir) / "replay.json").string(),
+      out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  return verdict;
+}
+
+void PrintReplayVerdict(const ReplayVerdict& v) {
+  std::printf("wiser replay  %s: %d episodes, %d verified, %zu mismatched, %d unverifiable -> %s\n",
+              v.run_dir.c_str(), v.episodes, v.verified, v.mismatches.size(), v.unverifiable,
+              v.ok() ? "VERIFIED" : "NOT VERIFIED");
+  for (const auto& p : v.problems) std::printf("  problem: %s\n", p.c_str());
+  for (const auto& m : v.mismatches) std::printf("  mismatch: %s\n", m.c_str());
+}
+
+}  // namespace wiser::benchmark

@@ -1,0 +1,34 @@
+// Replay verification: re-simulate every episode of a run folder from its
+// recorded start joints and actions and compare the final metrics and state
+// hash with what the run recorded. This is how runs delivered as logs only
+// (a baseline someone else ran) earn their place on the leaderboard.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tasks/catalog.h"
+
+namespace wiser::benchmark {
+
+struct ReplayVerdict {
+  std::string run_dir;
+  int episodes = 0;
+  int verified = 0;
+  int unverifiable = 0;  // records with nothing to simulate (the policy never started)
+  std::vector<std::string> mismatches;  // "test/animal/4#0: final_state_hash a vs b"
+  std::vector<std::string> problems;    // run-level: catalog version, torn lines
+  bool ok() const { return mismatches.empty() && problems.empty() && episodes > 0; }
+  nlohmann::json ToJson() const;
+};
+
+// Replays `run_dir` with `jobs` threads and writes RUN/replay.json. Throws
+// std::runtime_error if the folder is not a readable run.
+ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
+                        const std::string& picture_cache, int jobs);
+
+void PrintReplayVerdict(const ReplayVerdict& verdict);
+
+}  // namespace wiser::benchmark

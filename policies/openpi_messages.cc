@@ -1,0 +1,258 @@
+#include "policies/openpi_messages.h"
+
+#include <cstring>
+#include <sstream>
+
+#include "policies/transport/ndarray.h"
+#include "scenes/layout.h"
+
+namespace wiser::policies {
+namespace {
+
+using transport::NdArray;
+using transport::Value;
+
+template <typename T>
+Value Array(const char* dtype, std::vector<std::int64_t> shape, const T* data, size_t count) {
+  NdArray a;
+  a.dtype = dtype;
+  a.shape = std::move(shape);
+  a.data.assign(reinterpret_cast<const char*>(data), count * sizeof(T));
+  return transport::EncodeNdArray(a);
+}
+
+Value ImageValue(const scenes::ImageRgb8& image) {
+  return Array("|u1", {image.height, image.width, 3}, image.data.data(), image.data.size());
+}
+
+std::string ShapeText(const std::vector<std::int64_t>& shape) {
+  std::string s = "(";
+  for (size_t i = 0; i < shape.size(); ++i) {
+    s += (i ? ", " : "") + std::to_string(shape[i]);
+  }
+  return s + (shape.size() == 1 ? ",)" : ")");
+}
+
+}  // namespace
+
+PolicyInfo ParseMetadata(const Value& metadata) {
+  if (metadata.type() != Value::Type::kMap) {
+    throw PolicyError(ErrorReason::kHandshakeInvalid,
+                      "handshake: metadata must be a msgpack map, got " + metadata.TypeName());
+  }
+  PolicyInfo info;
+  info.name = "socket";
+  info.protocol = kOpenpiProtocol;
+  info.metadata = ValueToJson(metadata);
+  if (const Value* v = metadata.Find("replan_steps")) {
+    if (v->type() != Value::Type::kInt || v->as_int() < 1 || v->as_int() > scenes::kEpisodeSteps) {
+      throw PolicyError(ErrorReason::kHandshakeInvalid,
+                        "handshake: metadata replan_steps must be an integer in [1, " +
+                            std::to_string(scenes::kEpisodeSteps) + "], got " +
+                            ValueToJson(*v).dump());
+    }
+    info.replan_steps = static_cast<int>(v->as_int());
+  }
+  if (const Value* v = metadata.Find("needs_wrist_camera")) {
+    if (v->type() != Value::Type::kBool) {
+      throw PolicyError(
+          ErrorReason::kHandshakeInvalid,
+          "handshake: metadata needs_wrist_camera must be a bool, got " + v->TypeName());
+    }
+    info.observations.wrist_image = v->as_bool();
+  }
+  if (const Value* v = metadata.Find("wiser/episode_events")) {
+    if (v->type() != Value::Type::kBool) {
+      throw PolicyError(
+          ErrorReason::kHandshakeInvalid,
+          "handshake: metadata wiser/episode_events must be a bool, got " + v->TypeName());
+    }
+    info.episode_events = v->as_bool();
+  }
+  if (const Value* v = metadata.Find("wiser/observations")) {
+    if (v->type() != Value::Type::kArray) {
+      throw PolicyError(
+          ErrorReason::kHandshakeInvalid,
+          "handshake: metadata wiser/observations must be a list of names, got " + v->TypeName());
+    }
+    ObservationRequest& r = info.observations;
+    for (const Value& name : v->as_array()) {
+      const std::string n = name.type() == Value::Type::kStr ? name.as_str() : "";
+      if (n == "first_image")
+        r.first_image = true;
+      else if (n == "depth")
+        r.depth = true;
+      else if (n == "segmentation")
+        r.segmentation = true;
+      else if (n == "point_cloud")
+        r.point_cloud = true;
+      else if (n == "tcp_pose")
+        r.tcp_pose = true;
+      else if (n == "wrist_image")
+        r.wrist_image = true;
+      else {
+        throw PolicyError(ErrorReason::kHandshakeInvalid,
+                          "handshake: unknown observation " + ValueToJson(name).dump() +
+                              " in wiser/observations; valid: first_image, depth, segmentation, "
+                              "point_cloud, tcp_pose, wrist_image");
+      }
+    }
+  }
+  return info;
+}
+
+Value EncodeObservation(const Observation& o, const PolicyInfo& info) {
+  Value m = Value::Map({});
+  m.Set("observation/image", ImageValue(o.main_rgb));
+  const ObservationRequest& r = info.observations;
+  if (r.wrist_image) m.Set("observation/wrist_image", ImageValue(o.wrist_rgb));
+  std::array<float, scenes::kNumJoints> state{};
+  for (int i = 0; i < scenes::kNumJoints; ++i) state[i] = static_cast<float>(o.joint_positions[i]);
+  m.Set("observation/state", Array("<f4", {scenes::kNumJoints}, state.data(), state.size()));
+  if (r.first_image) m.Set("observation/first_image", ImageValue(o.first_rgb));
+  if (r.depth) {
+    m.Set("observation/depth", Array("<f4", {o.main_depth.height, o.main_depth.width},
+                                     o.main_depth.data.data(), o.main_depth.data.size()));
+  }
+  if (r.segmentation) {
+    m.Set("observation/segmentation",
+          Array("<u2", {o.main_segmentation.height, o.main_segmentation.width},
+                o.main_segmentation.data.data(), o.main_segmentation.data.size()));
+  }
+  if (r.point_cloud) {
+    const auto n = static_cast<std::int64_t>(o.point_cloud.size());
+    m.Set("observation/point_cloud",
+          Array("<f4", {n, 3}, o.point_cloud.xyz_W.data(), o.point_cloud.xyz_W.size()));
+    m.Set("observation/point_cloud_rgb",
+          Array("|u1", {n, 3}, o.point_cloud.rgb.data(), o.point_cloud.rgb.size()));
+  }
+  if (r.tcp_pose) {
+    const Eigen::Vector3d p = o.X_WTcp.translation();
+    const Eigen::Quaterniond q(o.X_WTcp.linear());
+    const std::array<float, 7> pose{float(p.x()), float(p.y()), float(p.z()), float(q.w()),
+                                    float(q.x()), float(q.y()), float(q.z())};
+    m.Set("observation/tcp_pose", Array("<f4", {7}, pose.data(), pose.size()));
+  }
+  m.Set("prompt", Value::Str(o.episode->task->instruction));
+  m.Set("wiser/task_id", Value::Str(o.episode->task->id.ToString()));
+  m.Set("wiser/episode", Value::Int(o.episode->episode));
+  m.Set("wiser/step", Value::Int(o.step));
+  if (info.episode_events) m.Set("endpoint", Value::Str("infer"));
+  return m;
+}
+
+Value EncodeResetEvent(const EpisodeContext& c) {
+  Value m = Value::Map({});
+  m.Set("endpoint", Value::Str("reset"));
+  m.Set("prompt", Value::Str(c.task->instruction));
+  m.Set("wiser/task_id", Value::Str(c.task->id.ToString()));
+  m.Set("wiser/episode", Value::Int(c.episode));
+  return m;
+}
+
+ActionChunk DecodeActionReply(const Value& reply) {
+  if (reply.type() != Value::Type::kMap) {
+    throw PolicyError(ErrorReason::kMissingActions,
+                      "reply: expected a map with 'actions', got " + reply.TypeName());
+  }
+  const Value* actions = reply.Find("actions");
+  if (actions == nullptr) {
+    std::string keys;
+    for (const auto& [k, v] : reply.as_map()) {
+      const std::string name = k.type() == Value::Type::kStr   ? k.as_str()
+                               : k.type() == Value::Type::kBin ? k.as_bin()
+                                                               : ValueToJson(k).dump();
+      keys += (keys.empty() ? "" : ", ") + name;
+    }
+    throw PolicyError(ErrorReason::kMissingActions, "reply: no 'actions' key; the reply has: " +
+                                                        (keys.empty() ? "nothing" : keys));
+  }
+  if (!transport::IsNdArray(*actions)) {
+    throw PolicyError(ErrorReason::kBadDtype,
+                      "reply: 'actions' must be a numpy array (float32 or float64, shape (H, 8)), "
+                      "got msgpack " +
+                          actions->TypeName());
+  }
+  NdArray a;
+  try {
+    a = transport::DecodeNdArray(*actions);
+  } catch (const transport::DecodeError& e) {
+    throw PolicyError(ErrorReason::kBadDtype, std::string("reply: 'actions': ") + e.what());
+  }
+  if (a.dtype != "<f4" && a.dtype != "<f8" && a.dtype != "=f4" && a.dtype != "=f8") {
+    throw PolicyError(ErrorReason::kBadDtype, "reply: 'actions' has dtype " + a.dtype +
+                                                  "; expected <f4 or <f8 (float32/64)");
+  }
+  if (a.shape.size() != 2 || a.shape[1] != scenes::kActionSize) {
+    throw PolicyError(ErrorReason::kBadShape,
+                      "reply: 'actions' expected (H, 8), got " + ShapeText(a.shape));
+  }
+  if (a.shape[0] == 0) {
+    throw PolicyError(ErrorReason::kEmptyChunk, "reply: 'actions' has H = 0 rows; expected H >= 1");
+  }
+  ActionChunk chunk;
+  const bool f4 = a.dtype.back() == '4';
+  const size_t rows = static_cast<size_t>(a.shape[0]);
+  chunk.actions.assign(rows, std::vector<double>(scenes::kActionSize));
+  for (size_t r = 0; r < rows; ++r) {
+    for (int c = 0; c < scenes::kActionSize; ++c) {
+      const size_t i = r * scenes::kActionSize + c;
+      if (f4) {
+        float v;
+        std::memcpy(&v, a.data.data() + i * 4, 4);
+        chunk.actions[r][c] = v;
+      } else {
+        double v;
+        std::memcpy(&v, a.data.data() + i * 8, 8);
+        chunk.actions[r][c] = v;
+      }
+    }
+  }
+  for (const char* key : {"policy_timing", "server_timing"}) {
+    if (const Value* t = reply.Find(key)) chunk.timing[key] = ValueToJson(*t);
+  }
+  return chunk;
+}
+
+nlohmann::json ValueToJson(const Value& v) {
+  switch (v.type()) {
+    case Value::Type::kNil:
+      return nullptr;
+    case Value::Type::kBool:
+      return v.as_bool();
+    case Value::Type::kInt:
+      return v.as_int();
+    case Value::Type::kFloat:
+      return v.as_number();
+    case Value::Type::kStr:
+      return v.as_str();
+    case Value::Type::kBin:
+      return {{"bin_bytes", v.as_bin().size()}};
+    case Value::Type::kArray: {
+      nlohmann::json a = nlohmann::json::array();
+      for (const Value& e : v.as_array()) a.push_back(ValueToJson(e));
+      return a;
+    }
+    case Value::Type::kMap: {
+      if (transport::IsNdArray(v)) {
+        try {
+          const NdArray a = transport::DecodeNdArray(v);
+          return {{"ndarray", a.dtype}, {"shape", a.shape}};
+        } catch (const transport::DecodeError& e) {
+          return {{"ndarray", "invalid"}, {"error", e.what()}};
+        }
+      }
+      nlohmann::json m = nlohmann::json::object();
+      for (const auto& [k, e] : v.as_map()) {
+        const std::string key = k.type() == Value::Type::kStr   ? k.as_str()
+                                : k.type() == Value::Type::kBin ? k.as_bin()
+                                                                : ValueToJson(k).dump();
+        m[key] = ValueToJson(e);
+      }
+      return m;
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace wiser::policies

@@ -1,0 +1,39 @@
+// The openpi-compatible messages: observation maps out, action chunks and
+// handshake metadata in. Pure codec (msgpack Values), no sockets.
+//
+// Keys, shapes, dtypes and units are documented for users in docs/policies.md.
+#pragma once
+
+#include <string>
+
+#include "policies/policy.h"
+#include "policies/transport/msgpack_value.h"
+
+namespace wiser::policies {
+
+inline constexpr const char* kOpenpiProtocol = "openpi-websocket/1";
+
+// Reads a handshake metadata map: `replan_steps`, `needs_wrist_camera`,
+// `wiser/observations`, `wiser/episode_events`; other keys are kept in
+// `metadata` and otherwise ignored. Throws PolicyError(kHandshakeInvalid)
+// naming the key for a value of the wrong type or an unknown observation name.
+PolicyInfo ParseMetadata(const transport::Value& metadata);
+
+// The observation map for one query (see docs/policies.md).
+transport::Value EncodeObservation(const Observation& observation, const PolicyInfo& info);
+
+// The RoboArena-style episode-start message.
+transport::Value EncodeResetEvent(const EpisodeContext& context);
+
+// Validates a reply map and returns its action chunk; `timing` gets the
+// reply's `policy_timing` / `server_timing` maps. Throws PolicyError with
+// kMissingActions, kBadDtype, kBadShape or kEmptyChunk naming what was
+// expected and what arrived. NaN/Inf are checked by the runner on the rows it
+// executes (kNonFiniteAction).
+ActionChunk DecodeActionReply(const transport::Value& reply);
+
+// A JSON summary of a msgpack value for logs: arrays become
+// {"ndarray": dtype, "shape": [...]}, bins their size.
+nlohmann::json ValueToJson(const transport::Value& value);
+
+}  // namespace wiser::policies

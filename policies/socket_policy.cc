@@ -1,0 +1,223 @@
+#include "policies/socket_policy.h"
+
+#include <algorithm>
+#include <thread>
+
+#include "policies/openpi_messages.h"
+
+namespace wiser::policies {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+using transport::TransportError;
+using transport::Value;
+
+double MsSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// Maps a transport failure during an exchange to the episode's error reason.
+PolicyError FromTransport(const TransportError& e, milliseconds step_timeout) {
+  switch (e.kind()) {
+    case TransportError::Kind::kTimeout:
+      return PolicyError(ErrorReason::kStepTimeout,
+                         "no reply within the step timeout of " +
+                             std::to_string(step_timeout.count() / 1000.0).substr(0, 6) + " s");
+    case TransportError::Kind::kTooLarge:
+      return PolicyError(ErrorReason::kMessageTooLarge, e.what());
+    case TransportError::Kind::kConnect:
+    case TransportError::Kind::kHandshake:
+      return PolicyError(ErrorReason::kConnectFailed, e.what());
+    case TransportError::Kind::kClosed:
+    case TransportError::Kind::kProtocol:
+      break;
+  }
+  return PolicyError(ErrorReason::kDisconnected, std::string("connection lost: ") + e.what());
+}
+
+std::string Limited(const std::string& text, size_t n = 2000) {
+  return text.size() <= n ? text
+                          : text.substr(0, n) + "... (" + std::to_string(text.size()) + " bytes)";
+}
+
+}  // namespace
+
+SocketPolicy::SocketPolicy(std::string url, SocketOptions options)
+    : url_(std::move(url)), options_(std::move(options)) {
+  transport::ParseWsUrl(url_);  // validates
+}
+
+SocketPolicy::SocketPolicy(transport::WebSocketServer* server, SocketOptions options)
+    : server_(server), options_(std::move(options)) {
+  url_ = "ws://0.0.0.0:" + std::to_string(server_->port()) + " (dial-in)";
+}
+
+SocketPolicy::~SocketPolicy() { Drop(1000, "evaluation finished"); }
+
+void SocketPolicy::Drop(std::uint16_t code, const std::string& reason) {
+  if (socket_) {
+    socket_->Close(code, reason);
+    socket_.reset();
+  }
+}
+
+void SocketPolicy::EnsureConnected() {
+  if (socket_) return;
+  const auto deadline = Clock::now() + options_.connect_timeout;
+  const transport::ConnectionOptions connection{options_.max_message_bytes};
+  if (server_ != nullptr) {
+    if (options_.log) {
+      options_.log("waiting for a policy to dial in on port " + std::to_string(server_->port()));
+    }
+    socket_ = server_->Accept(options_.connect_timeout);
+    if (!socket_) {
+      throw PolicyError(ErrorReason::kConnectFailed,
+                        "no policy dialed in on port " + std::to_string(server_->port()) +
+                            " within the connect timeout of " +
+                            std::to_string(options_.connect_timeout.count() / 1000) + " s");
+    }
+  } else {
+    milliseconds backoff{250};
+    int attempts = 0;
+    std::string last_error;
+    for (;;) {
+      ++attempts;
+      const auto left = std::chrono::duration_cast<milliseconds>(deadline - Clock::now());
+      try {
+        socket_ = transport::WebSocket::Dial(
+            url_, std::clamp(left, milliseconds(100), milliseconds(10000)), connection);
+        break;
+      } catch (const TransportError& e) {
+        last_error = e.what();
+      }
+      if (Clock::now() + backoff >= deadline) {
+        throw PolicyError(
+            ErrorReason::kConnectFailed,
+            "cannot connect to " + url_ + " after " + std::to_string(attempts) + " attempts over " +
+                std::to_string(options_.connect_timeout.count() / 1000) + " s: " + last_error);
+      }
+      if (options_.log) {
+        options_.log("cannot connect to " + url_ + " (" + last_error + "); retrying in " +
+                     std::to_string(backoff.count()) + " ms");
+      }
+      std::this_thread::sleep_for(backoff);
+      backoff = std::min(backoff * 2, milliseconds(4000));
+    }
+  }
+  // The policy's metadata map comes first, whoever dialed.
+  transport::Message first;
+  try {
+    first = socket_->Receive(std::max(options_.step_timeout, milliseconds(1000)));
+  } catch (const TransportError& e) {
+    Drop(1002, "handshake failed");
+    throw PolicyError(ErrorReason::kHandshakeInvalid,
+                      std::string("handshake: no metadata map from the policy: ") + e.what());
+  }
+  if (first.text) {
+    Drop(1002, "handshake failed");
+    throw PolicyError(ErrorReason::kHandshakeInvalid,
+                      "handshake: the policy sent a text frame instead of its metadata map: " +
+                          Limited(first.payload));
+  }
+  PolicyInfo info;
+  try {
+    info = ParseMetadata(transport::Unpack(first.payload));
+  } catch (const transport::DecodeError& e) {
+    Drop(1002, "handshake failed");
+    throw PolicyError(ErrorReason::kHandshakeInvalid,
+                      std::string("handshake: metadata is not msgpack: ") + e.what());
+  } catch (const PolicyError&) {
+    Drop(1002, "handshake failed");
+    throw;
+  }
+  info.endpoint = server_ ? "dial-in:" + socket_->peer() : url_;
+  if (info_) {
+    // A reconnect must not change what the run was started with.
+    if (info.metadata != info_->metadata) {
+      Drop(1002, "metadata changed");
+      throw PolicyError(
+          ErrorReason::kHandshakeInvalid,
+          "handshake: the policy's metadata changed on reconnect: was " +
+              info_->metadata.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) +
+              ", now " +
+              info.metadata.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+    }
+    if (options_.log) options_.log("policy connected again: " + socket_->peer());
+  } else {
+    info_ = info;
+  }
+}
+
+PolicyInfo SocketPolicy::Start() {
+  EnsureConnected();
+  return *info_;
+}
+
+Value SocketPolicy::Exchange(const Value& request, double* wait_ms) {
+  const auto t0 = Clock::now();
+  const std::string bytes = transport::Pack(request);
+  const double pack_ms = MsSince(t0);
+  transport::Message reply;
+  const auto t1 = Clock::now();
+  try {
+    socket_->Send(bytes, false, options_.step_timeout);
+    reply = socket_->Receive(options_.step_timeout);
+  } catch (const TransportError& e) {
+    Drop(1001, "connection error");
+    throw FromTransport(e, options_.step_timeout);
+  }
+  *wait_ms = MsSince(t1);
+  if (reply.text) {
+    Drop(1000, "server error");
+    throw PolicyError(ErrorReason::kServerError, "policy server error: " + Limited(reply.payload));
+  }
+  const auto t2 = Clock::now();
+  Value value;
+  try {
+    value = transport::Unpack(reply.payload);
+  } catch (const transport::DecodeError& e) {
+    Drop(1003, "reply is not msgpack");
+    throw PolicyError(ErrorReason::kReplyNotMsgpack,
+                      std::string("reply is not a msgpack document: ") + e.what());
+  }
+  last_codec_ms_ = pack_ms + MsSince(t2);
+  return value;
+}
+
+void SocketPolicy::BeginEpisode(const EpisodeContext& context) {
+  EnsureConnected();
+  if (!info_->episode_events) return;
+  double wait_ms = 0;
+  const Value reply = Exchange(EncodeResetEvent(context), &wait_ms);
+  if (reply.type() != Value::Type::kMap) {
+    throw PolicyError(ErrorReason::kReplyNotMsgpack,
+                      "reply to the reset event must be a map, got " + reply.TypeName());
+  }
+}
+
+ActionChunk SocketPolicy::Infer(const Observation& observation) {
+  EnsureConnected();
+  const auto t0 = Clock::now();
+  const Value request = EncodeObservation(observation, *info_);
+  const double encode_ms = MsSince(t0);
+  double wait_ms = 0;
+  const Value reply = Exchange(request, &wait_ms);
+  const auto t1 = Clock::now();
+  ActionChunk chunk;
+  try {
+    chunk = DecodeActionReply(reply);
+  } catch (const PolicyError&) {
+    Drop(1003, "bad reply");
+    throw;
+  }
+  last_codec_ms_ += encode_ms + MsSince(t1);
+  chunk.latency_ms = wait_ms;
+  return chunk;
+}
+
+void SocketPolicy::EndEpisode(bool errored) {
+  if (errored) Drop(1011, "episode ended in error");
+}
+
+}  // namespace wiser::policies
