@@ -1,0 +1,555 @@
+#!/usr/bin/python3
+"""Plug a Python policy into wiser over a WebSocket.
+
+One file, no dependencies beyond numpy, msgpack and websockets (>= 10, asyncio API): copy it into your
+project or put this folder on PYTHONPATH. The protocol is openpi's: every message is one binary frame
+holding one msgpack document, numpy arrays travel as maps with bin keys (see `packb`), the policy
+sends its metadata map first (whichever side listens), then strict lock-step (observation in, action
+chunk out). A text frame is an error report; the sender closes with code 1011 after it.
+
+- `BasePolicy`: subclass it; set `metadata`, implement `infer` (and `reset` if you need it).
+- `serve(policy, port=8000)`: the policy is the server; run `wiser eval --policy ws://HOST:PORT`.
+- `dial_in(policy, "ws://HOST:PORT")`: the policy dials in to `wiser serve --port PORT`.
+- `PolicyClient(url)`: the environment side (what wiser does), for tests and for checking a server:
+  `python3 wiser_policy.py check ws://HOST:PORT` sends one synthetic observation and checks the reply.
+- `packb` / `unpackb`: the msgpack codec with numpy arrays.
+
+Threading: `serve` and `dial_in` run an asyncio loop in the calling thread and call the policy's
+`infer`/`reset` from one worker thread, one call at a time (also across connections), so the loop keeps
+answering health checks while the model runs. Keep-alive pings are off: wiser's `--step-timeout`
+bounds every exchange instead.
+"""
+import argparse
+import asyncio
+import concurrent.futures
+import http
+import logging
+import signal
+import sys
+import threading
+import time
+import traceback
+
+import msgpack
+import numpy as np
+import websockets
+
+__all__ = [
+    "BasePolicy", "PolicyClient", "PolicyServer", "ProtocolError", "ReplyError", "ServerError",
+    "check_reply", "dial_in", "example_observation", "packb", "serve", "unpackb",
+]
+
+log = logging.getLogger("wiser_policy")
+
+# Shapes of what wiser sends (see docs/policies.md).
+MAIN_IMAGE_SHAPE = (224, 448, 3)
+WRIST_IMAGE_SHAPE = (128, 128, 3)
+STATE_SIZE = 9
+ACTION_SIZE = 8
+EPISODE_STEPS = 120
+# The reset ("retract") configuration: 7 arm joints (rad), 2 fingers (m).
+RESET_STATE = (0.0, np.pi / 8, 0.0, -5 * np.pi / 8, 0.0, 3 * np.pi / 4, np.pi / 4, 0.04, 0.04)
+OPTIONAL_OBSERVATIONS = ("first_image", "depth", "segmentation", "point_cloud", "tcp_pose")
+
+_CLOSE_NORMAL = 1000
+_CLOSE_INTERNAL_ERROR = 1011
+
+
+# ---------------------------------------------------------------------------------------------------
+# Codec
+# ---------------------------------------------------------------------------------------------------
+
+def _encode(obj):
+    """msgpack `default` hook: numpy arrays and scalars to maps with bin keys."""
+    if isinstance(obj, (np.ndarray, np.generic)) and obj.dtype.kind in "OVc":
+        raise TypeError(f"wiser_policy.packb: numpy dtype {obj.dtype} is not supported; "
+                        "use a numeric or bool dtype")
+    if isinstance(obj, np.ndarray):
+        return {b"__ndarray__": True, b"data": obj.tobytes(order="C"), b"dtype": obj.dtype.str,
+                b"shape": list(obj.shape)}
+    if isinstance(obj, np.generic):
+        return {b"__npgeneric__": True, b"data": obj.item(), b"dtype": obj.dtype.str}
+    raise TypeError(f"wiser_policy.packb: cannot serialize {type(obj).__name__}: {obj!r:.80}")
+
+
+def _decode(obj):
+    """msgpack `object_hook`: maps with BIN keys __ndarray__/__npgeneric__ back to numpy.
+
+    Maps whose keys are msgpack str are left alone, as openpi's client does.
+    """
+    if b"__ndarray__" in obj:
+        dtype = np.dtype(obj[b"dtype"])
+        shape = tuple(int(n) for n in obj[b"shape"])
+        data = obj[b"data"]
+        count = int(np.prod(shape, dtype=np.int64))
+        if len(data) != count * dtype.itemsize:
+            raise ValueError(f"wiser_policy.unpackb: array of shape {shape} and dtype {dtype.str} "
+                             f"needs {count * dtype.itemsize} bytes, got {len(data)}")
+        if count == 0:
+            return np.zeros(shape, dtype)
+        # A copy, so that the array is writable and owns its memory (an image is ~0.3 MB: cheap).
+        return np.frombuffer(data, dtype=dtype).reshape(shape).copy()
+    if b"__npgeneric__" in obj:
+        return np.dtype(obj[b"dtype"]).type(obj[b"data"])
+    return obj
+
+
+def packb(obj) -> bytes:
+    """Serialize `obj` to one msgpack document.
+
+    numpy arrays become maps {"__ndarray__": True, "data": raw C-order bytes, "dtype": e.g. "<f4",
+    "shape": [...]} and numpy scalars {"__npgeneric__": True, "data": value, "dtype": ...}, with those
+    keys encoded as msgpack BIN (openpi's convention). Python str is msgpack str, bytes is bin, tuples
+    are arrays. np.float64 is a Python float subclass and goes out as a plain float. Raises TypeError
+    for anything else msgpack cannot hold, and for object, void and complex numpy dtypes.
+    """
+    return msgpack.packb(obj, default=_encode, use_bin_type=True)
+
+
+def unpackb(data: bytes):
+    """Deserialize one msgpack document (the inverse of `packb`).
+
+    Arrays come back as writable numpy arrays. Raises ValueError (msgpack's errors derive from it) for
+    bytes that are not exactly one msgpack document, e.g. a truncated one or trailing bytes.
+    """
+    return msgpack.unpackb(data, object_hook=_decode, raw=False)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Policy interface
+# ---------------------------------------------------------------------------------------------------
+
+class BasePolicy:
+    """A policy served to wiser. Subclass it, or pass any object with the same members.
+
+    `metadata` is sent to wiser on connect. Keys wiser reads (unknown keys are ignored):
+      "replan_steps": int             rows of each chunk executed before the next query (default 20)
+      "needs_wrist_camera": bool      False omits observation/wrist_image (default True)
+      "wiser/observations": [...]     extra observations, any of OPTIONAL_OBSERVATIONS
+      "wiser/episode_events": bool    True: `reset` is called at each episode start
+    """
+
+    def __init__(self, metadata=None):
+        self.metadata = dict(metadata or {})
+
+    def infer(self, obs: dict) -> dict:
+        """Answer one observation map with {"actions": ndarray (H, 8) float32/float64, ...}.
+
+        Rows are control steps at 20 Hz; columns are 7 absolute arm joint-position targets (rad) and
+        the gripper command in [-1, 1] (-1 closed, +1 open). Optional "policy_timing" and
+        "server_timing" maps of milliseconds are logged by wiser. Raising sends the traceback to wiser,
+        which ends the episode with error `server_error`.
+        """
+        raise NotImplementedError("BasePolicy.infer: override it in your policy class")
+
+    def reset(self, info: dict) -> None:
+        """Called at each episode start when metadata has "wiser/episode_events": True.
+
+        `info` holds "prompt", "wiser/task_id" and "wiser/episode". The default does nothing.
+        """
+
+
+class ProtocolError(Exception):
+    """A peer sent something the protocol does not allow (wrong frame type, not a map, ...)."""
+
+
+def _respond(policy, frame) -> bytes:
+    """Decode one request frame, dispatch it to the policy, encode the reply. Runs in the worker."""
+    if isinstance(frame, str):
+        raise ProtocolError(f"expected a binary frame holding one msgpack map, got a text frame: "
+                            f"{frame[:200]!r}")
+    request = unpackb(frame)
+    if not isinstance(request, dict):
+        raise ProtocolError(f"expected a msgpack map, got {type(request).__name__}")
+    endpoint = request.pop("endpoint", "infer")
+    if endpoint == "reset":
+        policy.reset(request)
+        return packb({})
+    if endpoint != "infer":
+        raise ProtocolError(f"unknown endpoint {endpoint!r}; valid: infer, reset")
+    start = time.monotonic()
+    reply = policy.infer(request)
+    infer_ms = (time.monotonic() - start) * 1000.0
+    if not isinstance(reply, dict):
+        raise TypeError(f"{type(policy).__name__}.infer must return a dict, got {type(reply).__name__}")
+    reply = dict(reply)
+    reply.setdefault("server_timing", {"infer_ms": infer_ms})
+    return packb(reply)
+
+
+def _metadata_frame(policy) -> bytes:
+    metadata = getattr(policy, "metadata", {})
+    if not isinstance(metadata, dict):
+        raise TypeError(f"policy metadata must be a dict, got {type(metadata).__name__}")
+    return packb(metadata)
+
+
+async def _send_error(ws, text: str) -> None:
+    """Report an error the openpi way: a text frame with the traceback, then close 1011."""
+    try:
+        await ws.send(text)
+        await ws.close(code=_CLOSE_INTERNAL_ERROR, reason="policy error; traceback in the text frame")
+    except websockets.ConnectionClosed:
+        pass
+
+
+# ---------------------------------------------------------------------------------------------------
+# Transport 1: the policy is the server (`wiser eval --policy ws://HOST:PORT`)
+# ---------------------------------------------------------------------------------------------------
+
+class PolicyServer:
+    """An openpi-style WebSocket server for one policy.
+
+    Each connection gets the metadata map, then lock-step requests and replies. An exception in the
+    policy sends its traceback as a text frame and closes that connection with 1011; the server keeps
+    serving. `GET /healthz` answers 200. `run()` blocks until `stop()` (callable from any thread) or,
+    when run in the main thread, SIGINT/SIGTERM.
+    """
+
+    def __init__(self, policy, host="0.0.0.0", port=8000, *, max_message_bytes=None):
+        """`port` 0 picks a free port (read `self.port` once running). `max_message_bytes` limits
+        incoming frames (None: no limit, as openpi)."""
+        self.policy = policy
+        self.host = host
+        self.port = port
+        self.max_message_bytes = max_message_bytes
+        self._metadata = _metadata_frame(policy)
+        self._loop = None
+        self._stopped = None
+
+    def run(self, ready=None) -> None:
+        """Serve until stopped. Prints `wiser_policy: serving on ws://HOST:PORT` on stderr once bound,
+        then calls `ready()` if given."""
+        asyncio.run(self._main(ready))
+
+    def stop(self) -> None:
+        """Ask a running server to shut down (thread-safe; a no-op if it is not running)."""
+        loop, stopped = self._loop, self._stopped
+        if loop is not None and stopped is not None:
+            loop.call_soon_threadsafe(stopped.set)
+
+    async def _main(self, ready):
+        self._loop = asyncio.get_running_loop()
+        self._stopped = asyncio.Event()
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._loop.add_signal_handler(sig, self._stopped.set)
+        self._executor = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="wiser-policy")
+        try:
+            async with websockets.serve(
+                    self._handle, self.host, self.port, compression=None,
+                    max_size=self.max_message_bytes, ping_interval=None, close_timeout=5,
+                    process_request=self._process_request) as server:
+                self.port = server.sockets[0].getsockname()[1]
+                print(f"wiser_policy: serving on ws://{self.host}:{self.port}", file=sys.stderr,
+                      flush=True)
+                if ready is not None:
+                    ready()
+                await self._stopped.wait()
+        finally:
+            self._executor.shutdown(wait=False)
+            self._loop = None
+
+    @staticmethod
+    async def _process_request(path, request_headers):
+        if path.split("?", 1)[0] == "/healthz":
+            return http.HTTPStatus.OK, [("Content-Type", "text/plain")], b"ok\n"
+        return None
+
+    async def _handle(self, ws):
+        peer = ws.remote_address
+        log.info("connection from %s", peer)
+        loop = asyncio.get_running_loop()
+        try:
+            await ws.send(self._metadata)
+            while True:
+                frame = await ws.recv()
+                try:
+                    reply = await loop.run_in_executor(self._executor, _respond, self.policy, frame)
+                except Exception:
+                    text = traceback.format_exc()
+                    log.error("policy error, closing the connection from %s:\n%s", peer, text)
+                    await _send_error(ws, text)
+                    return
+                await ws.send(reply)
+        except websockets.ConnectionClosed:
+            pass
+        finally:
+            log.info("connection from %s closed", peer)
+
+
+def serve(policy, host="0.0.0.0", port=8000, *, max_message_bytes=None) -> None:
+    """Serve `policy` until SIGINT/SIGTERM; see `PolicyServer`. Port 0 picks a free port; the bound
+    port is printed on stderr as `wiser_policy: serving on ws://HOST:PORT`."""
+    PolicyServer(policy, host, port, max_message_bytes=max_message_bytes).run()
+
+
+# ---------------------------------------------------------------------------------------------------
+# Transport 2: the policy dials in (`wiser serve --port PORT`)
+# ---------------------------------------------------------------------------------------------------
+
+async def _connect(url, timeout_s, max_size):
+    """Open a WebSocket, retrying with backoff while nothing listens, for at most `timeout_s`."""
+    deadline = time.monotonic() + timeout_s
+    delay_s = 0.05
+    while True:
+        try:
+            return await websockets.connect(url, compression=None, max_size=max_size,
+                                            ping_interval=None, close_timeout=5,
+                                            open_timeout=max(1.0, deadline - time.monotonic()))
+        except (OSError, asyncio.TimeoutError) as error:
+            if time.monotonic() + delay_s > deadline:
+                raise ConnectionError(f"wiser_policy: cannot connect to {url} within {timeout_s:g} s: "
+                                      f"{error}") from error
+            await asyncio.sleep(delay_s)
+            delay_s = min(delay_s * 2, 1.0)
+
+
+def dial_in(policy, url="ws://127.0.0.1:8000", *, connect_timeout=60.0, max_reconnects=10,
+            max_message_bytes=None) -> None:
+    """Serve `policy` to a `wiser serve` at `url` (the policy is the WebSocket client).
+
+    Connects (retrying for up to `connect_timeout` s while nothing listens), sends the metadata map,
+    then answers observations in lock-step. Returns when wiser closes with code 1000 (the evaluation
+    is over). If the connection drops otherwise, or the policy raises (its traceback is sent as a text
+    frame, then close 1011), dials in again, at most `max_reconnects` times in all; then raises
+    ConnectionError. Also raises ConnectionError if a (re)connect does not succeed in time.
+    """
+    asyncio.run(_dial_in(policy, url, connect_timeout, max_reconnects, max_message_bytes))
+
+
+async def _dial_in(policy, url, connect_timeout, max_reconnects, max_size):
+    metadata = _metadata_frame(policy)
+    executor = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="wiser-policy")
+    loop = asyncio.get_running_loop()
+    reconnects = 0
+    try:
+        while True:
+            ws = await _connect(url, connect_timeout, max_size)
+            log.info("connected to %s", url)
+            try:
+                await ws.send(metadata)
+                while True:
+                    frame = await ws.recv()
+                    try:
+                        reply = await loop.run_in_executor(executor, _respond, policy, frame)
+                    except Exception:
+                        text = traceback.format_exc()
+                        log.error("policy error, closing the connection to %s:\n%s", url, text)
+                        await _send_error(ws, text)
+                        why = "the policy raised"
+                        break
+                    await ws.send(reply)
+            except websockets.ConnectionClosed as closed:
+                code = closed.rcvd.code if closed.rcvd is not None else 1006
+                if code == _CLOSE_NORMAL:
+                    log.info("%s closed the connection (1000): evaluation over", url)
+                    return
+                why = f"connection closed with code {code}"
+            finally:
+                await ws.close()
+            reconnects += 1
+            if reconnects > max_reconnects:
+                raise ConnectionError(f"wiser_policy.dial_in: {why}; gave up after {max_reconnects} "
+                                      "reconnects")
+            log.warning("%s; dialing in again (%d of at most %d)", why, reconnects, max_reconnects)
+    finally:
+        executor.shutdown(wait=False)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Environment side: what wiser does, for tests and for checking a policy server
+# ---------------------------------------------------------------------------------------------------
+
+class ServerError(Exception):
+    """The server sent a text frame (an error report). `text` holds it; `close_code` is the close code
+    that followed (1011 from openpi-style servers), or None if the connection stayed open."""
+
+    def __init__(self, text, close_code=None):
+        super().__init__(f"server error (close code {close_code}): {text}")
+        self.text = text
+        self.close_code = close_code
+
+
+class PolicyClient:
+    """A synchronous client for an openpi-style policy server (the role `wiser eval` plays).
+
+    >>> client = PolicyClient("ws://127.0.0.1:8000")
+    >>> client.metadata                        # the server's metadata map
+    >>> reply = client.infer(example_observation(client.metadata))
+
+    Not thread-safe: one caller at a time. Use as a context manager or call `close()`.
+    """
+
+    def __init__(self, url="ws://127.0.0.1:8000", *, connect_timeout=10.0, timeout=None,
+                 max_message_bytes=None):
+        """Connects (retrying for up to `connect_timeout` s) and reads the metadata map. `timeout`
+        bounds each reply in seconds (None: wait forever). Raises ConnectionError, ServerError,
+        ProtocolError."""
+        self.url = url
+        self.timeout = timeout
+        self._loop = asyncio.new_event_loop()
+        self._ws = None
+        try:
+            self._ws = self._run(_connect(url, connect_timeout, max_message_bytes))
+            metadata = self._receive()
+        except BaseException:
+            self.close()
+            raise
+        if not isinstance(metadata, dict):
+            self.close()
+            raise ProtocolError(f"metadata must be a msgpack map, got {type(metadata).__name__}")
+        self.metadata = metadata
+
+    def infer(self, obs: dict) -> dict:
+        """Send one observation map and return the reply map. Adds "endpoint": "infer" when the server
+        declared "wiser/episode_events", as wiser does."""
+        if self.metadata.get("wiser/episode_events"):
+            obs = {**obs, "endpoint": "infer"}
+        return self._request(obs)
+
+    def reset(self, info: dict) -> dict:
+        """Send an episode-start event {"endpoint": "reset", **info} and return the reply. Only
+        servers whose metadata has "wiser/episode_events": True expect it."""
+        return self._request({**info, "endpoint": "reset"})
+
+    @property
+    def close_code(self):
+        """The connection's close code once closed, else None."""
+        ws = getattr(self, "_ws", None)
+        return None if ws is None else ws.close_code
+
+    def close(self) -> None:
+        """Close the connection (normal close, 1000) unless the server already did. Idempotent."""
+        if self._loop.is_closed():
+            return
+        if getattr(self, "_ws", None) is not None:
+            self._run(self._ws.close())
+        self._loop.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _run(self, coroutine):
+        return self._loop.run_until_complete(coroutine)
+
+    def _request(self, message: dict) -> dict:
+        self._run(self._ws.send(packb(message)))
+        reply = self._receive()
+        if not isinstance(reply, dict):
+            raise ProtocolError(f"reply must be a msgpack map, got {type(reply).__name__}")
+        return reply
+
+    def _receive(self):
+        frame = self._run(asyncio.wait_for(self._ws.recv(), self.timeout))
+        if isinstance(frame, str):
+            # An error report; the server closes next. Wait briefly for that to learn the code.
+            try:
+                self._run(asyncio.wait_for(self._ws.wait_closed(), 5))
+            except asyncio.TimeoutError:
+                pass
+            raise ServerError(frame, self._ws.close_code)
+        return unpackb(frame)
+
+
+def example_observation(metadata=None, *, step=0, prompt="Pick up the cube with the cat and put it "
+                        "on the picture of a dog.", rng=None) -> dict:
+    """A synthetic observation with every key, shape and dtype wiser would send for `metadata`.
+
+    Images are random (from `rng`, a numpy Generator; default seed 0); the state is the reset
+    configuration (arm retracted, fingers open). Handy for trying a policy offline:
+    `policy.infer(example_observation(policy.metadata))`.
+    """
+    metadata = metadata or {}
+    rng = rng if rng is not None else np.random.default_rng(0)
+    image = rng.integers(0, 256, MAIN_IMAGE_SHAPE, dtype=np.uint8)
+    obs = {
+        "observation/image": image,
+        "observation/state": np.array(RESET_STATE, dtype=np.float32),
+        "prompt": prompt,
+        "wiser/task_id": "test/animal/4",
+        "wiser/episode": 0,
+        "wiser/step": int(step),
+    }
+    if metadata.get("needs_wrist_camera", True):
+        obs["observation/wrist_image"] = rng.integers(0, 256, WRIST_IMAGE_SHAPE, dtype=np.uint8)
+    wanted = metadata.get("wiser/observations", [])
+    h, w = MAIN_IMAGE_SHAPE[:2]
+    if "first_image" in wanted:
+        obs["observation/first_image"] = image.copy()
+    if "depth" in wanted:
+        obs["observation/depth"] = np.full((h, w), 1.2, dtype=np.float32)
+    if "segmentation" in wanted:
+        obs["observation/segmentation"] = np.zeros((h, w), dtype=np.uint16)
+    if "point_cloud" in wanted:
+        obs["observation/point_cloud"] = rng.uniform(-0.3, 0.3, (500, 3)).astype(np.float32)
+        obs["observation/point_cloud_rgb"] = rng.integers(0, 256, (500, 3), dtype=np.uint8)
+    if "tcp_pose" in wanted:
+        obs["observation/tcp_pose"] = np.array([0.3, 0.0, 0.3, 0.0, 1.0, 0.0, 0.0], np.float32)
+    return obs
+
+
+class ReplyError(ValueError):
+    """A reply wiser would reject; `reason` is wiser's error code (e.g. "bad_shape")."""
+
+    def __init__(self, reason, detail):
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail
+
+
+def check_reply(reply) -> np.ndarray:
+    """Check a reply as wiser does and return its actions. Raises ReplyError with wiser's reason code:
+    missing_actions, bad_dtype, bad_shape, empty_chunk or non_finite_action (this checks every row;
+    wiser needs at least the rows it executes to be finite)."""
+    if not isinstance(reply, dict) or "actions" not in reply:
+        raise ReplyError("missing_actions", "the reply map has no 'actions'")
+    actions = reply["actions"]
+    if not isinstance(actions, np.ndarray) or actions.dtype not in (np.float32, np.float64):
+        got = actions.dtype.str if isinstance(actions, np.ndarray) else type(actions).__name__
+        raise ReplyError("bad_dtype", f"actions must be a float32 or float64 array, got {got}")
+    if actions.ndim != 2 or actions.shape[1] != ACTION_SIZE:
+        raise ReplyError("bad_shape", f"expected (H, {ACTION_SIZE}), got {tuple(actions.shape)}")
+    if actions.shape[0] == 0:
+        raise ReplyError("empty_chunk", "the action chunk has no rows (H = 0)")
+    if not np.isfinite(actions).all():
+        row = int(np.argwhere(~np.isfinite(actions))[0][0])
+        raise ReplyError("non_finite_action", f"row {row} holds NaN or Inf")
+    return actions
+
+
+def _check_main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="wiser_policy.py",
+        description="Check an openpi-style policy server the way wiser talks to it: read its metadata, "
+                    "send one synthetic observation (and a reset event if it asks for them), check "
+                    "the reply.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    check = sub.add_parser("check", help="check a policy server")
+    check.add_argument("url", help="e.g. ws://127.0.0.1:8000")
+    check.add_argument("--timeout", type=float, default=60.0, help="seconds per reply (default 60)")
+    args = parser.parse_args(argv)
+    try:
+        with PolicyClient(args.url, timeout=args.timeout) as client:
+            print(f"metadata: {client.metadata!r}")
+            if client.metadata.get("wiser/episode_events"):
+                client.reset({"prompt": "check", "wiser/task_id": "test/animal/4", "wiser/episode": 0})
+                print("reset: ok")
+            reply = client.infer(example_observation(client.metadata))
+            actions = check_reply(reply)
+    except (ConnectionError, ServerError, ProtocolError, ReplyError, asyncio.TimeoutError) as error:
+        print(f"FAILED: {type(error).__name__}: {error}", file=sys.stderr)
+        return 1
+    print(f"actions: shape {actions.shape}, dtype {actions.dtype}; first row {actions[0].tolist()}")
+    for key in ("policy_timing", "server_timing"):
+        if key in reply:
+            print(f"{key}: {reply[key]!r}")
+    print("ok")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_check_main())

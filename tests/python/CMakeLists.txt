@@ -1,0 +1,27 @@
+# Python side of the policy protocol (policies/python/wiser_policy.py), run with Debian's
+# /usr/bin/python3 (python3-numpy, python3-msgpack, python3-websockets). Each test gets the wiser
+# binary and a work folder; codec_test and python_roundtrip_test need neither.
+
+add_test(NAME python_codec
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/codec_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/codec_work)
+set_tests_properties(python_codec PROPERTIES TIMEOUT 60)
+
+add_test(NAME python_roundtrip
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python_roundtrip_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/roundtrip_work)
+set_tests_properties(python_roundtrip PROPERTIES TIMEOUT 120)
+
+# Every wiser run inside these two has its own subprocess timeout, so a hang fails a check.
+add_test(NAME python_e2e
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/e2e_work)
+set_tests_properties(python_e2e PROPERTIES TIMEOUT 900)
+
+add_test(NAME python_robustness
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/robustness_work)
+set_tests_properties(python_robustness PROPERTIES TIMEOUT 900)
+
+set_tests_properties(python_codec python_roundtrip python_e2e python_robustness PROPERTIES
+                     LABELS python ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

@@ -1,0 +1,295 @@
+#!/usr/bin/python3
+"""wiser_policy's transports in one process, without wiser: `serve()` against `PolicyClient`, and
+`dial_in()` against a small fake of `wiser serve` built on websockets.
+
+usage: python_roundtrip_test.py [WISER_BINARY WORK_DIR]   (both ignored)
+"""
+import asyncio
+import os
+import socket
+import sys
+import threading
+import time
+import unittest
+import urllib.error
+import urllib.request
+
+sys.dont_write_bytecode = True
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "policies",
+                                "python"))
+import numpy as np  # noqa: E402
+import websockets  # noqa: E402
+
+import wiser_policy  # noqa: E402
+from wiser_policy import packb, unpackb  # noqa: E402
+
+JOIN_S = 30  # bound on every wait: a hang fails the test instead of blocking CI
+
+
+class RecordingPolicy(wiser_policy.BasePolicy):
+    """Holds the arm where it is; records what it was asked; raises on the prompt "boom"."""
+
+    def __init__(self, metadata):
+        super().__init__(metadata)
+        self.observations = []
+        self.resets = []
+
+    def infer(self, obs):
+        self.observations.append(obs)
+        if obs["prompt"] == "boom":
+            raise RuntimeError("boom: the model failed")
+        chunk = np.tile(np.append(obs["observation/state"][:7], 1.0), (5, 1)).astype(np.float32)
+        return {"actions": chunk, "policy_timing": {"model_ms": 1.5}}
+
+    def reset(self, info):
+        self.resets.append(info)
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class ServeTest(unittest.TestCase):
+    """serve() as wiser eval sees it."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.policy = RecordingPolicy({"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
+        cls.server = wiser_policy.PolicyServer(cls.policy, "127.0.0.1", 0)
+        ready = threading.Event()
+        cls.thread = threading.Thread(target=cls.server.run, args=(ready.set,), daemon=True)
+        cls.thread.start()
+        assert ready.wait(JOIN_S), "server did not start"
+        cls.url = f"ws://127.0.0.1:{cls.server.port}"
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+        cls.thread.join(JOIN_S)
+        assert not cls.thread.is_alive(), "server did not stop"
+
+    def client(self):
+        return wiser_policy.PolicyClient(self.url, timeout=JOIN_S)
+
+    def test_port_zero_binds_a_real_port(self):
+        self.assertGreater(self.server.port, 0)
+
+    def test_metadata_reset_and_infer(self):
+        with self.client() as client:
+            self.assertEqual(client.metadata,
+                             {"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
+            info = {"prompt": "Pick up the cat.", "wiser/task_id": "test/animal/4", "wiser/episode": 0}
+            self.assertEqual(client.reset(info), {})
+            self.assertEqual(self.policy.resets[-1], info)  # "endpoint" is not passed on
+            obs = wiser_policy.example_observation(client.metadata, step=20)
+            obs["observation/state"][:7] = np.arange(7) * 0.1
+            reply = client.infer(obs)
+            seen = self.policy.observations[-1]
+            self.assertNotIn("endpoint", seen)
+            self.assertEqual(seen["wiser/step"], 20)
+            np.testing.assert_array_equal(seen["observation/image"], obs["observation/image"])
+            self.assertEqual(seen["observation/image"].dtype, np.uint8)
+            self.assertEqual(seen["observation/wrist_image"].shape, (128, 128, 3))
+            actions = wiser_policy.check_reply(reply)
+            self.assertEqual((actions.shape, actions.dtype), ((5, 8), np.float32))
+            np.testing.assert_array_equal(actions[:, :7], np.tile(obs["observation/state"][:7], (5, 1)))
+            np.testing.assert_array_equal(actions[:, 7], np.ones(5, np.float32))
+            self.assertEqual(reply["policy_timing"], {"model_ms": 1.5})
+            self.assertIn("infer_ms", reply["server_timing"])
+            # Lock-step keeps going on the same connection.
+            self.assertEqual(client.infer(obs)["actions"].shape, (5, 8))
+
+    def test_exception_is_a_text_frame_then_close_1011(self):
+        client = self.client()
+        try:
+            obs = wiser_policy.example_observation(client.metadata)
+            obs["prompt"] = "boom"
+            with self.assertRaises(wiser_policy.ServerError) as caught:
+                client.infer(obs)
+            self.assertIn("Traceback", caught.exception.text)
+            self.assertIn("RuntimeError: boom: the model failed", caught.exception.text)
+            self.assertEqual(caught.exception.close_code, 1011)
+        finally:
+            client.close()
+        # The server itself keeps serving new connections.
+        with self.client() as again:
+            self.assertEqual(again.infer(wiser_policy.example_observation())["actions"].shape, (5, 8))
+
+    def test_text_frame_from_the_client_is_an_error(self):
+        async def talk():
+            async with websockets.connect(self.url, compression=None) as ws:
+                unpackb(await ws.recv())
+                await ws.send("hello")
+                text = await asyncio.wait_for(ws.recv(), JOIN_S)
+                await asyncio.wait_for(ws.wait_closed(), JOIN_S)
+                return text, ws.close_code
+        text, code = asyncio.run(talk())
+        self.assertIn("text frame", text)
+        self.assertEqual(code, 1011)
+
+    def test_unknown_endpoint_is_an_error(self):
+        with self.client() as client:
+            with self.assertRaises(wiser_policy.ServerError) as caught:
+                client._request({"endpoint": "dance"})
+            self.assertIn("unknown endpoint 'dance'", caught.exception.text)
+
+    def test_healthz(self):
+        with urllib.request.urlopen(f"http://127.0.0.1:{self.server.port}/healthz", timeout=JOIN_S) as r:
+            self.assertEqual(r.status, 200)
+        with self.assertRaises(urllib.error.HTTPError):  # any other plain GET is not a WebSocket
+            urllib.request.urlopen(f"http://127.0.0.1:{self.server.port}/", timeout=JOIN_S)
+
+
+class FakeWiserServe:
+    """A stand-in for `wiser serve`: a WebSocket server whose i-th connection runs `script(ws, i)`."""
+
+    def __init__(self, port, script, start_delay_s=0.0):
+        self.port, self.script, self.start_delay_s = port, script, start_delay_s
+        self.connections = 0
+        self.errors = []
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=lambda: asyncio.run(self._main()), daemon=True)
+        self._thread.start()
+
+    async def _main(self):
+        await asyncio.sleep(self.start_delay_s)
+        self._stop = asyncio.Event()
+        self._loop = asyncio.get_running_loop()
+        async with websockets.serve(self._handle, "127.0.0.1", self.port, compression=None,
+                                    max_size=None):
+            self._ready.set()
+            await self._stop.wait()
+
+    async def _handle(self, ws):
+        index = self.connections
+        self.connections += 1
+        try:
+            await asyncio.wait_for(self.script(ws, index), JOIN_S)
+        except Exception as error:  # reported by the test, never swallowed
+            self.errors.append(f"connection {index}: {error!r}")
+
+    def stop(self):
+        assert self._ready.wait(JOIN_S)
+        self._loop.call_soon_threadsafe(self._stop.set)
+        self._thread.join(JOIN_S)
+
+
+def run_dial_in(policy, url, **kwargs):
+    """dial_in in a thread; returns (finished, exception or None)."""
+    result = {}
+
+    def target():
+        try:
+            wiser_policy.dial_in(policy, url, **kwargs)
+        except Exception as error:
+            result["error"] = error
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    return thread, result
+
+
+def observation(step, prompt="Pick up the cat."):
+    obs = wiser_policy.example_observation({"needs_wrist_camera": False}, step=step, prompt=prompt)
+    obs["endpoint"] = "infer"
+    return obs
+
+
+class DialInTest(unittest.TestCase):
+    """dial_in() as wiser serve sees it."""
+
+    def setUp(self):
+        self.policy = RecordingPolicy({"needs_wrist_camera": False, "wiser/episode_events": True})
+        self.port = free_port()
+        self.url = f"ws://127.0.0.1:{self.port}"
+
+    def finish(self, fake, thread):
+        thread.join(JOIN_S)
+        fake.stop()
+        self.assertFalse(thread.is_alive(), "dial_in did not return")
+        self.assertEqual(fake.errors, [])
+
+    def test_retries_until_wiser_listens_then_returns_on_close_1000(self):
+        seen = {}
+
+        async def script(ws, index):
+            seen["metadata"] = unpackb(await ws.recv())  # the policy speaks first
+            await ws.send(packb({"endpoint": "reset", "prompt": "Pick up the cat.",
+                                 "wiser/task_id": "test/animal/4", "wiser/episode": 0}))
+            seen["reset_reply"] = unpackb(await ws.recv())
+            for step in (0, 20):
+                await ws.send(packb(observation(step)))
+                seen[step] = unpackb(await ws.recv())
+            await ws.close(1000)
+
+        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
+        fake = FakeWiserServe(self.port, script, start_delay_s=0.7)  # nothing listens at first
+        self.finish(fake, thread)
+        self.assertNotIn("error", result)
+        self.assertEqual(fake.connections, 1)
+        self.assertEqual(seen["metadata"], {"needs_wrist_camera": False, "wiser/episode_events": True})
+        self.assertEqual(seen["reset_reply"], {})
+        self.assertEqual(self.policy.resets[0]["wiser/task_id"], "test/animal/4")
+        self.assertEqual([o["wiser/step"] for o in self.policy.observations], [0, 20])
+        self.assertEqual(seen[20]["actions"].shape, (5, 8))
+
+    def test_reconnects_after_a_drop(self):
+        async def script(ws, index):
+            self.assertEqual(unpackb(await ws.recv())["wiser/episode_events"], True)
+            await ws.send(packb(observation(0)))
+            unpackb(await ws.recv())
+            if index == 0:
+                ws.transport.abort()  # the network drops: no close frame
+            else:
+                await ws.close(1000)
+
+        fake = FakeWiserServe(self.port, script)
+        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
+        self.finish(fake, thread)
+        self.assertNotIn("error", result)
+        self.assertEqual(fake.connections, 2)
+
+    def test_policy_exception_sends_text_closes_1011_and_dials_again(self):
+        seen = {}
+
+        async def script(ws, index):
+            unpackb(await ws.recv())
+            if index == 0:
+                await ws.send(packb(observation(0, prompt="boom")))
+                seen["text"] = await ws.recv()
+                await ws.wait_closed()
+                seen["code"] = ws.close_code
+            else:
+                await ws.close(1000)
+
+        fake = FakeWiserServe(self.port, script)
+        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
+        self.finish(fake, thread)
+        self.assertNotIn("error", result)
+        self.assertIsInstance(seen["text"], str)
+        self.assertIn("RuntimeError: boom", seen["text"])
+        self.assertEqual(seen["code"], 1011)
+        self.assertEqual(fake.connections, 2)
+
+    def test_gives_up_after_max_reconnects(self):
+        async def script(ws, index):
+            unpackb(await ws.recv())
+            await ws.close(1011)
+
+        fake = FakeWiserServe(self.port, script)
+        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S, max_reconnects=2)
+        self.finish(fake, thread)
+        self.assertIsInstance(result.get("error"), ConnectionError)
+        self.assertIn("gave up after 2 reconnects", str(result["error"]))
+        self.assertEqual(fake.connections, 3)
+
+    def test_gives_up_when_nothing_listens(self):
+        start = time.monotonic()
+        with self.assertRaisesRegex(ConnectionError, "cannot connect to"):
+            wiser_policy.dial_in(self.policy, self.url, connect_timeout=1.0)
+        self.assertLess(time.monotonic() - start, JOIN_S)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1], verbosity=2)
