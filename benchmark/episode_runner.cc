@@ -52,8 +52,13 @@ class Video {
   Video(const std::string& path, int width, int height) : path_(path) {
     temp_ =
         (fs::path(path).parent_path() / (".part-" + fs::path(path).filename().string())).string();
-    writer_.open(temp_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), scenes::kControlHz,
-                 cv::Size(width, height));
+    // H.264 plays in every browser; MPEG-4 part 2 is the fallback where
+    // OpenCV's FFmpeg has no H.264 encoder.
+    for (const int fourcc : {cv::VideoWriter::fourcc('a', 'v', 'c', '1'),
+                             cv::VideoWriter::fourcc('m', 'p', '4', 'v')}) {
+      writer_.open(temp_, fourcc, scenes::kControlHz, cv::Size(width, height));
+      if (writer_.isOpened()) break;
+    }
     if (!writer_.isOpened()) {
       throw std::runtime_error("cannot open video '" + temp_ +
                                "' for writing (OpenCV without an MP4 encoder?)");

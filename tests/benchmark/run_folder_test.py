@@ -173,6 +173,22 @@ class RunFolderTest(unittest.TestCase):
         self.assertIn("5 verified, 1 mismatched", p.stdout)
         self.assertIn(rs[3]["task_id"] + "#0: final_state_hash", p.stdout)
 
+    def test_videos_and_frames_are_named_by_split_task_and_episode(self):
+        d = os.path.join(WORK, "media")
+        run(["eval", "--policy", "expert", "--run-dir", d, "--split", "test", "--filter",
+             "^test/animal/4$", "--rounds", "2", "--videos", "--picture-cache",
+             os.path.join(WORK, "pictures")])
+        for ep in (0, 1):
+            stem = "test_animal_04_ep%d" % ep
+            with open(os.path.join(d, "videos", stem + ".mp4"), "rb") as f:
+                head = f.read(12)
+            self.assertEqual(head[4:8], b"ftyp", "not an MP4 file")
+            for which in ("first", "last"):
+                with open(os.path.join(d, "frames", "%s_%s.jpg" % (stem, which)), "rb") as f:
+                    self.assertEqual(f.read(3), b"\xff\xd8\xff", "not a JPEG file")
+        self.assertEqual(sorted(os.listdir(os.path.join(d, "videos"))),
+                         ["test_animal_04_ep0.mp4", "test_animal_04_ep1.mp4"])
+
     def test_bad_shard_flag_is_a_usage_error(self):
         p = run(["eval", "--policy", "expert", "--run-dir", os.path.join(WORK, "x"), "--shard",
                  "3/3"] + common(WORK), check=False)
