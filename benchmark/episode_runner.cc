@@ -96,6 +96,20 @@ std::string FlagString(const std::vector<tasks::StepMetrics>& steps,
 
 }  // namespace
 
+nlohmann::json EpisodeRecordHeader(const EpisodeJob& job) {
+  const tasks::Task& t = *job.task;
+  return {{"task_id", t.id.ToString()},
+          {"split", tasks::SplitName(t.id.split)},
+          {"category", t.id.category},
+          {"index", t.id.index},
+          {"episode", job.episode},
+          {"plan_index", job.plan_index},
+          {"seed", job.seed},
+          {"instruction", t.instruction},
+          {"cube_by_colour", t.cube_by_colour},
+          {"picture_literal", t.picture_literal}};
+}
+
 std::string EpisodeStem(const tasks::TaskId& id, int episode) {
   char index[8];
   std::snprintf(index, sizeof index, "%02d", id.index);
@@ -313,31 +327,23 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
   const double wall_s = SecondsSince(t_start);
   const tasks::EpisodeMetrics& m = metrics.result();
   const int steps = static_cast<int>(actions.size());
-  return {{"task_id", task.id.ToString()},
-          {"split", tasks::SplitName(task.id.split)},
-          {"category", task.id.category},
-          {"index", task.id.index},
-          {"episode", job.episode},
-          {"plan_index", job.plan_index},
-          {"seed", job.seed},
-          {"instruction", task.instruction},
-          {"cube_by_colour", task.cube_by_colour},
-          {"picture_literal", task.picture_literal},
-          {"outcome", outcome},
-          {"reason", reason},
-          {"detail", detail},
-          {"replan_steps", opt.replan_steps},
-          {"start_joints", JointsJson(start)},
-          {"actions", actions},
-          {"metrics", MetricsJson(m, sim)},
-          {"final_state_hash", Hex64(sim.StateHash())},
-          {"queries", queries},
-          {"timing",
-           {{"wall_s", wall_s},
-            {"policy_s", policy_s},
-            {"render_s", render_s},
-            {"physics_s", physics_s},
-            {"env_steps_per_s", wall_s > 0 ? steps / wall_s : 0.0}}}};
+  nlohmann::json record = EpisodeRecordHeader(job);
+  record.update(nlohmann::json{{"outcome", outcome},
+                               {"reason", reason},
+                               {"detail", detail},
+                               {"replan_steps", opt.replan_steps},
+                               {"start_joints", JointsJson(start)},
+                               {"actions", actions},
+                               {"metrics", MetricsJson(m, sim)},
+                               {"final_state_hash", Hex64(sim.StateHash())},
+                               {"queries", queries},
+                               {"timing",
+                                {{"wall_s", wall_s},
+                                 {"policy_s", policy_s},
+                                 {"render_s", render_s},
+                                 {"physics_s", physics_s},
+                                 {"env_steps_per_s", wall_s > 0 ? steps / wall_s : 0.0}}}});
+  return record;
 }
 
 nlohmann::json ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,

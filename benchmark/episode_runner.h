@@ -43,6 +43,10 @@ struct EpisodeJob {
   int plan_index = 0;      // position in the run's plan (for canonical order)
 };
 
+// The fields every episode record starts with: task id, split, category,
+// index, episode, plan index, seed, instruction and phrasing flags.
+nlohmann::json EpisodeRecordHeader(const EpisodeJob& job);
+
 // File stem of an episode's media: "test_animal_04_ep0".
 std::string EpisodeStem(const tasks::TaskId& id, int episode);
 

@@ -80,23 +80,15 @@ nlohmann::json PolicyInfoJson(const policies::PolicyInfo& info) {
 // The record of an episode that never started (the policy could not be
 // reached or refused the handshake).
 nlohmann::json UnstartedRecord(const EpisodeJob& job, const policies::PolicyError& e) {
-  const tasks::Task& t = *job.task;
-  return {{"task_id", t.id.ToString()},
-          {"split", tasks::SplitName(t.id.split)},
-          {"category", t.id.category},
-          {"index", t.id.index},
-          {"episode", job.episode},
-          {"plan_index", job.plan_index},
-          {"seed", job.seed},
-          {"instruction", t.instruction},
-          {"cube_by_colour", t.cube_by_colour},
-          {"picture_literal", t.picture_literal},
-          {"outcome", "error"},
-          {"reason", policies::ErrorReasonName(e.reason())},
-          {"detail", e.what()},
-          {"actions", nlohmann::json::array()},
-          {"metrics", {{"grasp", false}, {"reach", false}, {"success", false}}},
-          {"queries", nlohmann::json::array()}};
+  nlohmann::json record = EpisodeRecordHeader(job);
+  record.update(
+      nlohmann::json{{"outcome", "error"},
+                     {"reason", policies::ErrorReasonName(e.reason())},
+                     {"detail", e.what()},
+                     {"actions", nlohmann::json::array()},
+                     {"metrics", {{"grasp", false}, {"reach", false}, {"success", false}}},
+                     {"queries", nlohmann::json::array()}});
+  return record;
 }
 
 std::string UtcNow() {
