@@ -19,5 +19,8 @@ int ServeCommand(const std::vector<std::string>& args);
 int ReplayCommand(const std::vector<std::string>& args);
 int MergeCommand(const std::vector<std::string>& args);
 int BenchSocket(const std::vector<std::string>& args);  // `wiser bench socket`
+int ReportCommand(const std::vector<std::string>& args);
+int LeaderboardCommand(const std::vector<std::string>& args);
+int WebCommand(const std::vector<std::string>& args);
 
 }  // namespace wiser::benchmark

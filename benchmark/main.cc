@@ -35,6 +35,11 @@ const Command kCommands[] = {
     {"replay", "re-simulate a run folder from its actions and verify its results",
      wiser::benchmark::ReplayCommand},
     {"merge", "join shard run folders into one run", wiser::benchmark::MergeCommand},
+    {"report", "Grasp / Reach / Success tables and breakdowns of run folders",
+     wiser::benchmark::ReportCommand},
+    {"leaderboard", "verify and rank the run folders in a folder; the HTML site with --out",
+     wiser::benchmark::LeaderboardCommand},
+    {"web", "write the static HTML site for run folders", wiser::benchmark::WebCommand},
     {"bench", "speed benchmarks: `wiser bench sim|demos|socket`", wiser::benchmark::BenchCommand},
 };
 

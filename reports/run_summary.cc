@@ -1,0 +1,317 @@
+#include "reports/run_summary.h"
+
+#include <algorithm>
+#include <set>
+#include <stdexcept>
+
+namespace wiser::reports {
+
+namespace {
+
+// Metadata keys that say what model a policy server runs.
+const char* const kProvenanceMetadataKeys[] = {"backend", "checkpoint", "model",
+                                               "policy",  "variant",    "version"};
+
+std::string ScalarText(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_number_float()) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v.get<double>());
+    return text;
+  }
+  return v.dump();
+}
+
+Provenance MakeProvenance(const RunData& run) {
+  Provenance p;
+  p.policy = run.config().value("policy", "");
+  const nlohmann::json& context = run.context();
+  if (!context.contains("policy") || !context["policy"].is_object()) return p;
+  const nlohmann::json& policy = context["policy"];
+  const auto text = [&](const char* key) {
+    return policy.contains(key) && policy[key].is_string() ? policy[key].get<std::string>() : "";
+  };
+  p.name = text("name");
+  p.protocol = text("protocol");
+  p.endpoint = text("endpoint");
+  if (policy.contains("parameters") && policy["parameters"].is_object()) {
+    for (const auto& [key, value] : policy["parameters"].items()) {
+      if (key == "privileged") {
+        p.privileged = value.is_boolean() && value.get<bool>();
+        continue;
+      }
+      if (value.is_primitive() && !value.is_null())
+        p.details.push_back(key + "=" + ScalarText(value));
+    }
+  }
+  if (policy.contains("metadata") && policy["metadata"].is_object()) {
+    const nlohmann::json& metadata = policy["metadata"];
+    for (const char* key : kProvenanceMetadataKeys) {
+      if (metadata.contains(key) && metadata[key].is_primitive() && !metadata[key].is_null()) {
+        p.details.push_back(std::string(key) + "=" + ScalarText(metadata[key]));
+      }
+    }
+  }
+  std::sort(p.details.begin(), p.details.end());
+  return p;
+}
+
+std::string ShortRevision(const std::string& revision) { return revision.substr(0, 12); }
+
+void AssessVerification(const RunData& run, const ReportOptions& options, RunSummary* s) {
+  if (!run.replay) {
+    s->verification = Verification::kNotReplayed;
+    s->verification_text = "not replayed";
+    return;
+  }
+  const nlohmann::json& replay = *run.replay;
+  const std::string verdict = replay.value("verdict", "");
+  const int episodes = replay.value("episodes", -1);
+  std::string revision;
+  if (replay.contains("context") && replay["context"].is_object()) {
+    revision = replay["context"].value("git_revision", "");
+  }
+  // A verdict counts only if this build made it about these records:
+  // another build may simulate differently, and a resumed run has more.
+  if (!options.git_revision.empty() && revision != options.git_revision) {
+    s->verification = Verification::kStale;
+    s->verification_text = "replayed by another build (git " +
+                           (revision.empty() ? std::string("unknown") : ShortRevision(revision)) +
+                           ", verdict " + (verdict.empty() ? std::string("none") : verdict) +
+                           "; this build is " + ShortRevision(options.git_revision) + ")";
+    return;
+  }
+  if (episodes != s->episodes()) {
+    s->verification = Verification::kStale;
+    s->verification_text = "stale: the replay covered " + std::to_string(episodes) +
+                           " episodes, the run has " + std::to_string(s->episodes());
+    return;
+  }
+  if (verdict != "verified") {
+    s->verification = Verification::kMismatch;
+    const size_t mismatches = replay.contains("mismatches") && replay["mismatches"].is_array()
+                                  ? replay["mismatches"].size()
+                                  : 0;
+    const size_t problems = replay.contains("problems") && replay["problems"].is_array()
+                                ? replay["problems"].size()
+                                : 0;
+    s->verification_text = "replay failed: " + std::to_string(mismatches) + " mismatched, " +
+                           std::to_string(problems) + " problems";
+    if (!revision.empty()) s->verification_text += " (git " + ShortRevision(revision) + ")";
+    return;
+  }
+  s->verification = Verification::kVerified;
+  s->verification_text = "verified (" + std::to_string(episodes) + " episodes" +
+                         (revision.empty() ? std::string() : ", git " + ShortRevision(revision)) +
+                         ")";
+}
+
+std::string JsonText(const nlohmann::json& v) {
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
+void AssessProtocol(const RunData& run, const ReportOptions& options, RunSummary* s) {
+  const nlohmann::json& config = run.config();
+  // Exclusions: results that cannot be compared with anything.
+  if (s->records.empty()) s->exclusions.push_back("no episodes recorded");
+  if (run.planned_episodes < 0) {
+    s->exclusions.push_back(
+        "incomplete: run.json has no context.planned_episodes (the run never started)");
+  } else if (s->episodes() < run.planned_episodes) {
+    s->exclusions.push_back("incomplete: " + std::to_string(s->episodes()) + " of " +
+                            std::to_string(run.planned_episodes) +
+                            " planned episodes recorded; resume it (the same command) first");
+  } else if (s->episodes() > run.planned_episodes) {
+    s->warnings.push_back(std::to_string(s->episodes()) + " episodes recorded but " +
+                          std::to_string(run.planned_episodes) + " planned");
+  }
+  const std::string catalog = config.value("catalog_version", "");
+  if (!options.catalog_version.empty() && catalog != options.catalog_version) {
+    s->exclusions.push_back("other catalog: the run used catalog version '" + catalog +
+                            "', this catalog is '" + options.catalog_version + "'");
+  }
+
+  // Deviations from the standard protocol.
+  const nlohmann::json selection = config.value("selection", nlohmann::json::object());
+  const std::string split = selection.value("split", "");
+  if (split != "both") s->deviations.push_back("split '" + split + "' (standard: both)");
+  const std::string categories = selection.value("categories", "");
+  if (!categories.empty()) {
+    s->deviations.push_back("categories '" + categories + "' (standard: all)");
+  }
+  const std::string filter = selection.value("filter", "");
+  if (!filter.empty()) s->deviations.push_back("filter '" + filter + "' (standard: none)");
+  const nlohmann::json rounds = config.value("rounds", nlohmann::json());
+  if (rounds != 1) s->deviations.push_back("rounds " + JsonText(rounds) + " (standard: 1)");
+  const nlohmann::json steps = config.value("episode_steps", nlohmann::json());
+  if (steps != kStandardEpisodeSteps) {
+    s->deviations.push_back("episode_steps " + JsonText(steps) +
+                            " (standard: " + std::to_string(kStandardEpisodeSteps) + ")");
+  }
+  const nlohmann::json cameras = config.value("cameras", nlohmann::json::object());
+  const nlohmann::json main =
+      cameras.is_object() ? cameras.value("main", nlohmann::json()) : nlohmann::json();
+  const nlohmann::json wrist =
+      cameras.is_object() ? cameras.value("wrist", nlohmann::json()) : nlohmann::json();
+  const nlohmann::json main_standard = {kStandardMainCamera[0], kStandardMainCamera[1]};
+  const nlohmann::json wrist_standard = {kStandardWristCamera[0], kStandardWristCamera[1]};
+  if (main != main_standard) {
+    s->deviations.push_back("main camera " + main.dump() + " (standard: " + main_standard.dump() +
+                            ", width x height)");
+  }
+  if (wrist != wrist_standard) {
+    s->deviations.push_back("wrist camera " + wrist.dump() +
+                            " (standard: " + wrist_standard.dump() + ")");
+  }
+  const std::string shard = config.value("shard", "0/1");
+  if (shard != "0/1") s->deviations.push_back("shard " + shard + " (standard: 0/1; merge shards)");
+  if (s->episodes() != kStandardEpisodes) {
+    s->deviations.push_back(std::to_string(s->episodes()) +
+                            " episodes (standard: " + std::to_string(kStandardEpisodes) +
+                            ", every task of both splits once)");
+  }
+}
+
+std::vector<std::string> CategoryOrder(const std::vector<EpisodeRecord>& records,
+                                       const std::vector<std::string>& preferred) {
+  std::set<std::string> present;
+  std::vector<std::string> appearance;
+  std::vector<const EpisodeRecord*> sorted;
+  for (const auto& r : records) sorted.push_back(&r);
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const auto* a, const auto* b) { return a->plan_index < b->plan_index; });
+  for (const EpisodeRecord* r : sorted) {
+    if (present.insert(r->category).second) appearance.push_back(r->category);
+  }
+  std::vector<std::string> order;
+  for (const auto& c : preferred) {
+    if (present.count(c)) order.push_back(c);
+  }
+  for (const auto& c : appearance) {
+    if (std::find(order.begin(), order.end(), c) == order.end()) order.push_back(c);
+  }
+  return order;
+}
+
+}  // namespace
+
+void Counts::Add(const EpisodeRecord& r) {
+  ++n;
+  if (r.outcome == Outcome::kError) {
+    ++errors;
+    return;
+  }
+  grasp += r.grasp;
+  reach += r.reach;
+  success += r.success;
+}
+
+const char* VerificationName(Verification v) {
+  switch (v) {
+    case Verification::kVerified:
+      return "verified";
+    case Verification::kMismatch:
+      return "mismatch";
+    case Verification::kStale:
+      return "stale";
+    case Verification::kNotReplayed:
+      return "not_replayed";
+  }
+  return "?";
+}
+
+std::string Provenance::Text() const {
+  std::string text = name.empty() ? policy : name;
+  std::string inner;
+  if (!protocol.empty()) inner = protocol;
+  for (const auto& d : details) inner += (inner.empty() ? "" : ", ") + d;
+  if (!inner.empty()) text += " (" + inner + ")";
+  return text;
+}
+
+int RunSummary::errors() const {
+  int e = 0;
+  for (const auto& [split, counts] : by_split) e += counts.errors;
+  return e;
+}
+
+const Counts& RunSummary::Split(const std::string& split) const {
+  static const Counts kEmpty;
+  const auto it = by_split.find(split);
+  return it == by_split.end() ? kEmpty : it->second;
+}
+
+std::map<std::string, std::map<std::string, std::map<int, TaskCell>>> RunSummary::Grid() const {
+  std::map<std::string, std::map<std::string, std::map<int, TaskCell>>> grid;
+  for (const auto& r : records) grid[r.split][r.category][r.index].episodes.push_back(&r);
+  for (auto& [split, categories] : grid) {
+    for (auto& [category, tasks] : categories) {
+      for (auto& [index, cell] : tasks) {
+        std::sort(cell.episodes.begin(), cell.episodes.end(),
+                  [](const auto* a, const auto* b) { return a->episode < b->episode; });
+      }
+    }
+  }
+  return grid;
+}
+
+RunSummary Summarize(const RunData& run, const ReportOptions& options) {
+  RunSummary s;
+  s.dir = run.dir;
+  s.name = run.name;
+  s.config = run.config();
+  s.context = run.context();
+  s.label = s.config.value("label", "");
+  if (s.label.empty()) s.label = run.name;
+  s.planned_episodes = run.planned_episodes;
+  s.records = run.records;
+  s.warnings = run.problems;
+  s.provenance = MakeProvenance(run);
+  s.categories = CategoryOrder(s.records, options.category_order);
+
+  std::vector<double> latencies;
+  double wall_s = 0;
+  long long steps = 0;
+  for (const EpisodeRecord& r : s.records) {
+    s.by_split[r.split].Add(r);
+    s.by_category[{r.split, r.category}].Add(r);
+    s.by_cube_phrase[{r.split, r.cube_by_colour ? "colour" : "positional"}].Add(r);
+    s.by_picture_phrase[{r.split, r.picture_literal ? "literal" : "knowledge"}].Add(r);
+    const FailureMode mode = ClassifyEpisode(r);
+    if (mode != FailureMode::kNone) ++s.failure_modes[r.split][mode];
+    if (mode == FailureMode::kError) {
+      ++s.error_reasons[r.split][r.reason.empty() ? std::string("unknown") : r.reason];
+    }
+    if (r.has_timing && r.wall_s > 0) {
+      wall_s += r.wall_s;
+      steps += r.steps;
+    }
+    latencies.insert(latencies.end(), r.latencies_ms.begin(), r.latencies_ms.end());
+  }
+  s.has_fps = wall_s > 0;
+  s.env_steps_per_s = s.has_fps ? steps / wall_s : 0;
+  s.queries = static_cast<int>(latencies.size());
+  s.has_latency = !latencies.empty();
+  s.median_latency_ms = Median(std::move(latencies));
+
+  AssessProtocol(run, options, &s);
+  AssessVerification(run, options, &s);
+  return s;
+}
+
+RunSummary LoadAndSummarize(const std::string& dir, const ReportOptions& options) {
+  try {
+    return Summarize(LoadRun(dir), options);
+  } catch (const std::runtime_error& e) {
+    RunSummary s;
+    s.dir = dir;
+    const std::string trimmed =
+        dir.size() > 1 && dir.back() == '/' ? dir.substr(0, dir.size() - 1) : dir;
+    s.name = trimmed.substr(trimmed.find_last_of('/') + 1);
+    s.label = s.name;
+    s.load_error = e.what();
+    return s;
+  }
+}
+
+}  // namespace wiser::reports

@@ -1,0 +1,147 @@
+// RunSummary: everything the tables and pages show about one run, computed
+// once from its RunData: Grasp / Reach / Success per split and per breakdown,
+// failure modes, timing, provenance, verification and whether the run follows
+// the standard protocol. A plain value; thread-compatible.
+//
+// Counting rules (docs/reports.md): every episode counts once (rounds > 1
+// count every round); an episode with outcome error counts as a failure in
+// every rate (its grasp and reach count as not achieved, whatever its last
+// metrics said) and is also counted under `errors`.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "reports/failure_modes.h"
+#include "reports/run_data.h"
+#include "reports/stats.h"
+
+namespace wiser::reports {
+
+// The splits in table order.
+inline constexpr const char* kSplits[] = {"train", "test"};
+
+// The standard protocol: every task of both splits once, as the paper ran it.
+inline constexpr int kStandardEpisodes = 576;  // 2 splits x 24 categories x 12 tasks
+inline constexpr int kStandardEpisodeSteps = 120;
+inline constexpr int kStandardMainCamera[2] = {448, 224};   // width, height
+inline constexpr int kStandardWristCamera[2] = {128, 128};  // width, height
+
+struct ReportOptions {
+  // The catalog version runs must have been evaluated on to be compared;
+  // empty: not checked.
+  std::string catalog_version;
+  // Category order for the per-category rows; empty: order of first
+  // appearance in the records (the plan order). Categories the runs have
+  // that the list lacks follow in order of appearance.
+  std::vector<std::string> category_order;
+  // Git revision of this build: a replay.json from another revision counts as
+  // stale. Empty: any revision is accepted.
+  std::string git_revision;
+};
+
+struct Counts {
+  int n = 0;
+  int grasp = 0;
+  int reach = 0;
+  int success = 0;
+  int errors = 0;
+  void Add(const EpisodeRecord& record);
+  Rate Grasp() const { return MakeRate(grasp, n); }
+  Rate Reach() const { return MakeRate(reach, n); }
+  Rate Success() const { return MakeRate(success, n); }
+};
+
+enum class Verification { kVerified, kMismatch, kStale, kNotReplayed };
+const char* VerificationName(Verification v);  // "verified", "mismatch", "stale", "not_replayed"
+
+// Who produced the run: from config.policy and context.policy.
+struct Provenance {
+  std::string policy;    // config.policy: "expert", "socket", "dial-in", ...
+  std::string name;      // context.policy.name
+  std::string protocol;  // context.policy.protocol
+  std::string endpoint;
+  bool privileged = false;  // context.policy.parameters.privileged == true
+  // Scalar parameters (except privileged) and the backend/model-like keys of
+  // the policy's metadata, as "key=value" in key order.
+  std::vector<std::string> details;
+  // "expert (builtin; above_m=0.05, ...)"
+  std::string Text() const;
+};
+
+// One cell of the per-task grid: the episodes of one task.
+struct TaskCell {
+  std::vector<const EpisodeRecord*> episodes;  // by episode number
+};
+
+struct RunSummary {
+  // Identity.
+  std::string dir;
+  std::string name;
+  std::string label;
+  // Set when the folder could not be read at all (then nothing else is).
+  std::string load_error;
+  bool readable() const { return load_error.empty(); }
+
+  Provenance provenance;
+  Verification verification = Verification::kNotReplayed;
+  std::string verification_text;  // "verified (576 episodes, git 1234abcd)"
+  // Why the run is not comparable at all: incomplete, other catalog, no
+  // episodes. Such runs are never averaged into a ranking.
+  std::vector<std::string> exclusions;
+  // How a complete, comparable run departs from the standard protocol
+  // ("split test (standard: both)"); such runs are listed unranked.
+  std::vector<std::string> deviations;
+  std::vector<std::string> warnings;  // torn lines, duplicates, bad replay.json
+  bool comparable() const { return readable() && exclusions.empty(); }
+  bool standard() const { return comparable() && deviations.empty(); }
+
+  nlohmann::json config = nlohmann::json::object();   // copied from run.json
+  nlohmann::json context = nlohmann::json::object();  // copied from run.json
+  int planned_episodes = -1;
+
+  std::vector<EpisodeRecord> records;
+  std::vector<std::string> categories;  // row order
+
+  std::map<std::string, Counts> by_split;  // "train", "test"
+  // (split, category) -> counts
+  std::map<std::pair<std::string, std::string>, Counts> by_category;
+  // (split, "colour" | "positional")
+  std::map<std::pair<std::string, std::string>, Counts> by_cube_phrase;
+  // (split, "literal" | "knowledge")
+  std::map<std::pair<std::string, std::string>, Counts> by_picture_phrase;
+  // split -> failure mode -> count (kNone not stored)
+  std::map<std::string, std::map<FailureMode, int>> failure_modes;
+  // split -> error reason code -> count
+  std::map<std::string, std::map<std::string, int>> error_reasons;
+
+  // Rollout speed: total control steps / total episode wall time (per worker),
+  // over episodes with timing. has_fps false if none had timing.
+  bool has_fps = false;
+  double env_steps_per_s = 0;
+  // Median policy query latency over every query of the run.
+  bool has_latency = false;
+  double median_latency_ms = 0;
+  int queries = 0;
+
+  int episodes() const { return static_cast<int>(records.size()); }
+  int errors() const;
+  // The split's counts, or empty counts if the run has none there.
+  const Counts& Split(const std::string& split) const;
+  // split -> category -> index -> episodes
+  std::map<std::string, std::map<std::string, std::map<int, TaskCell>>> Grid() const;
+};
+
+// Summarises a loaded run.
+RunSummary Summarize(const RunData& run, const ReportOptions& options);
+
+// Loads and summarises; a folder that cannot be read gives a summary with
+// load_error set (the leaderboard shows it as such) instead of throwing.
+RunSummary LoadAndSummarize(const std::string& dir, const ReportOptions& options);
+
+}  // namespace wiser::reports

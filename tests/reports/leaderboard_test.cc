@@ -1,0 +1,129 @@
+#include "reports/leaderboard.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/reports/run_fixture.h"
+
+namespace wiser::reports {
+namespace {
+
+using testing::FreshDir;
+using testing::Header;
+using testing::StandardRecords;
+using testing::WriteRun;
+
+ReportOptions Options() {
+  ReportOptions o;
+  o.catalog_version = "wiser-catalog-1";
+  return o;
+}
+
+// A standard run whose first `train` tasks of every train scene and first
+// `test` tasks of every test scene succeed.
+RunSummary StandardRun(const std::string& name, int train, int test) {
+  const std::string dir = FreshDir(name);
+  WriteRun(dir, Header(name), StandardRecords([&](const std::string& split, int, int index) {
+             return index < (split == "train" ? train : test);
+           }));
+  return Summarize(LoadRun(dir), Options());
+}
+
+TEST(LeaderboardTest, RanksByTestThenTrainSuccessAndSharesTiedRanks) {
+  std::vector<RunSummary> runs;
+  runs.push_back(StandardRun("low", 12, 2));
+  runs.push_back(StandardRun("high", 6, 9));
+  runs.push_back(StandardRun("tie_a", 10, 5));
+  runs.push_back(StandardRun("tie_b", 10, 5));
+  runs.push_back(StandardRun("better_train", 11, 5));
+  const Leaderboard board = BuildLeaderboard(std::move(runs));
+  ASSERT_EQ(board.ranked.size(), 5u);
+  std::vector<std::string> order;
+  std::vector<int> ranks;
+  for (const auto& r : board.ranked) {
+    order.push_back(r.summary.name);
+    ranks.push_back(r.rank);
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"high", "better_train", "tie_a", "tie_b", "low"}));
+  EXPECT_EQ(ranks, (std::vector<int>{1, 2, 3, 3, 5}));
+  EXPECT_TRUE(board.unranked.empty());
+  EXPECT_TRUE(board.excluded.empty());
+}
+
+TEST(LeaderboardTest, NonStandardIncompleteAndUnreadableRunsStayOut) {
+  std::vector<RunSummary> runs;
+  runs.push_back(StandardRun("standard", 12, 12));
+
+  const std::string subset = FreshDir("subset");
+  nlohmann::json header = Header("subset", 1);
+  header["config"]["selection"]["split"] = "test";
+  WriteRun(subset, header, {testing::Record("test", "animal", 0, "success")});
+  runs.push_back(Summarize(LoadRun(subset), Options()));
+
+  const std::string partial = FreshDir("partial");
+  WriteRun(partial, Header("partial"), {testing::Record("test", "animal", 0, "success")});
+  runs.push_back(Summarize(LoadRun(partial), Options()));
+
+  runs.push_back(LoadAndSummarize(FreshDir("not_a_run"), Options()));
+
+  const Leaderboard board = BuildLeaderboard(std::move(runs));
+  ASSERT_EQ(board.ranked.size(), 1u);
+  EXPECT_EQ(board.ranked[0].summary.name, "standard");
+  ASSERT_EQ(board.unranked.size(), 1u);
+  EXPECT_EQ(board.unranked[0].name, "subset");
+  ASSERT_EQ(board.excluded.size(), 2u);
+  EXPECT_EQ(board.excluded[0].name, "partial");
+  EXPECT_EQ(board.excluded[1].name, "not_a_run");
+  EXPECT_EQ(board.AllReadable().size(), 3u);  // the unreadable folder has no page
+}
+
+TEST(PaperReferenceTest, BundledTableIsThePapersTableOne) {
+  const PaperReference& ref = BundledPaperReference();
+  EXPECT_EQ(ref.title, "Grounded World Model for Semantically Generalizable Planning");
+  EXPECT_NE(ref.simulator.find("ManiSkill"), std::string::npos);
+  ASSERT_EQ(ref.rows.size(), 18u);  // 10 VLAs, their average, GWM-MPC, 6 ablations
+  const ReferenceRow& instruct = ref.rows[0];
+  EXPECT_EQ(instruct.method, "InstructVLA");
+  EXPECT_EQ(*instruct.gpu_hours, 70);
+  EXPECT_EQ(instruct.train[2], 0.89);
+  EXPECT_EQ(instruct.test[0], 0.79);
+  int vlas = 0;
+  for (const auto& row : ref.rows) {
+    if (row.group == "VLA" && !row.average) ++vlas;
+    if (row.method == "GWM-MPC") {
+      EXPECT_EQ(row.test[2], 0.87);
+      EXPECT_EQ(row.train[2], 0.92);
+    }
+    if (row.method == "GT-MPC") {
+      EXPECT_FALSE(row.gpu_hours.has_value());
+    }
+  }
+  EXPECT_EQ(vlas, 10);
+}
+
+TEST(PaperReferenceTest, BadTablesAreNamed) {
+  const auto error = [](const nlohmann::json& j) {
+    try {
+      ParsePaperReference(j, "ref.json");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(error(nlohmann::json::object()), "ref.json: no 'source'");
+  nlohmann::json j = {{"source",
+                       {{"title", "t"},
+                        {"authors", "a"},
+                        {"table", "1"},
+                        {"code", "c"},
+                        {"simulator", "s"},
+                        {"note", "n"}}},
+                      {"rows",
+                       {{{"method", "m"},
+                         {"group", "g"},
+                         {"train", {{"grasp", 1.5}, {"reach", 0}, {"success", 0}}},
+                         {"test", {{"grasp", 0}, {"reach", 0}, {"success", 0}}}}}}};
+  EXPECT_EQ(error(j), "ref.json rows[0] train: rate 1.500000 is outside [0, 1]");
+}
+
+}  // namespace
+}  // namespace wiser::reports
