@@ -2,6 +2,8 @@
 // the reports library (reports/), which reads result files only. The glue
 // adds what needs the simulator side: the task catalog (its version and
 // category order) and, for the leaderboard, replay verification.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -57,6 +59,8 @@ reports::ReportOptions Options(const tasks::Catalog& catalog) {
   options.catalog_version = catalog.version;
   options.category_order = catalog.CategoryNames();
   options.git_revision = WISER_GIT_REVISION;
+  char host[256] = {0};
+  if (gethostname(host, sizeof host - 1) == 0) options.host = host;
   return options;
 }
 
@@ -139,7 +143,8 @@ int LeaderboardCommand(const std::vector<std::string>& args) {
                    "usage: wiser leaderboard DIR [flags]");
   flags.AddString("out", &out, "folder for the HTML site (index.html, run pages, protocol.html)");
   flags.AddChoice("replay", &replay,
-                  "auto: replay runs without a replay.json from this build; always: replay "
+                  "auto: replay runs without a replay.json from this build, except runs this build "
+                  "evaluated on this host (live); always: replay "
                   "every comparable run; never: use the replay.json files as they are",
                   {"auto", "always", "never"});
   flags.AddInt("jobs", &jobs, "parallel replay workers", 1, 64);

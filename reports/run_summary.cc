@@ -60,6 +60,15 @@ std::string ShortRevision(const std::string& revision) { return revision.substr(
 
 void AssessVerification(const RunData& run, const ReportOptions& options, RunSummary* s) {
   if (!run.replay) {
+    const nlohmann::json& context = run.context();
+    if (!options.git_revision.empty() && !options.host.empty() &&
+        context.value("git_revision", "") == options.git_revision &&
+        context.value("host", "") == options.host) {
+      s->verification = Verification::kLive;
+      s->verification_text = "evaluated live by this build (git " +
+                             ShortRevision(options.git_revision) + ") on this host; not replayed";
+      return;
+    }
     s->verification = Verification::kNotReplayed;
     s->verification_text = "not replayed";
     return;
@@ -216,6 +225,8 @@ const char* VerificationName(Verification v) {
       return "stale";
     case Verification::kNotReplayed:
       return "not_replayed";
+    case Verification::kLive:
+      return "live";
   }
   return "?";
 }

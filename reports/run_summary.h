@@ -43,6 +43,9 @@ struct ReportOptions {
   // Git revision of this build: a replay.json from another revision counts as
   // stale. Empty: any revision is accepted.
   std::string git_revision;
+  // This host's name: with git_revision, marks runs evaluated here as live.
+  // Empty: no run counts as live.
+  std::string host;
 };
 
 struct Counts {
@@ -57,7 +60,10 @@ struct Counts {
   Rate Success() const { return MakeRate(success, n); }
 };
 
-enum class Verification { kVerified, kMismatch, kStale, kNotReplayed };
+// kLive: no replay.json, and the run was evaluated by this very build on this
+// host (its context says so): nothing was delivered as logs, so there is
+// nothing to verify by replay.
+enum class Verification { kVerified, kMismatch, kStale, kNotReplayed, kLive };
 const char* VerificationName(Verification v);  // "verified", "mismatch", "stale", "not_replayed"
 
 // Who produced the run: from config.policy and context.policy.

@@ -78,9 +78,11 @@ std::string Badges(const RunSummary& run) {
 
 std::string VerificationBadge(const RunSummary& run) {
   const char* cls = run.verification == Verification::kVerified   ? "verified"
+                    : run.verification == Verification::kLive     ? "verified"
                     : run.verification == Verification::kMismatch ? "mismatch"
                                                                   : "unverified";
   const char* text = run.verification == Verification::kVerified   ? "verified"
+                     : run.verification == Verification::kLive     ? "live"
                      : run.verification == Verification::kMismatch ? "replay mismatch"
                      : run.verification == Verification::kStale    ? "stale replay"
                                                                    : "not replayed";

@@ -187,6 +187,19 @@ TEST(SummarizeTest, VerificationStates) {
   const std::string dir = FreshDir("verify");
   WriteRun(dir, Header("verify", 1), {Record("test", "animal", 0, "success")});
   EXPECT_EQ(Summarize(LoadRun(dir), Options()).verification, Verification::kNotReplayed);
+  // Evaluated by this build on this host: live, nothing to replay.
+  ReportOptions here = Options();
+  here.host = "testhost";
+  RunSummary live = Summarize(LoadRun(dir), here);
+  EXPECT_EQ(live.verification, Verification::kLive);
+  EXPECT_EQ(live.verification_text,
+            "evaluated live by this build (git abc123) on this host; not replayed");
+  here.host = "otherhost";
+  EXPECT_EQ(Summarize(LoadRun(dir), here).verification, Verification::kNotReplayed);
+  here = Options();
+  here.host = "testhost";
+  here.git_revision = "fff000";
+  EXPECT_EQ(Summarize(LoadRun(dir), here).verification, Verification::kNotReplayed);
   testing::WriteReplay(dir, "verified", 1, "abc123");
   RunSummary s = Summarize(LoadRun(dir), Options());
   EXPECT_EQ(s.verification, Verification::kVerified);

@@ -225,6 +225,15 @@ class SiteTest(unittest.TestCase):
         run(["eval", "--policy", "expert", "--split", "test", "--filter",
              "^test/animal/(0|4)$", "--label", "expert-real", "--run-dir", cls.real, "--picture-cache",
              os.path.join(WORK, "pictures"), "--frames", "true", "--videos", "true"])
+        # As evaluated, the run is live (this build, this host): not replayed.
+        cls.live_board = run(["leaderboard", RUNS, "--replay", "auto", "--picture-cache",
+                              os.path.join(WORK, "pictures")])
+        # Delivered as logs from elsewhere: the leaderboard replays it.
+        with open(os.path.join(cls.real, "run.json")) as f:
+            real_header = json.load(f)
+        real_header["context"]["host"] = "another-machine"
+        with open(os.path.join(cls.real, "run.json"), "w") as f:
+            json.dump(real_header, f, indent=2)
         cls.board = run(["leaderboard", RUNS, "--out", SITE, "--picture-cache",
                          os.path.join(WORK, "pictures")])
 
@@ -244,6 +253,10 @@ class SiteTest(unittest.TestCase):
         self.assertIn("ManiSkill", md[md.index("## Reference"):])
         self.assertIn("skipping '%s' (no run.json)" % os.path.join(RUNS, "notes"),
                       self.board.stderr)
+
+    def test_a_live_run_of_this_build_is_not_replayed(self):
+        self.assertNotIn("replaying '%s'" % self.real, self.live_board.stderr)
+        self.assertIn("evaluated live by this build", self.live_board.stdout)
 
     def test_leaderboard_replayed_the_real_run(self):
         with open(os.path.join(self.real, "replay.json")) as f:
