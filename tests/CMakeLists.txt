@@ -30,9 +30,11 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/cli_test.sh
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
 
 add_subdirectory(policies/transport)
+add_subdirectory(policies/scoring)
 add_subdirectory(scenes/point_cloud)
 add_subdirectory(python)
 
 add_test(NAME run_folders COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/run_folder_test.py
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/run_folder_work)
 set_tests_properties(run_folders PROPERTIES TIMEOUT 600)
+add_subdirectory(reports)
