@@ -1,13 +1,44 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds, renders the reset scene from
-# every camera into out/render/, runs the scripted grasp check, and runs the
-# privileged expert on every task of both splits (the Grasp / Reach / Success
-# table).
+# The main job: installs what is missing, builds, checks the world (renders
+# of every camera, the scripted grasp check), evaluates every built-in policy
+# that needs no external service on both splits, adds the logged baselines,
+# builds the leaderboard and its static site, and prints the table.
+#
+# Runs go to out/runs-<git revision>/: re-running the job resumes them; a new
+# revision starts fresh folders. The site is written to out/site/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 bash scripts/build.sh
 mkdir -p out
-./build/wiser render --out out/render --cards-dir out/cards
-./build/wiser grasp-check --cards-dir out/cards
-./build/wiser expert --split both --picture-cache out/pictures
+wiser=./build/wiser
+pictures=out/pictures
+$wiser render --out out/render --cards-dir out/cards
+$wiser grasp-check --cards-dir out/cards
+
+revision=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
+runs=out/runs-$revision
+mkdir -p "$runs"
+eval_policy() {  # NAME [eval flags...]
+  local name=$1
+  shift
+  echo "== $name" >&2
+  $wiser eval --split both --jobs 2 --picture-cache "$pictures" --run-dir "$runs/$name" \
+    --label "$name" "$@"
+}
+eval_policy expert --policy expert
+if $wiser eval --help | grep -- "--backend" >/dev/null; then
+  eval_policy gwm-mpc-oracle --policy gwm-mpc --backend oracle
+  eval_policy gt-mpc-oracle --policy gt-mpc --backend oracle
+  eval_policy gwm-mpc-uniform --policy gwm-mpc --backend uniform
+fi
+# Baselines delivered as run logs: the leaderboard replays them to verify.
+for logged in baselines/*/; do
+  [ -f "$logged/run.json" ] || continue
+  name=$(basename "$logged")
+  rm -rf "${runs:?}/$name"
+  cp -r "$logged" "$runs/$name"
+done
+
+$wiser leaderboard "$runs" --out out/site --picture-cache "$pictures" --jobs 2
+echo "site: $(pwd)/out/site/index.html" >&2
