@@ -9,13 +9,13 @@
 #include <set>
 #include <thread>
 
+#include "benchmark/builtin_policies.h"
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
 #include "benchmark/evaluation.h"
 #include "benchmark/replay.h"
 #include "benchmark/run_log.h"
 #include "benchmark/task_flags.h"
-#include "policies/expert_policy.h"
 #include "policies/socket_policy.h"
 #include "scenes/atomic_file.h"
 
@@ -139,20 +139,28 @@ int EvalCommand(const std::vector<std::string>& args) {
                    "built-in privileged expert; --policy ws://HOST:PORT dials an openpi-style\n"
                    "policy server (docs/policies.md). Exit 0 if every episode ran without an\n"
                    "error outcome, 1 otherwise.");
-  flags.AddString("policy", &policy, "expert, or ws://HOST:PORT of a policy server");
+  flags.AddString("policy", &policy,
+                  "a built-in policy (expert, random-skill, instruction-recall, gwm-mpc, "
+                  "mpc-no-gwm, gt-mpc), or ws://HOST:PORT of a policy server");
   flags.AddBool("dry-run", &dry_run, "list the planned episodes and exit");
   f.Register(flags);
+  BuiltinPolicyFlags builtin;
+  builtin.Register(flags);
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
     return 0;
   }
-  if (policy.empty()) throw UsageError("--policy is required: expert, or ws://HOST:PORT");
+  if (policy.empty()) {
+    throw UsageError("--policy is required: a built-in policy or ws://HOST:PORT");
+  }
   const tasks::Catalog catalog = f.Finish(CommandLine("eval", args));
   EvaluationConfig& c = f.config;
   policies::PolicyFactory factory;
-  if (policy == "expert") {
-    c.policy = "expert";
-    factory = [] { return std::make_unique<policies::ExpertPolicy>(); };
+  if (BuiltinPolicyFlags::IsBuiltin(policy)) {
+    c.policy = policy;
+    if (c.replan_steps > 0) builtin.mpc.replan_steps = c.replan_steps;
+    factory = builtin.Factory(policy, catalog, c.picture_cache);
+    if (c.label.empty()) c.label = builtin.DefaultLabel(policy);
   } else if (policy.rfind("ws://", 0) == 0 || policy.rfind("wss://", 0) == 0) {
     try {
       transport::ParseWsUrl(policy);
@@ -166,7 +174,9 @@ int EvalCommand(const std::vector<std::string>& args) {
       return std::make_unique<policies::SocketPolicy>(policy, options);
     };
   } else {
-    throw UsageError("--policy '" + policy + "' is not valid; valid: expert, ws://HOST:PORT");
+    std::string valid;
+    for (const auto& name : BuiltinPolicyFlags::Names()) valid += name + ", ";
+    throw UsageError("--policy '" + policy + "' is not valid; valid: " + valid + "ws://HOST:PORT");
   }
   if (c.label.empty()) c.label = c.policy == "socket" ? "socket policy" : c.policy;
   if (dry_run) {

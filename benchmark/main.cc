@@ -35,12 +35,14 @@ const Command kCommands[] = {
     {"replay", "re-simulate a run folder from its actions and verify its results",
      wiser::benchmark::ReplayCommand},
     {"merge", "join shard run folders into one run", wiser::benchmark::MergeCommand},
+    {"sweep", "GT-MPC planning-parameter grid (replan, horizon, keyframes) into run folders",
+     wiser::benchmark::SweepCommand},
     {"report", "Grasp / Reach / Success tables and breakdowns of run folders",
      wiser::benchmark::ReportCommand},
     {"leaderboard", "verify and rank the run folders in a folder; the HTML site with --out",
      wiser::benchmark::LeaderboardCommand},
     {"web", "write the static HTML site for run folders", wiser::benchmark::WebCommand},
-    {"bench", "speed benchmarks: `wiser bench sim|demos|socket`", wiser::benchmark::BenchCommand},
+    {"bench", "speed benchmarks: `wiser bench sim|demos|socket|gwm`", wiser::benchmark::BenchCommand},
 };
 
 void PrintUsage(std::FILE* out) {

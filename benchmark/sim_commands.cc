@@ -169,16 +169,19 @@ int BenchCommand(const std::vector<std::string>& args) {
   if (!args.empty() && args[0] == "demos") {
     return BenchDemos(std::vector<std::string>(args.begin() + 1, args.end()));
   }
+  if (!args.empty() && args[0] == "gwm") {
+    return BenchGwm(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
   if (!args.empty() && args[0] == "socket") {
     return BenchSocket(std::vector<std::string>(args.begin() + 1, args.end()));
   }
   if (args.empty() || args[0] != "sim") {
     if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
-      std::cout << "usage: wiser bench sim|demos|socket [flags]   (wiser bench sim --help)\n";
+      std::cout << "usage: wiser bench sim|demos|socket|gwm [flags]   (wiser bench sim --help)\n";
       return 0;
     }
     throw UsageError("unknown benchmark '" + (args.empty() ? std::string() : args[0]) +
-                     "'; valid: sim, demos, socket");
+                     "'; valid: sim, demos, socket, gwm");
   }
   int repeats = 5;
   int frames = 50;

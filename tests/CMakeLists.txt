@@ -38,3 +38,4 @@ add_test(NAME run_folders COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/b
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/run_folder_work)
 set_tests_properties(run_folders PROPERTIES TIMEOUT 600)
 add_subdirectory(reports)
+add_subdirectory(policies/builtin)
