@@ -24,7 +24,6 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 constexpr const char* kPath = "/v1/embeddings";
-constexpr std::size_t kBodySnippetBytes = 500;
 
 // Runs fn(job, worker) for the jobs in [0, n) on up to `workers` threads (the
 // calling thread included); `worker` in [0, workers) names the thread's own
@@ -51,19 +50,6 @@ void ParallelFor(int n, int workers, const std::function<void(int, int)>& fn,
   for (int worker = 1; worker < threads; ++worker) pool.emplace_back(run, worker);
   run(0);
   for (std::thread& thread : pool) thread.join();
-}
-
-std::string Snippet(const std::string& body) {
-  if (body.size() <= kBodySnippetBytes) return body;
-  return body.substr(0, kBodySnippetBytes) + "... (" + std::to_string(body.size()) +
-         " bytes in all)";
-}
-
-// nlohmann's parse error without its "[json.exception.parse_error.101] " tag.
-std::string JsonParseError(const json::exception& e) {
-  const std::string what = e.what();
-  const std::size_t tag_end = what.find("] ");
-  return tag_end == std::string::npos ? what : what.substr(tag_end + 2);
 }
 
 std::string ImageUrl(const scenes::ImageRgb8& image, double scale) {
@@ -124,7 +110,7 @@ std::string RequestBody(const EmbeddingsOptions& options, const std::string& sys
 std::vector<double> ParseEmbedding(const HttpResponse& response) {
   if (response.status != 200) {
     throw std::runtime_error(std::string("POST ") + kPath + " answered HTTP " +
-                             std::to_string(response.status) + ": " + Snippet(response.body));
+                             std::to_string(response.status) + ": " + BodySnippet(response.body));
   }
   json answer;
   try {
@@ -132,8 +118,8 @@ std::vector<double> ParseEmbedding(const HttpResponse& response) {
   } catch (const json::exception& e) {
     // Also where non-finite numbers end up: NaN and Infinity are not JSON,
     // and nlohmann rejects numbers that overflow a double.
-    throw std::runtime_error("the answer is not JSON (" + JsonParseError(e) +
-                             "): " + Snippet(response.body));
+    throw std::runtime_error("the answer is not JSON (" + JsonErrorText(e) +
+                             "): " + BodySnippet(response.body));
   }
   const bool has_embedding =
       answer.is_object() && answer.contains("data") && answer["data"].is_array() &&
@@ -143,7 +129,7 @@ std::vector<double> ParseEmbedding(const HttpResponse& response) {
     throw std::runtime_error(
         "the answer has no data[0].embedding (an array of numbers; expected "
         "{\"data\": [{\"embedding\": [...], \"index\": 0}], ...}): " +
-        Snippet(response.body));
+        BodySnippet(response.body));
   }
   const json& values = answer["data"][0]["embedding"];
   if (values.empty()) throw std::runtime_error("data[0].embedding is empty");

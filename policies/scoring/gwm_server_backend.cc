@@ -15,23 +15,9 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-constexpr std::size_t kBodySnippetBytes = 500;
 constexpr double kSoftmaxSumTolerance = 1e-3;
 constexpr const char* kAnswerShape =
     "expected {\"scores\": [N numbers], \"softmax\": [N numbers], \"argmax\": int}";
-
-std::string Snippet(const std::string& body) {
-  if (body.size() <= kBodySnippetBytes) return body;
-  return body.substr(0, kBodySnippetBytes) + "... (" + std::to_string(body.size()) +
-         " bytes in all)";
-}
-
-// nlohmann's parse error without its "[json.exception.parse_error.101] " tag.
-std::string JsonParseError(const json::exception& e) {
-  const std::string what = e.what();
-  const std::size_t tag_end = what.find("] ");
-  return tag_end == std::string::npos ? what : what.substr(tag_end + 2);
-}
 
 std::string Number(double value) {
   std::ostringstream out;
@@ -48,7 +34,7 @@ std::vector<double> FiniteArray(const json& answer, const char* name, std::size_
   const json& values = answer[name];
   if (!values.is_array()) {
     throw std::runtime_error(std::string("'") + name +
-                             "' is not an array: " + Snippet(values.dump()));
+                             "' is not an array: " + BodySnippet(values.dump()));
   }
   if (values.size() != n) {
     throw std::runtime_error(std::string("'") + name + "' has " + std::to_string(values.size()) +
@@ -112,7 +98,7 @@ GwmServerBackend::GwmServerBackend(GwmServerOptions options) : options_(std::mov
   if (health.status != 200) {
     throw PolicyError(ErrorReason::kPolicyFailed,
                       Fail("GET /health answered HTTP " + std::to_string(health.status) +
-                           " (not ready): " + Snippet(health.body)));
+                           " (not ready): " + BodySnippet(health.body)));
   }
   health_ = json::parse(health.body, nullptr, /*allow_exceptions=*/false);
   if (health_.is_discarded()) health_ = nullptr;
@@ -191,7 +177,7 @@ ScoringResult GwmServerBackend::Score(const ScoringRequest& request) {
   if (response.status != 200) {
     throw PolicyError(ErrorReason::kPolicyFailed,
                       Fail("POST /score answered HTTP " + std::to_string(response.status) + ": " +
-                           Snippet(response.body)));
+                           BodySnippet(response.body)));
   }
   json answer;
   std::string parse_error;
@@ -200,13 +186,13 @@ ScoringResult GwmServerBackend::Score(const ScoringRequest& request) {
   } catch (const json::exception& e) {
     // Also where non-finite numbers end up: NaN and Infinity are not JSON,
     // and nlohmann rejects numbers that overflow a double.
-    parse_error = JsonParseError(e);
+    parse_error = JsonErrorText(e);
   }
   if (!parse_error.empty() || !answer.is_object()) {
     throw PolicyError(ErrorReason::kPolicyFailed,
                       Fail(std::string("the answer to POST /score is not a JSON object (") +
                            (parse_error.empty() ? "" : parse_error + "; ") + kAnswerShape +
-                           "): " + Snippet(response.body)));
+                           "): " + BodySnippet(response.body)));
   }
   try {
     std::vector<double> scores = FiniteArray(answer, "scores", n);

@@ -309,4 +309,17 @@ const std::string& HttpClient::base_url() const { return impl_->url.base; }
 const HttpClientOptions& HttpClient::options() const { return impl_->options; }
 int HttpClient::connections_opened() const { return impl_->connections_opened; }
 
+std::string BodySnippet(const std::string& body) {
+  constexpr std::size_t kBodySnippetBytes = 500;
+  if (body.size() <= kBodySnippetBytes) return body;
+  return body.substr(0, kBodySnippetBytes) + "... (" + std::to_string(body.size()) +
+         " bytes in all)";
+}
+
+std::string JsonErrorText(const nlohmann::json::exception& e) {
+  const std::string what = e.what();
+  const std::size_t tag_end = what.find("] ");
+  return tag_end == std::string::npos ? what : what.substr(tag_end + 2);
+}
+
 }  // namespace wiser::policies

@@ -29,6 +29,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 namespace wiser::policies {
 
 struct HttpClientOptions {
@@ -91,5 +93,11 @@ class HttpClient {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// The first 500 bytes of an answer body, for error messages.
+std::string BodySnippet(const std::string& body);
+
+// nlohmann's parse error without its "[json.exception.parse_error.101] " tag.
+std::string JsonErrorText(const nlohmann::json::exception& e);
 
 }  // namespace wiser::policies
