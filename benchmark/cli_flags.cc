@@ -141,4 +141,21 @@ std::string FlagParser::Help() const {
   return out.str();
 }
 
+std::vector<std::string> SplitPositionals(const std::vector<std::string>& args,
+                                          std::vector<std::string>* flags) {
+  std::vector<std::string> positionals;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a.rfind("--", 0) == 0 || a == "-h") {
+      flags->push_back(a);
+      if (a.find('=') == std::string::npos && a != "--help" && a != "-h" && i + 1 < args.size()) {
+        flags->push_back(args[++i]);
+      }
+    } else {
+      positionals.push_back(a);
+    }
+  }
+  return positionals;
+}
+
 }  // namespace wiser::benchmark

@@ -52,4 +52,10 @@ class FlagParser {
   std::vector<Flag> flags_;
 };
 
+// Separates positional arguments (run folders) from flags: an argument that
+// does not start with "--" (or is not "-h") and does not follow a "--flag"
+// without "=" is positional. For commands whose flags all take a value.
+std::vector<std::string> SplitPositionals(const std::vector<std::string>& args,
+                                          std::vector<std::string>* flags);
+
 }  // namespace wiser::benchmark

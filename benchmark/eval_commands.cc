@@ -107,26 +107,6 @@ std::vector<std::string> CommandLine(const char* name, const std::vector<std::st
 
 int ExitCode(const EvaluationResult& r) { return r.errors == 0 && !r.stopped ? 0 : 1; }
 
-// Separates positional arguments from flags: an argument that does not start
-// with "--" and does not follow a "--flag" (without "=") is positional. The
-// commands using it have no boolean flags.
-std::vector<std::string> TakePositionals(const std::vector<std::string>& args,
-                                         std::vector<std::string>* flags) {
-  std::vector<std::string> positionals;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.rfind("--", 0) == 0) {
-      flags->push_back(a);
-      if (a.find('=') == std::string::npos && a != "--help" && i + 1 < args.size()) {
-        flags->push_back(args[++i]);
-      }
-    } else {
-      positionals.push_back(a);
-    }
-  }
-  return positionals;
-}
-
 }  // namespace
 
 int EvalCommand(const std::vector<std::string>& args) {
@@ -235,7 +215,7 @@ int ReplayCommand(const std::vector<std::string>& args) {
   flags.AddString("picture-cache", &tasks.picture_cache, "folder for generated pictures");
   flags.AddInt("jobs", &jobs, "parallel workers", 1, 64);
   std::vector<std::string> rest;
-  const std::vector<std::string> positionals = TakePositionals(args, &rest);
+  const std::vector<std::string> positionals = SplitPositionals(args, &rest);
   if (positionals.size() > 1) throw UsageError("replay: give one run folder");
   const std::string run_dir = positionals.empty() ? "" : positionals[0];
   if (!flags.Parse(rest)) {
@@ -256,7 +236,7 @@ int MergeCommand(const std::vector<std::string>& args) {
                    "usage: wiser merge --out DIR SHARD_DIR...");
   flags.AddString("out", &out, "the merged run folder to create (must not exist)");
   std::vector<std::string> rest;
-  const std::vector<std::string> shards = TakePositionals(args, &rest);
+  const std::vector<std::string> shards = SplitPositionals(args, &rest);
   if (!flags.Parse(rest)) {
     std::cout << flags.Help();
     return 0;

@@ -26,26 +26,6 @@ namespace wiser::benchmark {
 namespace {
 namespace fs = std::filesystem;
 
-// Separates positional arguments (run folders) from flags. Every flag of these
-// commands takes a value, so the word after a "--flag" without "=" is its
-// value.
-std::vector<std::string> SplitPositionals(const std::vector<std::string>& args,
-                                          std::vector<std::string>* flags) {
-  std::vector<std::string> positionals;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.rfind("--", 0) == 0 || a == "-h") {
-      flags->push_back(a);
-      if (a.find('=') == std::string::npos && a != "--help" && a != "-h" && i + 1 < args.size()) {
-        flags->push_back(args[++i]);
-      }
-    } else {
-      positionals.push_back(a);
-    }
-  }
-  return positionals;
-}
-
 // The catalog flags: where the expected catalog version and category order
 // come from.
 void AddCatalogFlags(FlagParser& flags, TaskFlags* tasks) {
