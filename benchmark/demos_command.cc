@@ -139,6 +139,12 @@ int DemosCommand(const std::vector<std::string>& args) {
       todo.push_back(i);
     }
   }
+  // Largest files first (train: 72 trajectories, test: 12), so the last file
+  // a worker takes is a small one and the other worker idles briefly at the
+  // end; the files and their contents do not depend on this order.
+  std::stable_sort(todo.begin(), todo.end(), [&](size_t a, size_t b) {
+    return files[a].groups.size() > files[b].groups.size();
+  });
   std::fprintf(stderr, "demos: %zu trajectories in %zu files; %zu already done, %zu to record\n",
                total, files.size(), kept, total - kept);
 
@@ -159,6 +165,7 @@ int DemosCommand(const std::vector<std::string>& args) {
                  kept + recorded, total, rate, rate > 0 ? remaining / rate : 0.0);
   };
   const auto worker = [&] {
+    tasks::DemoTrajectory buffer;  // one per worker: its image buffers are reused
     for (;;) {
       size_t f;
       {
@@ -167,6 +174,7 @@ int DemosCommand(const std::vector<std::string>& args) {
         f = todo[next++];
       }
       const FileJob& job = files[f];
+      tasks::DemoTrajectory& trajectory = buffer;
       scenes::SceneDescription d = tasks::DescribeScene(*job.scene, task_flags.picture_cache);
       d.wrist_width = d.wrist_height = wrist_size;
       const auto world = scenes::World::Build(d);
@@ -181,11 +189,14 @@ int DemosCommand(const std::vector<std::string>& args) {
       }
       for (const tasks::Task* t : job.tasks) {
         for (int e = 0; e < tasks::DemosPerTask(t->id.split); ++e) {
-          const tasks::DemoTrajectory trajectory =
-              tasks::RecordDemo(sim, renderer, world, *t, e, static_cast<std::uint64_t>(seed));
+          tasks::RecordDemo(sim, renderer, world, *t, e, static_cast<std::uint64_t>(seed),
+                            &trajectory);
+          // Compression needs no HDF5, so it runs here in parallel; the
+          // lock covers only the writes of the finished chunks.
+          const tasks::CompressedDemoImages images = tasks::CompressDemoImages(trajectory);
           {
             std::lock_guard<std::mutex> lock(hdf5_mutex);
-            writer->Add(trajectory);
+            writer->Add(trajectory, images);
           }
           std::lock_guard<std::mutex> lock(queue_mutex);
           ++done;
@@ -249,9 +260,9 @@ int BenchDemos(const std::vector<std::string>& args) {
           .string();
   std::filesystem::create_directories(dir);
   std::mutex hdf5_mutex;  // guards every HDF5 call
-  std::vector<double> rates, record_s, write_s;
+  std::vector<double> rates, record_s, compress_s, write_s;
   for (int r = 0; r < repeats; ++r) {
-    std::vector<double> per_record(jobs, 0), per_write(jobs, 0);
+    std::vector<double> per_record(jobs, 0), per_compress(jobs, 0), per_write(jobs, 0);
     const auto start = Clock::now();
     std::vector<std::thread> threads;
     for (int j = 0; j < jobs; ++j) {
@@ -269,18 +280,21 @@ int BenchDemos(const std::vector<std::string>& args) {
           writer = std::make_unique<tasks::DemoFileWriter>(
               path, tasks::DemoFileInfo{scene.category, scene.split, catalog.version, "[]"});
         }
+        tasks::DemoTrajectory t;
         for (int k = 0; k < count; ++k) {
           const tasks::Task& task = scene.tasks[k % tasks::kTasksPerScene];
           const auto t0 = Clock::now();
-          const tasks::DemoTrajectory t =
-              tasks::RecordDemo(sim, renderer, world, task, k / tasks::kTasksPerScene, 0);
+          tasks::RecordDemo(sim, renderer, world, task, k / tasks::kTasksPerScene, 0, &t);
           const auto t1 = Clock::now();
+          const tasks::CompressedDemoImages images = tasks::CompressDemoImages(t);
+          const auto t2 = Clock::now();
           {
             std::lock_guard<std::mutex> lock(hdf5_mutex);
-            writer->Add(t);
+            writer->Add(t, images);
           }
           per_record[j] += std::chrono::duration<double>(t1 - t0).count();
-          per_write[j] += std::chrono::duration<double>(Clock::now() - t1).count();
+          per_compress[j] += std::chrono::duration<double>(t2 - t1).count();
+          per_write[j] += std::chrono::duration<double>(Clock::now() - t2).count();
         }
         std::lock_guard<std::mutex> lock(hdf5_mutex);
         writer->Commit();
@@ -289,12 +303,14 @@ int BenchDemos(const std::vector<std::string>& args) {
     for (auto& t : threads) t.join();
     const double wall = std::chrono::duration<double>(Clock::now() - start).count();
     rates.push_back(jobs * count / wall);
-    double rec = 0, wr = 0;
+    double rec = 0, comp = 0, wr = 0;
     for (int j = 0; j < jobs; ++j) {
       rec += per_record[j];
+      comp += per_compress[j];
       wr += per_write[j];
     }
     record_s.push_back(rec / (jobs * count));
+    compress_s.push_back(comp / (jobs * count));
     write_s.push_back(wr / (jobs * count));
     std::fprintf(stderr, "  run %d/%d: %.2f demos/s\n", r + 1, repeats, rates.back());
   }
@@ -311,7 +327,8 @@ int BenchDemos(const std::vector<std::string>& args) {
   std::printf("|-----------------------------------------------|------------|\n");
   std::printf("| demos/s, all images, written to HDF5          | %10.3f |\n", rate);
   std::printf("| per demo: simulate + render (s, one worker)   | %10.3f |\n", median(record_s));
-  std::printf("| per demo: compress + write (s, one worker)    | %10.3f |\n", median(write_s));
+  std::printf("| per demo: compress images (s, one worker)     | %10.3f |\n", median(compress_s));
+  std::printf("| per demo: HDF5 write, incl. lock wait (s)     | %10.3f |\n", median(write_s));
   std::printf("| file size per demo (MB)                       | %10.2f |\n",
               bytes / 1e6 / (jobs * count));
   std::printf("| full set, 2016 trajectories, at this rate (min) | %8.1f |\n", 2016 / rate / 60);

@@ -10,7 +10,7 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   nlohmann-json3-dev libyaml-cpp-dev
   libfreetype-dev fonts-noto-color-emoji fonts-dejavu-core
-  libhdf5-dev
+  libhdf5-dev libdeflate-dev
   libboost-dev libmsgpack-cxx-dev
   libpcl-dev
   libgtest-dev libgmock-dev

@@ -16,4 +16,4 @@ add_library(wiser_tasks
 )
 target_link_libraries(wiser_tasks
   PUBLIC wiser_scenes wiser_render nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::HDF5 yaml-cpp Freetype::Freetype opencv::core opencv::imgproc opencv::imgcodecs)
+  PRIVATE PkgConfig::HDF5 PkgConfig::DEFLATE yaml-cpp Freetype::Freetype opencv::core opencv::imgproc opencv::imgcodecs)

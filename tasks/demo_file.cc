@@ -3,14 +3,19 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
 
 #include <hdf5.h>
+#include <libdeflate.h>
 
 namespace wiser::tasks {
 namespace {
 
 constexpr int kSchemaVersion = 1;
+// Level 1 keeps a trajectory at about 4 MB; higher levels save little on
+// these images and cost more time than rendering them.
+constexpr int kDeflateLevel = 2;
 
 [[noreturn]] void Fail(const std::string& path, const std::string& what) {
   throw std::runtime_error("demos: " + path + ": " + what);
@@ -69,7 +74,7 @@ void WriteNumberAttribute(hid_t object, const std::string& name, hid_t type, con
 
 template <typename T>
 void WriteDataset(hid_t group, const std::string& name, hid_t type, const std::vector<T>& data,
-                  const std::vector<hsize_t>& dims, bool compress, const std::string& path) {
+                  const std::vector<hsize_t>& dims, const std::string& path) {
   hsize_t count = 1;
   for (const hsize_t d : dims) count *= d;
   if (count != data.size()) {
@@ -77,21 +82,88 @@ void WriteDataset(hid_t group, const std::string& name, hid_t type, const std::v
                    std::to_string(count) + " cells");
   }
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  Handle properties(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
-  if (compress && count > 0) {
-    std::vector<hsize_t> chunk = dims;
-    chunk[0] = 1;  // one frame per chunk
-    H5Pset_chunk(properties.get(), static_cast<int>(chunk.size()), chunk.data());
-    if (sizeof(T) > 1) H5Pset_shuffle(properties.get());
-    H5Pset_deflate(properties.get(), 1);
-  }
-  Handle dataset(H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, properties.get(),
-                            H5P_DEFAULT),
-                 H5Dclose);
+  Handle dataset(
+      H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dclose);
   if (!dataset.ok() ||
       (count > 0 && H5Dwrite(dataset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)) {
     Fail(path, "cannot write dataset '" + name + "'");
   }
+}
+
+// An image dataset chunked one frame per chunk with the filters of
+// CompressDemoImages (shuffle for multi-byte types, then deflate), written
+// from its already compressed chunks.
+void WriteCompressedDataset(hid_t group, const std::string& name, hid_t type,
+                            std::size_t element_size, const CompressedDemoImages::Dataset& data,
+                            const std::vector<hsize_t>& dims, const std::string& path) {
+  if (data.chunks.size() != dims[0]) {
+    Fail(path, "dataset '" + name + "' has " + std::to_string(data.chunks.size()) +
+                   " compressed frames for " + std::to_string(dims[0]));
+  }
+  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  Handle properties(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (dims[0] > 0) {
+    std::vector<hsize_t> chunk = dims;
+    chunk[0] = 1;
+    H5Pset_chunk(properties.get(), static_cast<int>(chunk.size()), chunk.data());
+    if (element_size > 1) H5Pset_shuffle(properties.get());
+    H5Pset_deflate(properties.get(), kDeflateLevel);
+  }
+  Handle dataset(H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, properties.get(),
+                            H5P_DEFAULT),
+                 H5Dclose);
+  if (!dataset.ok()) Fail(path, "cannot create dataset '" + name + "'");
+  std::vector<hsize_t> offset(dims.size(), 0);
+  for (hsize_t t = 0; t < dims[0]; ++t) {
+    offset[0] = t;
+    const std::vector<std::uint8_t>& bytes = data.chunks[t];
+    // Filter mask 0: every filter of the pipeline was applied.
+    if (H5Dwrite_chunk(dataset.get(), H5P_DEFAULT, 0, offset.data(), bytes.size(), bytes.data()) <
+        0) {
+      Fail(path, "cannot write frame " + std::to_string(t) + " of dataset '" + name + "'");
+    }
+  }
+}
+
+struct CompressorDeleter {
+  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
+// Frames of `frame_bytes` bytes each, compressed one by one as HDF5's shuffle
+// (for element_size > 1) and deflate filters would.
+CompressedDemoImages::Dataset CompressFrames(libdeflate_compressor* compressor,
+                                             const std::uint8_t* data, std::size_t size,
+                                             int frames, std::size_t frame_bytes,
+                                             std::size_t element_size, const char* name) {
+  if (size != static_cast<std::size_t>(frames) * frame_bytes) {
+    throw std::invalid_argument("demos: " + std::string(name) + " holds " + std::to_string(size) +
+                                " bytes, not " + std::to_string(frames) + " frames x " +
+                                std::to_string(frame_bytes));
+  }
+  CompressedDemoImages::Dataset out;
+  out.chunks.resize(frames);
+  std::vector<std::uint8_t> shuffled(element_size > 1 ? frame_bytes : 0);
+  const std::size_t bound = libdeflate_zlib_compress_bound(compressor, frame_bytes);
+  // Not a vector: its zero-filling would cost as much as the compression.
+  const std::unique_ptr<std::uint8_t[]> scratch(new std::uint8_t[bound]);
+  for (int t = 0; t < frames; ++t) {
+    const std::uint8_t* frame = data + static_cast<std::size_t>(t) * frame_bytes;
+    if (element_size > 1) {
+      // HDF5's shuffle: byte k of every element, for k = 0, 1, ...
+      const std::size_t elements = frame_bytes / element_size;
+      for (std::size_t k = 0; k < element_size; ++k) {
+        std::uint8_t* to = shuffled.data() + k * elements;
+        for (std::size_t e = 0; e < elements; ++e) to[e] = frame[e * element_size + k];
+      }
+      frame = shuffled.data();
+    }
+    const std::size_t written =
+        libdeflate_zlib_compress(compressor, frame, frame_bytes, scratch.get(), bound);
+    if (written == 0) throw std::runtime_error("demos: libdeflate failed on " + std::string(name));
+    out.chunks[t].assign(scratch.get(), scratch.get() + written);
+  }
+  return out;
 }
 
 std::string ReadStringAttribute(hid_t object, const std::string& name, const std::string& where) {
@@ -136,6 +208,27 @@ std::string DemoTrajectory::GroupName() const {
   return name;
 }
 
+CompressedDemoImages CompressDemoImages(const DemoTrajectory& t) {
+  std::unique_ptr<libdeflate_compressor, CompressorDeleter> compressor(
+      libdeflate_alloc_compressor(kDeflateLevel));
+  if (compressor == nullptr) throw std::runtime_error("demos: cannot allocate a compressor");
+  const std::size_t main_pixels = static_cast<std::size_t>(t.main_width) * t.main_height;
+  const std::size_t wrist_pixels = static_cast<std::size_t>(t.wrist_width) * t.wrist_height;
+  CompressedDemoImages images;
+  images.main_rgb = CompressFrames(compressor.get(), t.main_rgb.data(), t.main_rgb.size(),
+                                   t.frames, main_pixels * 3, 1, "main_rgb");
+  images.wrist_rgb = CompressFrames(compressor.get(), t.wrist_rgb.data(), t.wrist_rgb.size(),
+                                    t.frames, wrist_pixels * 3, 1, "wrist_rgb");
+  images.main_robot_only_rgb =
+      CompressFrames(compressor.get(), t.main_robot_only_rgb.data(), t.main_robot_only_rgb.size(),
+                     t.frames, main_pixels * 3, 1, "main_robot_only_rgb");
+  images.main_segmentation = CompressFrames(
+      compressor.get(), reinterpret_cast<const std::uint8_t*>(t.main_segmentation.data()),
+      t.main_segmentation.size() * sizeof(std::uint16_t), t.frames,
+      main_pixels * sizeof(std::uint16_t), sizeof(std::uint16_t), "main_segmentation");
+  return images;
+}
+
 DemoFileWriter::DemoFileWriter(const std::string& path, const DemoFileInfo& info)
     : path_(path), partial_(path + ".partial") {
   SilenceHdf5();
@@ -158,7 +251,7 @@ DemoFileWriter::~DemoFileWriter() {
   }
 }
 
-void DemoFileWriter::Add(const DemoTrajectory& t) {
+void DemoFileWriter::Add(const DemoTrajectory& t, const CompressedDemoImages& images) {
   const std::string where = partial_ + ":" + t.GroupName();
   Handle group(H5Gcreate2(file_, t.GroupName().c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                H5Gclose);
@@ -174,19 +267,21 @@ void DemoFileWriter::Add(const DemoTrajectory& t) {
   WriteNumberAttribute(g, "episode", H5T_NATIVE_INT, &t.episode, 1, where);
   WriteNumberAttribute(g, "start_joint_positions", H5T_NATIVE_DOUBLE,
                        t.start_joint_positions.data(), t.start_joint_positions.size(), where);
-  WriteDataset(g, "main_rgb", H5T_NATIVE_UINT8, t.main_rgb, {T, mh, mw, 3}, true, where);
-  WriteDataset(g, "wrist_rgb", H5T_NATIVE_UINT8, t.wrist_rgb, {T, wh, ww, 3}, true, where);
-  WriteDataset(g, "main_robot_only_rgb", H5T_NATIVE_UINT8, t.main_robot_only_rgb, {T, mh, mw, 3},
-               true, where);
-  WriteDataset(g, "main_segmentation", H5T_NATIVE_UINT16, t.main_segmentation, {T, mh, mw}, true,
-               where);
-  WriteDataset(g, "joint_positions", H5T_NATIVE_DOUBLE, t.joint_positions, {T, 9}, false, where);
-  WriteDataset(g, "joint_velocities", H5T_NATIVE_DOUBLE, t.joint_velocities, {T, 9}, false, where);
-  WriteDataset(g, "actions", H5T_NATIVE_DOUBLE, t.actions, {T, 8}, false, where);
-  WriteDataset(g, "tcp_pose", H5T_NATIVE_DOUBLE, t.tcp_pose, {T, 7}, false, where);
-  WriteDataset(g, "grasp", H5T_NATIVE_UINT8, t.grasp, {T}, false, where);
-  WriteDataset(g, "reach", H5T_NATIVE_UINT8, t.reach, {T}, false, where);
-  WriteDataset(g, "success", H5T_NATIVE_UINT8, t.success_flags, {T}, false, where);
+  WriteCompressedDataset(g, "main_rgb", H5T_NATIVE_UINT8, 1, images.main_rgb, {T, mh, mw, 3},
+                         where);
+  WriteCompressedDataset(g, "wrist_rgb", H5T_NATIVE_UINT8, 1, images.wrist_rgb, {T, wh, ww, 3},
+                         where);
+  WriteCompressedDataset(g, "main_robot_only_rgb", H5T_NATIVE_UINT8, 1, images.main_robot_only_rgb,
+                         {T, mh, mw, 3}, where);
+  WriteCompressedDataset(g, "main_segmentation", H5T_NATIVE_UINT16, sizeof(std::uint16_t),
+                         images.main_segmentation, {T, mh, mw}, where);
+  WriteDataset(g, "joint_positions", H5T_NATIVE_DOUBLE, t.joint_positions, {T, 9}, where);
+  WriteDataset(g, "joint_velocities", H5T_NATIVE_DOUBLE, t.joint_velocities, {T, 9}, where);
+  WriteDataset(g, "actions", H5T_NATIVE_DOUBLE, t.actions, {T, 8}, where);
+  WriteDataset(g, "tcp_pose", H5T_NATIVE_DOUBLE, t.tcp_pose, {T, 7}, where);
+  WriteDataset(g, "grasp", H5T_NATIVE_UINT8, t.grasp, {T}, where);
+  WriteDataset(g, "reach", H5T_NATIVE_UINT8, t.reach, {T}, where);
+  WriteDataset(g, "success", H5T_NATIVE_UINT8, t.success_flags, {T}, where);
 }
 
 void DemoFileWriter::Commit() {

@@ -15,7 +15,11 @@
 //   grasp, reach, success  uint8 [T]              metrics after each step
 // and attributes task_id, instruction, seed, episode, outcome ("success" /
 // "failure"), start_joint_positions (float64[9]), final_state_hash (hex).
-// Image datasets are chunked per frame and deflate-compressed.
+// Image datasets are chunked per frame and deflate-compressed (uint16 ones
+// byte-shuffled first): the standard HDF5 filters, so any HDF5 reader
+// (h5py, HDFView) decodes them. The chunks are compressed by
+// CompressDemoImages, which needs no HDF5 and so runs in parallel on the
+// workers' threads, and written as they are (H5Dwrite_chunk).
 //
 // DemoFileWriter writes to "<path>.partial" and renames to <path> only in
 // Commit(), so an interrupted write never leaves a file that looks complete.
@@ -49,6 +53,20 @@ struct DemoTrajectory {
   std::string GroupName() const;  // task_04_start_2
 };
 
+// A trajectory's image frames as the file stores them: one zlib stream per
+// frame chunk, per image dataset, in the order DemoFileWriter writes them.
+struct CompressedDemoImages {
+  struct Dataset {
+    std::vector<std::vector<std::uint8_t>> chunks;  // one per frame
+  };
+  Dataset main_rgb, wrist_rgb, main_robot_only_rgb, main_segmentation;
+};
+
+// Compresses the image datasets of `trajectory` (libdeflate, level 1).
+// Thread-safe; deterministic (same images give the same bytes). Throws
+// std::invalid_argument if an image buffer does not hold frames x size.
+CompressedDemoImages CompressDemoImages(const DemoTrajectory& trajectory);
+
 struct DemoFileInfo {
   std::string category;
   Split split = Split::kTrain;
@@ -65,7 +83,10 @@ class DemoFileWriter {
   DemoFileWriter(const DemoFileWriter&) = delete;
   DemoFileWriter& operator=(const DemoFileWriter&) = delete;
 
-  void Add(const DemoTrajectory& trajectory);
+  // Adds a trajectory whose images CompressDemoImages compressed (the
+  // images in `trajectory` itself are not read again).
+  void Add(const DemoTrajectory& trajectory, const CompressedDemoImages& images);
+  void Add(const DemoTrajectory& trajectory) { Add(trajectory, CompressDemoImages(trajectory)); }
   // Closes the file and renames it into place.
   void Commit();
 

@@ -1,6 +1,7 @@
 #include "tasks/demo_recorder.h"
 
 #include <cstdio>
+#include <utility>
 
 #include "tasks/expert.h"
 #include "tasks/metrics.h"
@@ -14,6 +15,14 @@ DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
                           std::shared_ptr<const scenes::World> world, const Task& task,
                           int episode, std::uint64_t seed) {
   DemoTrajectory t;
+  RecordDemo(sim, renderer, std::move(world), task, episode, seed, &t);
+  return t;
+}
+
+void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
+                std::shared_ptr<const scenes::World> world, const Task& task, int episode,
+                std::uint64_t seed, DemoTrajectory* out) {
+  DemoTrajectory& t = *out;
   t.id = task.id;
   t.episode = episode;
   t.seed = seed;
@@ -33,10 +42,14 @@ DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   t.wrist_height = wrist.height;
   const size_t main_pixels = static_cast<size_t>(main.width) * main.height;
   const size_t wrist_pixels = static_cast<size_t>(wrist.width) * wrist.height;
-  t.main_rgb.reserve(t.frames * main_pixels * 3);
-  t.main_robot_only_rgb.reserve(t.frames * main_pixels * 3);
-  t.main_segmentation.reserve(t.frames * main_pixels);
-  t.wrist_rgb.reserve(t.frames * wrist_pixels * 3);
+  // Images are rendered straight into their frame's slot; resize() keeps the
+  // buffers (and does nothing) when the previous trajectory had the same size.
+  t.main_rgb.resize(t.frames * main_pixels * 3);
+  t.main_robot_only_rgb.resize(t.frames * main_pixels * 3);
+  t.main_segmentation.resize(t.frames * main_pixels);
+  t.wrist_rgb.resize(t.frames * wrist_pixels * 3);
+  for (auto* v : {&t.joint_positions, &t.joint_velocities, &t.actions, &t.tcp_pose}) v->clear();
+  for (auto* v : {&t.grasp, &t.reach, &t.success_flags}) v->clear();
 
   scenes::RenderRequest main_request;
   main_request.segmentation = true;
@@ -45,13 +58,19 @@ DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   const scenes::RenderRequest wrist_request;
   EpisodeMetricsAccumulator metrics(cube, picture);
   const auto append = [](auto& to, const auto& from) { to.insert(to.end(), from.begin(), from.end()); };
-  for (const auto& action : actions) {
+  for (size_t frame = 0; frame < actions.size(); ++frame) {
+    const std::vector<double>& action = actions[frame];
     const auto poses = sim.VisualPoses();
-    const auto main_out = renderer.Render(main, X_WMain, poses, main_request);
-    append(t.main_rgb, main_out.rgb.data);
-    append(t.main_segmentation, main_out.segmentation.data);
-    append(t.main_robot_only_rgb, renderer.Render(main, X_WMain, poses, robot_request).rgb.data);
-    append(t.wrist_rgb, renderer.Render(wrist, sim.WristCameraPose(), poses, wrist_request).rgb.data);
+    scenes::RenderTargets main_to;
+    main_to.rgb = t.main_rgb.data() + frame * main_pixels * 3;
+    main_to.segmentation = t.main_segmentation.data() + frame * main_pixels;
+    renderer.RenderInto(main, X_WMain, poses, main_request, main_to);
+    scenes::RenderTargets robot_to;
+    robot_to.rgb = t.main_robot_only_rgb.data() + frame * main_pixels * 3;
+    renderer.RenderInto(main, X_WMain, poses, robot_request, robot_to);
+    scenes::RenderTargets wrist_to;
+    wrist_to.rgb = t.wrist_rgb.data() + frame * wrist_pixels * 3;
+    renderer.RenderInto(wrist, sim.WristCameraPose(), poses, wrist_request, wrist_to);
     const scenes::RobotObservation robot = sim.Robot();
     append(t.joint_positions, robot.q);
     append(t.joint_velocities, robot.qd);
@@ -71,7 +90,6 @@ DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   char hash[17];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(sim.StateHash()));
   t.final_state_hash = hash;
-  return t;
 }
 
 }  // namespace wiser::tasks

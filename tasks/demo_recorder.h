@@ -19,6 +19,12 @@ namespace wiser::tasks {
 DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
                           std::shared_ptr<const scenes::World> world, const Task& task,
                           int episode, std::uint64_t seed);
+// The same, into `out`, whose buffers are reused: a worker recording many
+// demonstrations keeps one DemoTrajectory and allocates its ~100 MB of
+// images once.
+void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
+                std::shared_ptr<const scenes::World> world, const Task& task, int episode,
+                std::uint64_t seed, DemoTrajectory* out);
 
 // Number of demonstrations per task: 6 for train (1 reset + 5 noisy starts),
 // 1 for test (the ground-truth futures GT-MPC scores).

@@ -225,9 +225,12 @@ std::string GlString(GLenum name) {
 class Context {
  public:
   Context() {
-    // Two llvmpipe rasterizer threads are slower than one at these image
-    // sizes; the driver reads the variable when the first context is made.
-    setenv("LP_NUM_THREADS", "1", /*overwrite=*/0);
+    // At these image sizes llvmpipe is fastest rasterizing on the calling
+    // thread (0): handing each frame to a rasterizer thread costs more than it
+    // saves on this 2-core VM (bench sim: 15-40 % per frame), and workers are
+    // already one per core. The driver reads the variable when the first
+    // context is made; a value the user set wins.
+    setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
     // Mesa 22's OSMesa crashes (instead of failing) when GALLIUM_DRIVER names
     // a driver it does not have: refuse such a value before asking for a
     // context.
@@ -356,8 +359,9 @@ struct Renderer::Impl {
   void RenderShadowMap(const std::vector<Eigen::Isometry3d>& X_WB);
   Target& TargetFor(int width, int height);
   void Validate(const CameraSpec& camera, const std::vector<Eigen::Isometry3d>& X_WB) const;
-  RenderOutput Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
-                      const std::vector<Eigen::Isometry3d>& X_WB, const RenderRequest& request);
+  void Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+              const std::vector<Eigen::Isometry3d>& X_WB, const RenderRequest& request,
+              const RenderTargets& targets);
 
   RendererOptions options;
   std::size_t body_count = 0;
@@ -873,12 +877,18 @@ void Renderer::Impl::Validate(const CameraSpec& camera,
   }
 }
 
-RenderOutput Renderer::Impl::Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
-                                    const std::vector<Eigen::Isometry3d>& X_WB,
-                                    const RenderRequest& request) {
+void Renderer::Impl::Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+                            const std::vector<Eigen::Isometry3d>& X_WB,
+                            const RenderRequest& request, const RenderTargets& targets) {
   Validate(camera, X_WB);
-  RenderOutput output;
-  if (!request.rgb && !request.depth && !request.segmentation) return output;
+  const auto missing = [&](const char* image) {
+    throw std::invalid_argument(std::string("renderer: ") + image + " was requested for camera '" +
+                                camera.name + "' but RenderTargets has no buffer for it");
+  };
+  if (request.rgb && targets.rgb == nullptr) missing("rgb");
+  if (request.depth && targets.depth == nullptr) missing("depth");
+  if (request.segmentation && targets.segmentation == nullptr) missing("segmentation");
+  if (!request.rgb && !request.depth && !request.segmentation) return;
   context.MakeCurrent();
   const int w = camera.width;
   const int h = camera.height;
@@ -946,12 +956,9 @@ RenderOutput Renderer::Impl::Render(const CameraSpec& camera, const Eigen::Isome
     rgba_scratch.resize(pixels * 4);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba_scratch.data());
-    output.rgb.width = w;
-    output.rgb.height = h;
-    output.rgb.data.resize(pixels * 3);
     for (int row = 0; row < h; ++row) {
       const std::uint8_t* src = rgba_scratch.data() + static_cast<std::size_t>(h - 1 - row) * w * 4;
-      std::uint8_t* dst = output.rgb.data.data() + static_cast<std::size_t>(row) * w * 3;
+      std::uint8_t* dst = targets.rgb + static_cast<std::size_t>(row) * w * 3;
       for (int col = 0; col < w; ++col) {
         dst[3 * col + 0] = src[4 * col + 0];
         dst[3 * col + 1] = src[4 * col + 1];
@@ -963,11 +970,8 @@ RenderOutput Renderer::Impl::Render(const CameraSpec& camera, const Eigen::Isome
     segment_scratch.resize(pixels);
     glReadBuffer(GL_COLOR_ATTACHMENT1);
     glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_SHORT, segment_scratch.data());
-    output.segmentation.width = w;
-    output.segmentation.height = h;
-    output.segmentation.data.resize(pixels);
     for (int row = 0; row < h; ++row) {
-      std::memcpy(output.segmentation.data.data() + static_cast<std::size_t>(row) * w,
+      std::memcpy(targets.segmentation + static_cast<std::size_t>(row) * w,
                   segment_scratch.data() + static_cast<std::size_t>(h - 1 - row) * w,
                   sizeof(std::uint16_t) * w);
     }
@@ -981,12 +985,9 @@ RenderOutput Renderer::Impl::Render(const CameraSpec& camera, const Eigen::Isome
     const double f = camera.far_m;
     const double A = (f + n) / (f - n);
     const double B = -2.0 * f * n / (f - n);
-    output.depth.width = w;
-    output.depth.height = h;
-    output.depth.data.resize(pixels);
     for (int row = 0; row < h; ++row) {
       const float* src = depth_scratch.data() + static_cast<std::size_t>(h - 1 - row) * w;
-      float* dst = output.depth.data.data() + static_cast<std::size_t>(row) * w;
+      float* dst = targets.depth + static_cast<std::size_t>(row) * w;
       for (int col = 0; col < w; ++col) {
         const float d = src[col];
         dst[col] = d >= 1.0f ? 0.0f : static_cast<float>(B / (2.0 * d - 1.0 - A));
@@ -1000,7 +1001,6 @@ RenderOutput Renderer::Impl::Render(const CameraSpec& camera, const Eigen::Isome
     throw std::runtime_error(std::string("renderer: OpenGL error ") + code +
                              " while rendering camera '" + camera.name + "'");
   }
-  return output;
 }
 
 Renderer::Renderer(const SceneVisuals& visuals, RendererOptions options) {
@@ -1013,7 +1013,27 @@ Renderer::~Renderer() = default;
 RenderOutput Renderer::Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
                               const std::vector<Eigen::Isometry3d>& X_WB,
                               const RenderRequest& request) {
-  return impl_->Render(camera, X_WC, X_WB, request);
+  impl_->Validate(camera, X_WB);  // before sizing buffers by the camera
+  RenderOutput output;
+  RenderTargets targets;
+  const auto pixels = static_cast<std::size_t>(camera.width) * camera.height;
+  const auto image = [&](auto& to, std::size_t channels) {
+    to.width = camera.width;
+    to.height = camera.height;
+    to.data.resize(pixels * channels);
+    return to.data.data();
+  };
+  if (request.rgb) targets.rgb = image(output.rgb, 3);
+  if (request.depth) targets.depth = image(output.depth, 1);
+  if (request.segmentation) targets.segmentation = image(output.segmentation, 1);
+  impl_->Render(camera, X_WC, X_WB, request, targets);
+  return output;
+}
+
+void Renderer::RenderInto(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+                          const std::vector<Eigen::Isometry3d>& X_WB, const RenderRequest& request,
+                          const RenderTargets& targets) {
+  impl_->Render(camera, X_WC, X_WB, request, targets);
 }
 
 std::string Renderer::GlRenderer() const { return impl_->gl_renderer; }

@@ -7,6 +7,7 @@
 // current on every call). Create one per thread/process for parallel work.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,6 +37,15 @@ struct RenderOutput {
   ImageLabel segmentation;  // empty unless requested
 };
 
+// Caller-owned buffers for Renderer::RenderInto, each of the camera's
+// width * height pixels, rows top-down: rgb 3 bytes per pixel, depth one float
+// (metres), segmentation one id. Each requested image needs its buffer.
+struct RenderTargets {
+  std::uint8_t* rgb = nullptr;
+  float* depth = nullptr;
+  std::uint16_t* segmentation = nullptr;
+};
+
 struct RendererOptions {
   bool shadows = true;
   int shadow_map_size = 1024;
@@ -61,6 +71,12 @@ class Renderer {
   RenderOutput Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
                       const std::vector<Eigen::Isometry3d>& X_WB,
                       const RenderRequest& request);
+  // The same images written straight into `targets` (no allocation or copy
+  // per frame; recorders append frames into one buffer this way). Throws as
+  // Render does, and std::invalid_argument if a requested image has no buffer.
+  void RenderInto(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+                  const std::vector<Eigen::Isometry3d>& X_WB, const RenderRequest& request,
+                  const RenderTargets& targets);
 
   // GL_RENDERER / GL_VERSION strings, for run provenance.
   std::string GlRenderer() const;

@@ -435,6 +435,31 @@ TEST(RendererTest, AnySizeWithOneRendererAndOnlyRequestedOutputs) {
   EXPECT_TRUE(depth_only.depth == all.depth);
 }
 
+TEST(RendererTest, RenderIntoWritesTheSameImagesIntoCallerBuffers) {
+  const SceneVisuals visuals = SmallScene();
+  Renderer renderer(visuals);
+  const CameraSpec camera = MakeCamera(40, 30, 50);
+  const Eigen::Isometry3d X_WC = LookAt({0.6, 0.1, 0.4}, {0, 0, 0}, {0, 0, 1});
+  const std::vector<Eigen::Isometry3d> X_WB = IdentityPoses(visuals);
+  const RenderOutput expected = renderer.Render(camera, X_WC, X_WB, kAll);
+  // Frames side by side in one buffer, as the demonstration recorder keeps them.
+  const std::size_t pixels = 40 * 30;
+  std::vector<std::uint8_t> rgb(2 * pixels * 3, 7);
+  std::vector<float> depth(pixels, -1);
+  std::vector<std::uint16_t> labels(pixels, 9);
+  renderer.RenderInto(camera, X_WC, X_WB, kAll,
+                      RenderTargets{rgb.data() + pixels * 3, depth.data(), labels.data()});
+  EXPECT_TRUE(
+      std::equal(expected.rgb.data.begin(), expected.rgb.data.end(), rgb.begin() + pixels * 3));
+  EXPECT_TRUE(std::all_of(rgb.begin(), rgb.begin() + pixels * 3, [](auto v) { return v == 7; }));
+  EXPECT_EQ(depth, expected.depth.data);
+  EXPECT_EQ(labels, expected.segmentation.data);
+  EXPECT_THAT(MessageOf<std::invalid_argument>([&] {
+                renderer.RenderInto(camera, X_WC, X_WB, kAll, RenderTargets{rgb.data()});
+              }),
+              HasSubstr("depth was requested for camera"));
+}
+
 TEST(RendererTest, RejectsBadFrameArguments) {
   const SceneVisuals visuals = SmallScene();
   Renderer renderer(visuals);

@@ -58,6 +58,7 @@ TEST(DemoFile, RecordedDemoReplaysBitwiseFromTheFile) {
   EXPECT_EQ(read.main_rgb, recorded.main_rgb);
   EXPECT_EQ(read.main_segmentation, recorded.main_segmentation);
   EXPECT_EQ(read.wrist_rgb, recorded.wrist_rgb);
+  EXPECT_EQ(read.main_robot_only_rgb, recorded.main_robot_only_rgb);
   EXPECT_EQ(read.main_height, 224);
   EXPECT_EQ(read.wrist_width, 128);
 
