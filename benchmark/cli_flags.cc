@@ -20,25 +20,22 @@ void FlagParser::Add(Flag flag) {
 }
 
 void FlagParser::AddString(const std::string& name, std::string* value, const std::string& help) {
-  Add({name, help, *value, "any text", false,
-                    [value](const std::string& text) { *value = text; }});
+  Add({name, help, *value, "any text", false, [value](const std::string& text) { *value = text; }});
 }
 
 void FlagParser::AddInt(const std::string& name, int* value, const std::string& help, int min,
                         int max) {
-  const std::string valid = "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
-  Add({name, help, std::to_string(*value), valid, false,
-                    [=](const std::string& text) {
-                      int parsed = 0;
-                      const auto [end, ec] =
-                          std::from_chars(text.data(), text.data() + text.size(), parsed);
-                      if (ec != std::errc() || end != text.data() + text.size() || parsed < min ||
-                          parsed > max) {
-                        throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " +
-                                         valid);
-                      }
-                      *value = parsed;
-                    }});
+  const std::string valid =
+      "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  Add({name, help, std::to_string(*value), valid, false, [=](const std::string& text) {
+         int parsed = 0;
+         const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), parsed);
+         if (ec != std::errc() || end != text.data() + text.size() || parsed < min ||
+             parsed > max) {
+           throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " + valid);
+         }
+         *value = parsed;
+       }});
 }
 
 void FlagParser::AddDouble(const std::string& name, double* value, const std::string& help,
@@ -48,31 +45,27 @@ void FlagParser::AddDouble(const std::string& name, double* value, const std::st
   std::ostringstream def;
   def << *value;
   Add({name, help, def.str(), valid.str(), false,
-                    [=, valid = valid.str()](const std::string& text) {
-                      double parsed = 0;
-                      const auto [end, ec] =
-                          std::from_chars(text.data(), text.data() + text.size(), parsed);
-                      if (ec != std::errc() || end != text.data() + text.size() ||
-                          !std::isfinite(parsed) || parsed < min || parsed > max) {
-                        throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " +
-                                         valid);
-                      }
-                      *value = parsed;
-                    }});
+       [=, valid = valid.str()](const std::string& text) {
+         double parsed = 0;
+         const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), parsed);
+         if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(parsed) ||
+             parsed < min || parsed > max) {
+           throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " + valid);
+         }
+         *value = parsed;
+       }});
 }
 
 void FlagParser::AddBool(const std::string& name, bool* value, const std::string& help) {
-  Add({name, help, *value ? "true" : "false", "true or false", true,
-                    [=](const std::string& text) {
-                      if (text == "true" || text == "1") {
-                        *value = true;
-                      } else if (text == "false" || text == "0") {
-                        *value = false;
-                      } else {
-                        throw UsageError("--" + name + ": '" + text +
-                                         "' is invalid; valid: true or false");
-                      }
-                    }});
+  Add({name, help, *value ? "true" : "false", "true or false", true, [=](const std::string& text) {
+         if (text == "true" || text == "1") {
+           *value = true;
+         } else if (text == "false" || text == "0") {
+           *value = false;
+         } else {
+           throw UsageError("--" + name + ": '" + text + "' is invalid; valid: true or false");
+         }
+       }});
 }
 
 void FlagParser::AddChoice(const std::string& name, std::string* value, const std::string& help,
@@ -80,15 +73,14 @@ void FlagParser::AddChoice(const std::string& name, std::string* value, const st
   std::string valid;
   for (const auto& c : choices) valid += (valid.empty() ? "" : ", ") + c;
   Add({name, help, *value, valid, false, [=](const std::string& text) {
-                      for (const auto& c : choices) {
-                        if (c == text) {
-                          *value = text;
-                          return;
-                        }
-                      }
-                      throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " +
-                                       valid);
-                    }});
+         for (const auto& c : choices) {
+           if (c == text) {
+             *value = text;
+             return;
+           }
+         }
+         throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " + valid);
+       }});
 }
 
 bool FlagParser::Parse(const std::vector<std::string>& args) {
@@ -112,8 +104,8 @@ bool FlagParser::Parse(const std::vector<std::string>& args) {
     if (flag == nullptr) {
       std::string valid;
       for (const auto& f : flags_) valid += (valid.empty() ? "--" : ", --") + f.name;
-      throw UsageError(command_ + ": unknown flag '--" + name + "'; valid: " +
-                       (valid.empty() ? "none" : valid));
+      throw UsageError(command_ + ": unknown flag '--" + name +
+                       "'; valid: " + (valid.empty() ? "none" : valid));
     }
     if (!has_value) {
       if (flag->is_bool && (i + 1 >= args.size() || args[i + 1].rfind("--", 0) == 0)) {
@@ -134,9 +126,9 @@ std::string FlagParser::Help() const {
   out << "usage: wiser " << command_ << " [flags]\n" << summary_ << "\n";
   if (!flags_.empty()) out << "\nflags:\n";
   for (const auto& f : flags_) {
-    out << "  --" << f.name << "\n      " << f.help << "\n      default: "
-        << (f.default_text.empty() ? "(none)" : f.default_text) << "; valid: " << f.valid_text
-        << "\n";
+    out << "  --" << f.name << "\n      " << f.help
+        << "\n      default: " << (f.default_text.empty() ? "(none)" : f.default_text)
+        << "; valid: " << f.valid_text << "\n";
   }
   return out.str();
 }

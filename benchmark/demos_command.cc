@@ -202,8 +202,8 @@ int DemosCommand(const std::vector<std::string>& args) {
           ++done;
           if (!trajectory.success) {
             ++failures;
-            std::fprintf(stderr, "\ndemos: %s start %d did not succeed\n",
-                         t->id.ToString().c_str(), e);
+            std::fprintf(stderr, "\ndemos: %s start %d did not succeed\n", t->id.ToString().c_str(),
+                         e);
           }
           progress();
         }
@@ -225,9 +225,10 @@ int DemosCommand(const std::vector<std::string>& args) {
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - start_time).count();
   std::fprintf(stderr, "\n");
-  std::printf("wiser demos: %zu trajectories in %zu files under %s (%zu recorded in %.1f s, %zu "
-              "kept); %d not successful\n",
-              total, files.size(), out_dir.c_str(), done, wall_s, kept, failures);
+  std::printf(
+      "wiser demos: %zu trajectories in %zu files under %s (%zu recorded in %.1f s, %zu "
+      "kept); %d not successful\n",
+      total, files.size(), out_dir.c_str(), done, wall_s, kept, failures);
   return failures == 0 ? 0 : 1;
 }
 

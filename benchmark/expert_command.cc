@@ -163,8 +163,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
   for (const auto& [split, t] : totals) {
     const auto rate = [&](int k) { return t.n ? static_cast<double>(k) / t.n : 0.0; };
     std::printf("| %-5s | %8d | %5.3f | %5.3f | %7.3f | %12.3f | %6d |\n", tasks::SplitName(split),
-                t.n, rate(t.grasp), rate(t.reach), rate(t.success), rate(t.success_once),
-                t.errors);
+                t.n, rate(t.grasp), rate(t.reach), rate(t.success), rate(t.success_once), t.errors);
   }
   return failures == 0 ? 0 : 1;
 }

@@ -117,8 +117,8 @@ PenaltyContact::PenaltyContact(const SimTK::SimbodyMatterSubsystem& matter,
 
 void PenaltyContact::realizeTopology(SimTK::State& state) const {
   anchors_index_ = forces_.allocateAutoUpdateDiscreteVariable(
-      state, SimTK::Stage::Dynamics, new SimTK::Value<std::vector<Anchor>>(
-                                         std::vector<Anchor>(num_slots_)),
+      state, SimTK::Stage::Dynamics,
+      new SimTK::Value<std::vector<Anchor>>(std::vector<Anchor>(num_slots_)),
       SimTK::Stage::Dynamics);
 }
 
@@ -147,17 +147,17 @@ void PenaltyContact::Report(const SimTK::State& state, ContactReport* report) co
 }
 
 int PenaltyContact::ActiveContacts(const SimTK::State& state) const {
-  const auto& anchors =
-      SimTK::Value<std::vector<Anchor>>::downcast(forces_.getDiscreteVariable(state, anchors_index_))
-          .get();
-  return static_cast<int>(std::count_if(anchors.begin(), anchors.end(),
-                                        [](const Anchor& a) { return a.active; }));
+  const auto& anchors = SimTK::Value<std::vector<Anchor>>::downcast(
+                            forces_.getDiscreteVariable(state, anchors_index_))
+                            .get();
+  return static_cast<int>(
+      std::count_if(anchors.begin(), anchors.end(), [](const Anchor& a) { return a.active; }));
 }
 
 void PenaltyContact::AppendAnchorBytes(const SimTK::State& state, std::string* bytes) const {
-  const auto& anchors =
-      SimTK::Value<std::vector<Anchor>>::downcast(forces_.getDiscreteVariable(state, anchors_index_))
-          .get();
+  const auto& anchors = SimTK::Value<std::vector<Anchor>>::downcast(
+                            forces_.getDiscreteVariable(state, anchors_index_))
+                            .get();
   for (const Anchor& a : anchors) {
     const char active = a.active ? 1 : 0;
     bytes->push_back(active);
@@ -168,9 +168,9 @@ void PenaltyContact::AppendAnchorBytes(const SimTK::State& state, std::string* b
 void PenaltyContact::Evaluate(const SimTK::State& state, std::vector<Anchor>* next_anchors,
                               SimTK::Vector_<SimTK::SpatialVec>* body_forces,
                               ContactReport* report) const {
-  const auto& anchors =
-      SimTK::Value<std::vector<Anchor>>::downcast(forces_.getDiscreteVariable(state, anchors_index_))
-          .get();
+  const auto& anchors = SimTK::Value<std::vector<Anchor>>::downcast(
+                            forces_.getDiscreteVariable(state, anchors_index_))
+                            .get();
   if (next_anchors != nullptr) next_anchors->assign(num_slots_, Anchor{});
 
   // Fetch every body's pose and velocity once per evaluation.

@@ -83,11 +83,11 @@ class PenaltyContact : public SimTK::Force::Custom::Implementation {
 
  private:
   struct Pair {
-    int point_set = 0;        // index into point_sets_
-    int target = -1;          // index into targets_, -1 = table plane
+    int point_set = 0;  // index into point_sets_
+    int target = -1;    // index into targets_, -1 = table plane
     double mu = 0;
-    double kn = 0;            // normal stiffness per point
-    int first_slot = 0;       // anchors [first_slot, first_slot + points)
+    double kn = 0;       // normal stiffness per point
+    int first_slot = 0;  // anchors [first_slot, first_slot + points)
   };
   struct BodyKinematics {
     SimTK::Transform X_GB;

@@ -17,9 +17,9 @@ IkResult SolveTcpPose(RobotKinematics& kinematics, const std::array<JointInfo, k
     const Eigen::Isometry3d X_WTcp = kinematics.TcpPose();
     Eigen::Matrix<double, 6, 1> error;
     const Eigen::AngleAxisd rotation_error(X_WTarget.linear() * X_WTcp.linear().transpose());
-    error.head<3>() = options.position_only ? Eigen::Vector3d::Zero()
-                                            : Eigen::Vector3d(rotation_error.axis() *
-                                                              rotation_error.angle());
+    error.head<3>() = options.position_only
+                          ? Eigen::Vector3d::Zero()
+                          : Eigen::Vector3d(rotation_error.axis() * rotation_error.angle());
     error.tail<3>() = X_WTarget.translation() - X_WTcp.translation();
     result.position_error_m = error.tail<3>().norm();
     result.rotation_error_rad = options.position_only ? 0.0 : std::abs(rotation_error.angle());

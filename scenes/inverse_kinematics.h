@@ -15,12 +15,12 @@ namespace wiser::scenes {
 
 struct IkOptions {
   int max_iterations = 200;
-  double damping = 0.01;                  // lambda
+  double damping = 0.01;  // lambda
   double position_tolerance_m = 1e-4;
   double rotation_tolerance_rad = 1e-3;
-  double max_step_rad = 0.2;              // per iteration, per joint
-  double nullspace_gain = 0.05;           // pull towards the seed
-  bool position_only = false;             // ignore orientation
+  double max_step_rad = 0.2;     // per iteration, per joint
+  double nullspace_gain = 0.05;  // pull towards the seed
+  bool position_only = false;    // ignore orientation
 };
 
 struct IkResult {

@@ -13,13 +13,13 @@ namespace wiser::scenes {
 inline constexpr int kNumCubes = 4;
 inline constexpr int kNumPictures = 3;
 inline constexpr int kNumArmJoints = 7;
-inline constexpr int kNumJoints = 9;  // 7 arm + 2 fingers
+inline constexpr int kNumJoints = 9;   // 7 arm + 2 fingers
 inline constexpr int kActionSize = 8;  // 7 arm targets + gripper
 
 inline constexpr double kCubeEdge = 0.04;
 inline constexpr double kCubeX = -0.115;
 inline constexpr std::array<double, kNumCubes> kCubeY = {-0.225, -0.075, 0.075, 0.225};
-inline constexpr double kCubeZ = 0.0201;  // cube centre at rest
+inline constexpr double kCubeZ = 0.0201;        // cube centre at rest
 inline constexpr double kCubeDensity = 1000.0;  // kg/m^3 -> 0.064 kg per cube
 
 inline constexpr double kPictureSize = 0.18;  // edge of the square picture card

@@ -20,8 +20,8 @@ SimTK::Vec3 ToVec3(const Eigen::Vector3d& v) { return SimTK::Vec3(v.x(), v.y(), 
 // body origin, in the body frame.
 struct LumpedMass {
   double mass = 0;
-  SimTK::Vec3 first_moment{0};            // sum m * com
-  SimTK::Mat33 inertia_about_origin{0};   // sum of link inertias about B's origin
+  SimTK::Vec3 first_moment{0};           // sum m * com
+  SimTK::Mat33 inertia_about_origin{0};  // sum of link inertias about B's origin
 
   void Add(const UrdfInertial& inertial, const SimTK::Transform& X_BL) {
     const SimTK::Vec3 p_BCom = X_BL * ToVec3(inertial.p_LCom);
@@ -32,8 +32,7 @@ struct LumpedMass {
     const SimTK::Mat33 I_B_com = R * I_L * ~R;
     // Parallel-axis shift from the COM to the body origin.
     const double m = inertial.mass;
-    const SimTK::Mat33 shift =
-        m * (SimTK::Mat33(1) * (~p_BCom * p_BCom) - p_BCom * ~p_BCom);
+    const SimTK::Mat33 shift = m * (SimTK::Mat33(1) * (~p_BCom * p_BCom) - p_BCom * ~p_BCom);
     mass += m;
     first_moment += m * p_BCom;
     inertia_about_origin += I_B_com + shift;
@@ -121,10 +120,11 @@ BuiltRobot AddUrdfRobot(const UrdfModel& model, SimTK::SimbodyMatterSubsystem& m
       }
     }
     mass_properties = SimTK::MassProperties(mass, com, SimTK::Inertia(I));
-    const SimTK::MobilizedBodyIndex parent_index = body_of_key.at(body_key_of_link.at(joint.parent));
+    const SimTK::MobilizedBodyIndex parent_index =
+        body_of_key.at(body_key_of_link.at(joint.parent));
     SimTK::MobilizedBody& parent = matter.updMobilizedBody(parent_index);
-    const SimTK::Transform X_PF = X_BL_of_link.at(joint.parent) * ToTransform(joint.X_PJ) *
-                                  SimTK::Transform(R_LM);
+    const SimTK::Transform X_PF =
+        X_BL_of_link.at(joint.parent) * ToTransform(joint.X_PJ) * SimTK::Transform(R_LM);
     const SimTK::Transform X_BM(R_LM);
     const SimTK::Body::Rigid body(mass_properties);
     SimTK::MobilizedBodyIndex index;
@@ -164,8 +164,8 @@ BuiltRobot AddUrdfRobot(const UrdfModel& model, SimTK::SimbodyMatterSubsystem& m
     // (leader lookup below; the constraint is optional, see the options)
     const auto leader = coordinate_of_joint.find(joint.mimic->joint);
     if (leader == coordinate_of_joint.end()) {
-      throw std::runtime_error("urdf: " + model.source + ": joint '" + joint.name +
-                               "' mimics '" + joint.mimic->joint + "', which does not move");
+      throw std::runtime_error("urdf: " + model.source + ": joint '" + joint.name + "' mimics '" +
+                               joint.mimic->joint + "', which does not move");
     }
     coordinate.mimic_of = leader->second;
     // f(q_leader, q_follower) = multiplier * q_leader + offset - q_follower = 0.

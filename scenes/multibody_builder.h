@@ -5,7 +5,8 @@
 // Revolute/continuous joints become Pin mobilizers and prismatic joints
 // Slider mobilizers, oriented so that every body frame equals its URDF link
 // frame. Limits become MobilityLinearStop forces and mimic joints
-// CoordinateCoupler constraints (optional, see MultibodyBuildOptions). Only included by Simbody-facing .cc files.
+// CoordinateCoupler constraints (optional, see MultibodyBuildOptions). Only included by
+// Simbody-facing .cc files.
 #pragma once
 
 #include <map>
@@ -38,8 +39,8 @@ struct MultibodyBuildOptions {
   // original simulator drives both fingers to the same PD target). The
   // constraint roughly doubles the cost of forward dynamics.
   bool mimic_constraints = true;
-  double min_body_mass = 1e-3;  // kg, for bodies whose links carry no inertial
-  double stop_stiffness = 1e4;  // N m/rad or N/m, joint limit stops
+  double min_body_mass = 1e-3;    // kg, for bodies whose links carry no inertial
+  double stop_stiffness = 1e4;    // N m/rad or N/m, joint limit stops
   double stop_dissipation = 1.0;  // s/rad or s/m (Hunt-Crossley style)
 };
 
@@ -58,8 +59,8 @@ struct BuiltCoordinate {
 };
 
 struct BuiltRobot {
-  std::map<std::string, BuiltLink> links;    // every URDF link
-  std::vector<BuiltCoordinate> coordinates;  // moving joints, URDF order
+  std::map<std::string, BuiltLink> links;         // every URDF link
+  std::vector<BuiltCoordinate> coordinates;       // moving joints, URDF order
   std::vector<SimTK::MobilizedBodyIndex> bodies;  // the robot's mobilized bodies
 
   // Throws std::out_of_range naming the link and listing valid names.
@@ -69,7 +70,6 @@ struct BuiltRobot {
 // Adds `model` to `matter` and `forces`. Throws std::runtime_error naming the
 // model's file if the model cannot be built (e.g. a mimic of a fixed joint).
 BuiltRobot AddUrdfRobot(const UrdfModel& model, SimTK::SimbodyMatterSubsystem& matter,
-                        SimTK::GeneralForceSubsystem& forces,
-                        const MultibodyBuildOptions& options);
+                        SimTK::GeneralForceSubsystem& forces, const MultibodyBuildOptions& options);
 
 }  // namespace wiser::scenes

@@ -128,15 +128,15 @@ void Simulation::Advance() {
   while (integ.getTime() < t_end) {
     const SimTK::Integrator::SuccessfulStepStatus status = integ.stepTo(t_end, t_end);
     if (status == SimTK::Integrator::EndOfSimulation || integ.isSimulationOver()) {
-      throw std::runtime_error("simulation: integrator stopped at t = " +
-                               std::to_string(integ.getTime()) + " s: " +
-                               integ.getTerminationReasonString(integ.getTerminationReason()));
+      throw std::runtime_error(
+          "simulation: integrator stopped at t = " + std::to_string(integ.getTime()) +
+          " s: " + integ.getTerminationReasonString(integ.getTerminationReason()));
     }
   }
   const SimTK::State& state = integ.getState();
   if (!AllFinite(state.getQ()) || !AllFinite(state.getU())) {
-    throw std::runtime_error("simulation: state became non-finite at t = " +
-                             std::to_string(state.getTime()) + " s");
+    throw std::runtime_error(
+        "simulation: state became non-finite at t = " + std::to_string(state.getTime()) + " s");
   }
   ++impl_->steps;
 }
@@ -175,8 +175,7 @@ std::vector<Eigen::Vector3d> Simulation::CubeVelocities() const {
   const auto& w = impl_->w();
   std::vector<Eigen::Vector3d> out;
   for (const auto index : w.cubes) {
-    const SimTK::Vec3 v =
-        w.matter.getMobilizedBody(index).getBodyOriginVelocity(impl_->state());
+    const SimTK::Vec3 v = w.matter.getMobilizedBody(index).getBodyOriginVelocity(impl_->state());
     out.emplace_back(v[0], v[1], v[2]);
   }
   return out;
@@ -228,7 +227,11 @@ std::uint64_t Simulation::StateHash() const {
 }
 
 long long Simulation::integrator_steps() const { return impl_->integrator->getNumStepsTaken(); }
-long long Simulation::integrator_attempts() const { return impl_->integrator->getNumStepsAttempted(); }
-long long Simulation::integrator_realizations() const { return impl_->integrator->getNumRealizations(); }
+long long Simulation::integrator_attempts() const {
+  return impl_->integrator->getNumStepsAttempted();
+}
+long long Simulation::integrator_realizations() const {
+  return impl_->integrator->getNumRealizations();
+}
 
 }  // namespace wiser::scenes

@@ -37,8 +37,8 @@ std::vector<std::string> WriteTestCards(const std::string& dir) {
                     cv::LINE_AA);
     }
     // A digit in the corner shows orientation (upright, not mirrored).
-    cv::putText(rgb, std::to_string(card + 1), {n / 2 - 22, n / 2 + 24},
-                cv::FONT_HERSHEY_SIMPLEX, 2.2, cv::Scalar(0, 0, 0), 7, cv::LINE_AA);
+    cv::putText(rgb, std::to_string(card + 1), {n / 2 - 22, n / 2 + 24}, cv::FONT_HERSHEY_SIMPLEX,
+                2.2, cv::Scalar(0, 0, 0), 7, cv::LINE_AA);
     const char* names[] = {"card-circle.png", "card-triangle.png", "card-square.png"};
     const std::string path = (std::filesystem::path(dir) / names[card]).string();
     WritePng(path, FromMat(rgb));

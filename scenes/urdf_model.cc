@@ -34,10 +34,10 @@ class CapturingHandler : public console_bridge::OutputHandler {
 Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
-  X.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y,
-                                  pose.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
+  X.linear() =
+      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+          .normalized()
+          .toRotationMatrix();
   return X;
 }
 
@@ -123,8 +123,9 @@ UrdfModel ParseUrdf(const std::string& xml, const std::string& source) {
     console_bridge::restorePreviousOutputHandler();
   }
   if (!parsed) {
-    Fail(source, "not a valid URDF" +
-                     (handler.messages().empty() ? std::string() : " (" + handler.messages() + ")"));
+    Fail(source,
+         "not a valid URDF" +
+             (handler.messages().empty() ? std::string() : " (" + handler.messages() + ")"));
   }
   if (!parsed->getRoot()) Fail(source, "has no root link");
 
@@ -157,9 +158,8 @@ UrdfModel ParseUrdf(const std::string& xml, const std::string& source) {
       const Eigen::Vector3d p = eig.eigenvalues();
       const double tol = 1e-12 + 1e-9 * p.cwiseAbs().maxCoeff();
       if (!I_I.allFinite() || p.minCoeff() < -tol || p(0) + p(1) < p(2) - tol) {
-        Fail(source, where + " has an invalid inertia (principal moments " +
-                         std::to_string(p(0)) + ", " + std::to_string(p(1)) + ", " +
-                         std::to_string(p(2)) +
+        Fail(source, where + " has an invalid inertia (principal moments " + std::to_string(p(0)) +
+                         ", " + std::to_string(p(1)) + ", " + std::to_string(p(2)) +
                          "); valid: non-negative and satisfying the triangle inequality");
       }
       out.inertial = inertial;
@@ -196,13 +196,22 @@ UrdfModel ParseUrdf(const std::string& xml, const std::string& source) {
       j.X_PJ = ToIsometry(joint->parent_to_joint_origin_transform);
       const std::string where = "joint '" + joint->name + "'";
       switch (joint->type) {
-        case urdf::Joint::REVOLUTE: j.type = JointType::kRevolute; break;
-        case urdf::Joint::CONTINUOUS: j.type = JointType::kContinuous; break;
-        case urdf::Joint::PRISMATIC: j.type = JointType::kPrismatic; break;
-        case urdf::Joint::FIXED: j.type = JointType::kFixed; break;
+        case urdf::Joint::REVOLUTE:
+          j.type = JointType::kRevolute;
+          break;
+        case urdf::Joint::CONTINUOUS:
+          j.type = JointType::kContinuous;
+          break;
+        case urdf::Joint::PRISMATIC:
+          j.type = JointType::kPrismatic;
+          break;
+        case urdf::Joint::FIXED:
+          j.type = JointType::kFixed;
+          break;
         default:
-          Fail(source, where + " has an unsupported type; valid: revolute, continuous, "
-                               "prismatic, fixed");
+          Fail(source, where +
+                           " has an unsupported type; valid: revolute, continuous, "
+                           "prismatic, fixed");
       }
       if (j.IsMoving()) {
         j.axis = Eigen::Vector3d(joint->axis.x, joint->axis.y, joint->axis.z);
@@ -210,7 +219,8 @@ UrdfModel ParseUrdf(const std::string& xml, const std::string& source) {
         j.axis.normalize();
       }
       if (j.HasLimits()) {
-        if (!joint->limits) Fail(source, where + " has no <limit>; revolute and prismatic need one");
+        if (!joint->limits)
+          Fail(source, where + " has no <limit>; revolute and prismatic need one");
         j.lower = joint->limits->lower;
         j.upper = joint->limits->upper;
         if (!(j.lower <= j.upper)) {
@@ -223,8 +233,8 @@ UrdfModel ParseUrdf(const std::string& xml, const std::string& source) {
         j.velocity = joint->limits->velocity;
       }
       if (joint->mimic) {
-        j.mimic = UrdfMimic{joint->mimic->joint_name, joint->mimic->multiplier,
-                            joint->mimic->offset};
+        j.mimic =
+            UrdfMimic{joint->mimic->joint_name, joint->mimic->multiplier, joint->mimic->offset};
       }
       model.joints.push_back(j);
       visit(*parsed->getLink(joint->child_link_name));

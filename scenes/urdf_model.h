@@ -21,9 +21,9 @@ namespace wiser::scenes {
 enum class JointType { kRevolute, kContinuous, kPrismatic, kFixed };
 
 struct UrdfInertial {
-  double mass = 0;                                        // kg, > 0
-  Eigen::Vector3d p_LCom = Eigen::Vector3d::Zero();       // centre of mass in link frame L
-  Eigen::Matrix3d I_Com_L = Eigen::Matrix3d::Zero();      // about the COM, in L's axes
+  double mass = 0;                                    // kg, > 0
+  Eigen::Vector3d p_LCom = Eigen::Vector3d::Zero();   // centre of mass in link frame L
+  Eigen::Matrix3d I_Com_L = Eigen::Matrix3d::Zero();  // about the COM, in L's axes
 };
 
 struct UrdfLink {
@@ -46,7 +46,7 @@ struct UrdfJoint {
   std::string child;
   Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();  // child link frame in parent at q = 0
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();         // unit, in the child (= joint) frame
-  double lower = 0;     // rad or m (revolute, prismatic)
+  double lower = 0;                                        // rad or m (revolute, prismatic)
   double upper = 0;
   double effort = 0;    // N m or N; 0 = not given
   double velocity = 0;  // rad/s or m/s; 0 = not given

@@ -67,15 +67,15 @@ void JointPdController::calcForce(const SimTK::State& state,
     const auto& mobod = matter_.getMobilizedBody(joint_bodies_[i]);
     const double q = mobod.getOneQ(state, 0);
     const double u = mobod.getOneU(state, 0);
-    const double tau = std::clamp(kJointStiffness * (targets[static_cast<int>(i)] - q) -
-                                      kJointDamping * u,
-                                  -kJointForceLimit, kJointForceLimit);
+    const double tau =
+        std::clamp(kJointStiffness * (targets[static_cast<int>(i)] - q) - kJointDamping * u,
+                   -kJointForceLimit, kJointForceLimit);
     mobod.applyOneMobilityForce(state, 0, tau, mobility_forces);
   }
   // Gravity compensation of the robot's own links (as the original's
   // simulator balances passive forces): tau_g = -J^T F_gravity.
-  SimTK::Vector_<SimTK::SpatialVec> gravity_forces(matter_.getNumBodies(),
-                                                   SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0)));
+  SimTK::Vector_<SimTK::SpatialVec> gravity_forces(
+      matter_.getNumBodies(), SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0)));
   for (const auto index : robot_bodies_) {
     const auto& mobod = matter_.getMobilizedBody(index);
     const double m = mobod.getBodyMass(state);
@@ -160,10 +160,9 @@ void CheckDescription(const SceneDescription& d) {
                                   "); valid: each channel in [0, 1]");
     }
   }
-  if (d.wrist_width < 16 || d.wrist_height < 16 || d.wrist_width > 2048 ||
-      d.wrist_height > 2048) {
-    throw std::invalid_argument("scene: wrist camera size " + std::to_string(d.wrist_width) +
-                                "x" + std::to_string(d.wrist_height) +
+  if (d.wrist_width < 16 || d.wrist_height < 16 || d.wrist_width > 2048 || d.wrist_height > 2048) {
+    throw std::invalid_argument("scene: wrist camera size " + std::to_string(d.wrist_width) + "x" +
+                                std::to_string(d.wrist_height) +
                                 " is invalid; valid: 16..2048 pixels per side");
   }
   const PhysicsOptions& p = d.physics;
@@ -175,8 +174,8 @@ void CheckDescription(const SceneDescription& d) {
   if (p.pad_grid < 2 || p.cube_face_grid < 2) {
     throw std::invalid_argument("scene: pad_grid and cube_face_grid must be >= 2");
   }
-  if (!(p.contact_stiffness > 0 && p.finger_stiffness > 0 && p.friction_stiffness > 0 && p.integrator_accuracy > 0 &&
-        p.max_step_s > 0)) {
+  if (!(p.contact_stiffness > 0 && p.finger_stiffness > 0 && p.friction_stiffness > 0 &&
+        p.integrator_accuracy > 0 && p.max_step_s > 0)) {
     throw std::invalid_argument(
         "scene: contact/friction stiffness, integrator accuracy and max step must be > 0");
   }
@@ -304,8 +303,8 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
   const double cube_mass = kCubeDensity * kCubeEdge * kCubeEdge * kCubeEdge;
   internal::ContactScene contact_scene;
   for (int c = 0; c < kNumCubes; ++c) {
-    const SimTK::Body::Rigid body(
-        SimTK::MassProperties(cube_mass, SimTK::Vec3(0), cube_mass * SimTK::UnitInertia::brick(h, h, h)));
+    const SimTK::Body::Rigid body(SimTK::MassProperties(
+        cube_mass, SimTK::Vec3(0), cube_mass * SimTK::UnitInertia::brick(h, h, h)));
     SimTK::MobilizedBody::Free cube(w.matter.Ground(), SimTK::Transform(), body,
                                     SimTK::Transform());
     w.cubes.push_back(cube.getMobilizedBodyIndex());
@@ -325,8 +324,7 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
       if (shape.type != ShapeType::kBox) continue;  // only boxes take part in contact
       ContactBox box{built.body, built.X_BL * ToSimTK(shape.X_BS),
                      SimTK::Vec3(shape.dims.x(), shape.dims.y(), shape.dims.z()),
-                     finger >= 0 ? ContactRole::kFinger : ContactRole::kRobot,
-                     std::max(finger, 0)};
+                     finger >= 0 ? ContactRole::kFinger : ContactRole::kRobot, std::max(finger, 0)};
       contact_scene.robot_boxes.push_back(box);
       if (finger >= 0) {
         // The pad closes opposite to its joint's opening axis.
@@ -347,12 +345,12 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
 
   std::vector<SimTK::MobilizedBodyIndex> joint_bodies;
   for (int i : w.actuated) joint_bodies.push_back(w.robot.coordinates[i].body);
-  auto* controller = new internal::JointPdController(w.matter, w.forces, joint_bodies,
-                                                     w.robot.bodies, gravity);
+  auto* controller =
+      new internal::JointPdController(w.matter, w.forces, joint_bodies, w.robot.bodies, gravity);
   SimTK::Force::Custom(w.forces, controller);
   w.controller = controller;
-  auto* contact = new internal::PenaltyContact(w.matter, w.forces, contact_scene,
-                                               description.physics);
+  auto* contact =
+      new internal::PenaltyContact(w.matter, w.forces, contact_scene, description.physics);
   SimTK::Force::Custom(w.forces, contact);
   w.contact = contact;
 
@@ -373,21 +371,22 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
   }
   {
     VisualBody table{"table", 0, false, {}};
-    table.geometries.push_back(internal::BoxVisual(
-        {0.75, 0.9, 0.025}, {0.76, 0.66, 0.53, 1.0},
-        Eigen::Isometry3d(Eigen::Translation3d(-0.2, 0.0, -0.025))));
+    table.geometries.push_back(
+        internal::BoxVisual({0.75, 0.9, 0.025}, {0.76, 0.66, 0.53, 1.0},
+                            Eigen::Isometry3d(Eigen::Translation3d(-0.2, 0.0, -0.025))));
     add_visual(table, {SimTK::GroundIndex, SimTK::Transform()}, SegmentKind::kTable, -1);
   }
   for (int c = 0; c < kNumCubes; ++c) {
     const auto& spec = description.cubes[c];
     VisualBody cube{"cube/" + std::to_string(c) + ":" + spec.name, 0, false, {}};
-    cube.geometries.push_back(internal::BoxVisual(
-        Eigen::Vector3d::Constant(h), Eigen::Vector4f(spec.rgb.x(), spec.rgb.y(), spec.rgb.z(), 1)));
+    cube.geometries.push_back(
+        internal::BoxVisual(Eigen::Vector3d::Constant(h),
+                            Eigen::Vector4f(spec.rgb.x(), spec.rgb.y(), spec.rgb.z(), 1)));
     add_visual(cube, {w.cubes[c], SimTK::Transform()}, SegmentKind::kCube, c);
   }
   for (int p = 0; p < kNumPictures; ++p) {
-    VisualBody picture{"picture/" + std::to_string(p) + ":" + description.pictures[p].name, 0,
-                       false, {}};
+    VisualBody picture{
+        "picture/" + std::to_string(p) + ":" + description.pictures[p].name, 0, false, {}};
     VisualGeometry plane;
     plane.shape.type = ShapeType::kPlane;
     plane.shape.dims = Eigen::Vector3d(0.5 * kPictureSize, 0.5 * kPictureSize, 0);
@@ -436,8 +435,12 @@ Eigen::Isometry3d World::X_WMainCamera() const {
 }
 
 CameraSpec World::wrist_camera() const {
-  return CameraSpec{"wrist", impl_->description.wrist_width, impl_->description.wrist_height,
-                    kWristCameraFovYDeg, 0.01, 100.0};
+  return CameraSpec{"wrist",
+                    impl_->description.wrist_width,
+                    impl_->description.wrist_height,
+                    kWristCameraFovYDeg,
+                    0.01,
+                    100.0};
 }
 
 SceneDescription DefaultSceneDescription(const std::string& asset_dir) {

@@ -23,7 +23,7 @@ namespace wiser::scenes {
 using JointVector = std::array<double, kNumJoints>;  // 7 arm (rad) + 2 fingers (m)
 
 struct CubeSpec {
-  std::string name;  // e.g. "red"; used in messages and segment names
+  std::string name;              // e.g. "red"; used in messages and segment names
   Eigen::Vector3f rgb{1, 0, 0};  // each in [0, 1]
 };
 
@@ -35,11 +35,11 @@ struct PictureSpec {
 // Contact and integration parameters; see docs/simulation.md for the
 // measurements behind each default.
 struct PhysicsOptions {
-  double contact_stiffness = 2000.0;     // N/m per point (normal): cube-table, cube-cube
-  double finger_stiffness = 1000.0;      // N/m per point (normal): robot-cube
-  double contact_dissipation = 2.0;      // s/m, Hunt-Crossley
-  double friction_stiffness = 1000.0;    // N/m per point (tangential spring)
-  double friction_damping = 2.0;         // N s/m per point
+  double contact_stiffness = 2000.0;   // N/m per point (normal): cube-table, cube-cube
+  double finger_stiffness = 1000.0;    // N/m per point (normal): robot-cube
+  double contact_dissipation = 2.0;    // s/m, Hunt-Crossley
+  double friction_stiffness = 1000.0;  // N/m per point (tangential spring)
+  double friction_damping = 2.0;       // N s/m per point
   double mu_finger_cube = 1.0;
   double mu_cube_table = 0.5;
   double mu_cube_cube = 0.5;
@@ -53,9 +53,8 @@ struct PhysicsOptions {
   double max_step_s = 1.0 / kPhysicsHz;
   // Reflected rotor inertia of arm joints 1..7, kg m^2: the values Franka
   // publishes for its FR3 drives (docs/simulation.md).
-  std::array<double, kNumArmJoints> armature = {0.605721456, 0.605721456, 0.462474144,
-                                                0.462474144, 0.205544064, 0.205544064,
-                                                0.205544064};
+  std::array<double, kNumArmJoints> armature = {0.605721456, 0.605721456, 0.462474144, 0.462474144,
+                                                0.205544064, 0.205544064, 0.205544064};
   double finger_armature = 0.2;  // kg per finger, reflected mass of the gripper drive
   // Enforce the second finger's URDF mimic with a constraint. Off by default:
   // both fingers get the same PD target, as in the original simulator, and
@@ -64,7 +63,7 @@ struct PhysicsOptions {
 };
 
 struct SceneDescription {
-  std::string robot_urdf;  // empty = the bundled Panda
+  std::string robot_urdf;             // empty = the bundled Panda
   std::vector<CubeSpec> cubes;        // exactly kNumCubes, slot order (image-left first)
   std::vector<PictureSpec> pictures;  // exactly kNumPictures, slot order
   int wrist_width = 128;

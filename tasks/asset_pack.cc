@@ -175,8 +175,8 @@ CubeColor ParseColour(const YAML::Node& node, const Where& where) {
     }
     c[k] = v;
   }
-  colour.rgb = Eigen::Vector3f(static_cast<float>(c[0]), static_cast<float>(c[1]),
-                               static_cast<float>(c[2]));
+  colour.rgb =
+      Eigen::Vector3f(static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]));
   for (const auto& p : kPalette) {
     if (colour.rgb == Eigen::Vector3f(p.r, p.g, p.b)) {
       colour.name = p.name;
@@ -241,9 +241,9 @@ RefExp ParseRefExp(const std::string& bytes, const Where& where) {
 
 // One category being loaded.
 struct CategoryInput {
-  fs::path root;         // the pack
-  fs::path images;       // root/images
-  fs::path folder;       // images/{i}_{name}
+  fs::path root;    // the pack
+  fs::path images;  // root/images
+  fs::path folder;  // images/{i}_{name}
   int index = 0;
   std::string name;
   std::optional<RefExp> ref_exp;
@@ -258,15 +258,17 @@ std::array<ResolvedPicture, 3> ResolveTableImages(const YAML::Node& node, const 
                                                   const Where& where) {
   std::array<ResolvedPicture, 3> out;
   if (!node.IsSequence() || node.size() != 3) {
-    where.Fail("has " + std::string(node.IsSequence() ? std::to_string(node.size()) : "no list of") +
+    where.Fail("has " +
+               std::string(node.IsSequence() ? std::to_string(node.size()) : "no list of") +
                " entries; valid: 3 entries {path: P}, slot order (image-left first)");
   }
   for (std::size_t k = 0; k < 3; ++k) {
     const Where at = where.With("table_images[" + std::to_string(k) + "].path");
     const YAML::Node entry = node[k];
     if (!entry.IsMap() || !entry["path"]) {
-      at.Fail("is missing; valid: an entry {path: P}, P a picture file relative to the pack's "
-              "images/ folder, to the pack, or absolute");
+      at.Fail(
+          "is missing; valid: an entry {path: P}, P a picture file relative to the pack's "
+          "images/ folder, to the pack, or absolute");
     }
     CheckKeys(entry, {"path"}, where, "table_images[" + std::to_string(k) + "].");
     const std::string written = NonEmptyString(entry["path"], at, "a picture file path");
@@ -329,8 +331,8 @@ std::array<ResolvedPicture, 3> ListFolderPictures(const CategoryInput& in, const
 
 std::optional<Phrasings> LookUpRefExp(const CategoryInput& in, const ResolvedPicture& picture) {
   if (!in.ref_exp) return std::nullopt;
-  for (const std::string& key : {picture.path.filename().string(), picture.path.stem().string(),
-                                 picture.written_path}) {
+  for (const std::string& key :
+       {picture.path.filename().string(), picture.path.stem().string(), picture.written_path}) {
     if (key.empty()) continue;
     const auto it = in.ref_exp->find(key);
     if (it != in.ref_exp->end()) return it->second;
@@ -348,8 +350,9 @@ Scene ParseScene(const YAML::Node& node, Split split, const CategoryInput& in, W
                  Fnv1a64& hash) {
   where.split = split;
   if (!node.IsMap()) {
-    where.Fail("is not a mapping; valid: a mapping with cube_colors, table_images, "
-               "task_referring_expressions");
+    where.Fail(
+        "is not a mapping; valid: a mapping with cube_colors, table_images, "
+        "task_referring_expressions");
   }
   CheckKeys(node, {"cube_colors", "table_images", "task_referring_expressions"}, where, "");
 
@@ -373,8 +376,8 @@ Scene ParseScene(const YAML::Node& node, Split split, const CategoryInput& in, W
     for (std::size_t j = 0; j < k; ++j) {
       if (scene.cubes[j].name == scene.cubes[k].name) {
         colours_at.Fail("colour " + Quoted(scene.cubes[k].name) + " appears at slots " +
-                        std::to_string(j) + " and " + std::to_string(k) + "; valid: " +
-                        kValidColours);
+                        std::to_string(j) + " and " + std::to_string(k) +
+                        "; valid: " + kValidColours);
       }
     }
   }
@@ -384,10 +387,10 @@ Scene ParseScene(const YAML::Node& node, Split split, const CategoryInput& in, W
   const Where exprs_at = where.With("task_referring_expressions");
   if (!exprs) exprs_at.Fail(std::string("is missing; valid: ") + kValidExpressions);
   if (!exprs.IsSequence() || exprs.size() != kTasksPerScene) {
-    exprs_at.Fail("has " +
-                  (exprs.IsSequence() ? std::to_string(exprs.size()) + " entries"
-                                      : std::string("no list")) +
-                  "; valid: " + kValidExpressions);
+    exprs_at.Fail(
+        "has " +
+        (exprs.IsSequence() ? std::to_string(exprs.size()) + " entries" : std::string("no list")) +
+        "; valid: " + kValidExpressions);
   }
   std::array<std::pair<std::string, std::string>, kTasksPerScene> pairs;
   for (int t = 0; t < kTasksPerScene; ++t) {
@@ -533,7 +536,8 @@ Catalog LoadAssetPack(const std::string& dir) {
     if (!doc["name"]) name_at.Fail("is missing; valid: the category name, e.g. name: \"animal\"");
     in.name = NonEmptyString(doc["name"], name_at, "the category name, e.g. name: \"animal\"");
     if (in.name.find('/') != std::string::npos) {
-      name_at.Fail(Quoted(in.name) + " contains '/'; valid: a name without '/' (task ids are "
+      name_at.Fail(Quoted(in.name) +
+                   " contains '/'; valid: a name without '/' (task ids are "
                    "split/category/index)");
     }
     if (const auto it = names.find(in.name); it != names.end()) {

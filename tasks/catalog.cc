@@ -19,10 +19,10 @@ using nlohmann::json;
 // The category order is part of the benchmark: category i uses colour
 // permutation i, and results are compared per category across catalogs.
 constexpr std::array<const char*, kNumCategories> kCategoryNames = {
-    "country",     "number",    "animal",    "logo",         "fruit",        "vegetable",
+    "country",     "number",      "animal",      "logo",      "fruit",        "vegetable",
     "food",        "electronics", "instruments", "furniture", "sports",       "vehicles",
-    "clothing",    "tools",     "landscape", "shapes",       "traffic_sign", "animal_extra",
-    "kitchenware", "weather",   "num_extra", "building",     "office",       "food_extra"};
+    "clothing",    "tools",       "landscape",   "shapes",    "traffic_sign", "animal_extra",
+    "kitchenware", "weather",     "num_extra",   "building",  "office",       "food_extra"};
 
 // Slot order of the base colours; permutation i of these gives category i.
 constexpr const auto& kColours = kCubePalette;
@@ -170,8 +170,8 @@ class Checker {
            "an array of " + std::to_string(size) + " " + of);
     }
     if (value.size() != size) {
-      Fail(where, "expected " + std::to_string(size) + " entries, got " +
-                      std::to_string(value.size()),
+      Fail(where,
+           "expected " + std::to_string(size) + " entries, got " + std::to_string(value.size()),
            "exactly " + std::to_string(size) + " " + of);
     }
     return value;
@@ -219,7 +219,8 @@ struct Parser {
       Where wn;
       wn.field = "colours." + name;
       wn.path = wn.field;
-      if (it == kColours.end()) check.Fail(wn, "unknown colour '" + name + "'", Join(AllColourNames()));
+      if (it == kColours.end())
+        check.Fail(wn, "unknown colour '" + name + "'", Join(AllColourNames()));
       const float expected[3] = {it->r, it->g, it->b};
       bool ok = rgb.is_array() && rgb.size() == 3;
       for (size_t i = 0; ok && i < 3; ++i) {
@@ -259,9 +260,10 @@ struct Parser {
           const std::string phrase = check.String(p, wslot, "a positional phrase");
           const auto colours = ColourWords(phrase);
           if (!colours.empty()) {
-            check.Fail(wslot, "positional phrase '" + phrase + "' names the colour '" +
-                                  colours.front() + "'",
-                       "phrases that name no colour (" + Join(AllColourNames()) + ")");
+            check.Fail(
+                wslot,
+                "positional phrase '" + phrase + "' names the colour '" + colours.front() + "'",
+                "phrases that name no colour (" + Join(AllColourNames()) + ")");
           }
           const std::string here =
               std::string(SplitName(split)) + " cube slot " + std::to_string(slot);
@@ -282,13 +284,13 @@ struct Parser {
     for (char ch : out.id) {
       const unsigned char c = static_cast<unsigned char>(ch);
       if (!(std::islower(c) || std::isdigit(c) || c == '_')) {
-        check.Fail(where.Field("id"), "picture id '" + out.id + "' has the character '" +
-                                          std::string(1, ch) + "'",
+        check.Fail(where.Field("id"),
+                   "picture id '" + out.id + "' has the character '" + std::string(1, ch) + "'",
                    "lower-case letters, digits and '_'");
       }
     }
-    const std::string here = "category '" + where.category + "', split '" +
-                             SplitName(*where.split) + "', " + where.item;
+    const std::string here =
+        "category '" + where.category + "', split '" + SplitName(*where.split) + "', " + where.item;
     if (auto [it, fresh] = picture_ids.emplace(out.id, here); !fresh) {
       check.Fail(where.Field("id"), "picture id '" + out.id + "' is already used by " + it->second,
                  "ids unique over the whole catalog");
@@ -305,11 +307,12 @@ struct Parser {
       if (src.contains(kind)) kinds.push_back(kind);
     }
     if (kinds.size() != 1) {
-      check.Fail(wsrc, "source " + src.dump() + " has " +
-                           (kinds.empty() ? std::string("no picture kind")
-                                          : std::to_string(kinds.size()) + " kinds (" +
-                                                Join(kinds) + ")"),
-                 "exactly one of emoji, text, shape, flag, file");
+      check.Fail(
+          wsrc,
+          "source " + src.dump() + " has " +
+              (kinds.empty() ? std::string("no picture kind")
+                             : std::to_string(kinds.size()) + " kinds (" + Join(kinds) + ")"),
+          "exactly one of emoji, text, shape, flag, file");
     }
     out.source = src;
     if (auto [it, fresh] = picture_sources.emplace(src.dump(), here); !fresh) {
@@ -335,13 +338,14 @@ struct Parser {
         const auto& list = positional[split][s];
         if (std::find(list.begin(), list.end(), phrase) == list.end()) continue;
         if (split != scene.split) {
-          check.Fail(where, "'" + phrase + "' is a " + SplitName(split) +
-                                " positional phrase; a " + SplitName(scene.split) +
-                                " scene may not use it",
+          check.Fail(where,
+                     "'" + phrase + "' is a " + SplitName(split) + " positional phrase; a " +
+                         SplitName(scene.split) + " scene may not use it",
                      valid);
         }
-        check.Fail(where, "'" + phrase + "' is the positional phrase of cube slot " +
-                              std::to_string(s) + ", not of slot " + std::to_string(slot),
+        check.Fail(where,
+                   "'" + phrase + "' is the positional phrase of cube slot " + std::to_string(s) +
+                       ", not of slot " + std::to_string(slot),
                    valid);
       }
     }
@@ -383,8 +387,9 @@ struct Parser {
       if (got[i] == expected[i]) continue;
       Where w = where.Item("cubes", i, "cube");
       w.field = "cubes";
-      check.Fail(w, "colour '" + got[i] + "' breaks the colour rule: expected [" + Join(expected) +
-                        "], got [" + Join(got) + "]",
+      check.Fail(w,
+                 "colour '" + got[i] + "' breaks the colour rule: expected [" + Join(expected) +
+                     "], got [" + Join(got) + "]",
                  "permutation " + std::to_string(scene.category_index) + " of [" + Join(base) +
                      "] (category index = permutation index, in itertools.permutations order)");
     }
@@ -417,9 +422,10 @@ struct Parser {
       check.Keys(tasks[i], wt, {"index", "cube", "picture"});
       const json& index = tasks[i]["index"];
       if (!index.is_number_integer() || index.get<int64_t>() != i) {
-        check.Fail(wt.Field("index"), "index " + index.dump() + " at position " +
-                                          std::to_string(i) + " of the task list",
-                   "the task's position, " + std::to_string(i) + " (tasks listed in order)");
+        check.Fail(
+            wt.Field("index"),
+            "index " + index.dump() + " at position " + std::to_string(i) + " of the task list",
+            "the task's position, " + std::to_string(i) + " (tasks listed in order)");
       }
       Task& t = scene.tasks[i];
       t.id = TaskId{scene.split, scene.category, i};
@@ -479,8 +485,8 @@ struct Parser {
     for (const auto& s : scenes) {
       if (s.split != Split::kTrain) continue;
       for (int i = 0; i < 3; ++i) {
-        const std::string here = "category '" + s.category + "', split 'train', picture " +
-                                 std::to_string(i);
+        const std::string here =
+            "category '" + s.category + "', split 'train', picture " + std::to_string(i);
         train.emplace(WithThe(s.pictures[i].literal), here + " literal");
         train.emplace(WithThe(s.pictures[i].knowledge), here + " knowledge");
       }
@@ -505,17 +511,18 @@ struct Parser {
   }
 
   Catalog Run(const json& root) {
-    check.Keys(root, Where{},
-               {"schema_version", "catalog_version", "colours", "positional_phrases", "categories"});
+    check.Keys(
+        root, Where{},
+        {"schema_version", "catalog_version", "colours", "positional_phrases", "categories"});
     const json& schema = root["schema_version"];
     if (!schema.is_number_integer() || schema.get<int64_t>() != 1) {
-      check.Fail(Where{}.Field("schema_version"), "schema_version " + schema.dump() + " is not supported",
-                 "1");
+      check.Fail(Where{}.Field("schema_version"),
+                 "schema_version " + schema.dump() + " is not supported", "1");
     }
     Catalog catalog;
     catalog.source = check.source();
-    catalog.version =
-        check.String(root["catalog_version"], Where{}.Field("catalog_version"), "the catalog version");
+    catalog.version = check.String(root["catalog_version"], Where{}.Field("catalog_version"),
+                                   "the catalog version");
     Colours(root["colours"]);
     Positional(root["positional_phrases"]);
 
@@ -526,14 +533,16 @@ struct Parser {
     for (int k = 0; k < kNumCategories; ++k) {
       Where wk = Where{}.Item("categories", k, "category");
       check.Keys(categories[k], wk, {"name", "train", "test"});
-      const std::string name = check.String(categories[k]["name"], wk.Field("name"), "a category name");
+      const std::string name =
+          check.String(categories[k]["name"], wk.Field("name"), "a category name");
       if (!seen.insert(name).second) {
         check.Fail(wk.Field("name"), "duplicate category name '" + name + "'",
                    "each of " + Join(names) + " once, in this order");
       }
       if (name != kCategoryNames[k]) {
-        check.Fail(wk.Field("name"), "category " + std::to_string(k) + " is '" + name +
-                                         "', expected '" + kCategoryNames[k] + "'",
+        check.Fail(wk.Field("name"),
+                   "category " + std::to_string(k) + " is '" + name + "', expected '" +
+                       kCategoryNames[k] + "'",
                    Join(names) + " (in this order)");
       }
       for (Split split : kSplits) {
@@ -586,7 +595,8 @@ TaskId TaskId::Parse(const std::string& text) {
     }
   }
   parts.push_back(part);
-  if (parts.size() != 3) return fail("expected 3 parts separated by '/', got " + std::to_string(parts.size()));
+  if (parts.size() != 3)
+    return fail("expected 3 parts separated by '/', got " + std::to_string(parts.size()));
   TaskId id;
   if (parts[0] == "train") {
     id.split = Split::kTrain;
@@ -604,9 +614,10 @@ TaskId TaskId::Parse(const std::string& text) {
   }
   id.category = parts[1];
   const std::string& idx = parts[2];
-  const bool digits = !idx.empty() && idx.size() <= 2 &&
-                      std::all_of(idx.begin(), idx.end(),
-                                  [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+  const bool digits =
+      !idx.empty() && idx.size() <= 2 && std::all_of(idx.begin(), idx.end(), [](char c) {
+        return std::isdigit(static_cast<unsigned char>(c));
+      });
   if (!digits || (idx.size() == 2 && idx[0] == '0') || std::stoi(idx) >= kTasksPerScene) {
     return fail("index '" + idx + "' is not 0..11");
   }
@@ -633,8 +644,8 @@ const Scene& Catalog::Find(Split split, const std::string& category) const {
     if (scene.split == split && scene.category == category) return scene;
   }
   throw std::out_of_range("catalog: unknown category '" + category + "' (split '" +
-                          SplitName(split) + "') in " + source + "; valid: " +
-                          Join(CategoryNames()));
+                          SplitName(split) + "') in " + source +
+                          "; valid: " + Join(CategoryNames()));
 }
 
 const Task& Catalog::Find(const TaskId& id) const {

@@ -51,13 +51,13 @@ struct PaletteColour {
   float r, g, b;
 };
 inline constexpr std::array<PaletteColour, 8> kCubePalette = {{{"red", 1, 0, 0},
-                                                             {"green", 0, 1, 0},
-                                                             {"blue", 0, 0, 1},
-                                                             {"yellow", 1, 1, 0},
-                                                             {"purple", 0.706f, 0, 1},
-                                                             {"orange", 1, 0.549f, 0},
-                                                             {"cyan", 0, 1, 1},
-                                                             {"grey", 0.157f, 0.157f, 0.157f}}};
+                                                               {"green", 0, 1, 0},
+                                                               {"blue", 0, 0, 1},
+                                                               {"yellow", 1, 1, 0},
+                                                               {"purple", 0.706f, 0, 1},
+                                                               {"orange", 1, 0.549f, 0},
+                                                               {"cyan", 0, 1, 1},
+                                                               {"grey", 0.157f, 0.157f, 0.157f}}};
 
 struct CubeColor {
   std::string name;  // e.g. "red"
@@ -70,7 +70,7 @@ struct CubeColor {
 using PictureSource = nlohmann::json;
 
 struct Picture {
-  std::string id;      // unique within the catalog, e.g. "giraffe"
+  std::string id;  // unique within the catalog, e.g. "giraffe"
   PictureSource source;
   std::string literal;    // e.g. "the image of a giraffe"
   std::string knowledge;  // e.g. "the animal with the longest neck"
@@ -78,25 +78,25 @@ struct Picture {
 
 struct Task {
   TaskId id;
-  std::string cube_phrase;     // e.g. "the red cube", "the leftmost cube"
-  std::string picture_phrase;  // one of the picture's two phrasings
-  bool cube_by_colour = true;      // false: positional phrase
-  bool picture_literal = true;     // false: world-knowledge phrase
-  std::string instruction;         // "Pick up {cube} and place it onto {picture}."
+  std::string cube_phrase;      // e.g. "the red cube", "the leftmost cube"
+  std::string picture_phrase;   // one of the picture's two phrasings
+  bool cube_by_colour = true;   // false: positional phrase
+  bool picture_literal = true;  // false: world-knowledge phrase
+  std::string instruction;      // "Pick up {cube} and place it onto {picture}."
 };
 
 struct Scene {
   std::string category;
   int category_index = 0;  // 0..23
   Split split = Split::kTrain;
-  std::array<CubeColor, 4> cubes;       // slot order, image-left first
-  std::array<Picture, 3> pictures;      // slot order, image-left first
+  std::array<CubeColor, 4> cubes;   // slot order, image-left first
+  std::array<Picture, 3> pictures;  // slot order, image-left first
   std::array<Task, kTasksPerScene> tasks;
 };
 
 struct Catalog {
-  std::string source;   // file or folder it was loaded from
-  std::string version;  // catalog version, recorded in every run
+  std::string source;         // file or folder it was loaded from
+  std::string version;        // catalog version, recorded in every run
   std::vector<Scene> scenes;  // category-major: (cat 0 train, cat 0 test, cat 1 train, ...)
 
   std::vector<std::string> CategoryNames() const;

@@ -51,9 +51,9 @@ void WriteStringAttribute(hid_t object, const std::string& name, const std::stri
   H5Tset_size(type.get(), H5T_VARIABLE);
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle attribute(H5Acreate2(object, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                              H5P_DEFAULT),
-                   H5Aclose);
+  Handle attribute(
+      H5Acreate2(object, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+      H5Aclose);
   const char* text = value.c_str();
   if (!attribute.ok() || H5Awrite(attribute.get(), type.get(), &text) < 0) {
     Fail(path, "cannot write attribute '" + name + "'");
@@ -63,8 +63,7 @@ void WriteStringAttribute(hid_t object, const std::string& name, const std::stri
 template <typename T>
 void WriteNumberAttribute(hid_t object, const std::string& name, hid_t type, const T* values,
                           hsize_t count, const std::string& path) {
-  Handle space(count == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &count, nullptr),
-               H5Sclose);
+  Handle space(count == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &count, nullptr), H5Sclose);
   Handle attribute(H5Acreate2(object, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
                    H5Aclose);
   if (!attribute.ok() || H5Awrite(attribute.get(), type, values) < 0) {
@@ -85,8 +84,8 @@ void WriteDataset(hid_t group, const std::string& name, hid_t type, const std::v
   Handle dataset(
       H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       H5Dclose);
-  if (!dataset.ok() ||
-      (count > 0 && H5Dwrite(dataset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)) {
+  if (!dataset.ok() || (count > 0 && H5Dwrite(dataset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                                              data.data()) < 0)) {
     Fail(path, "cannot write dataset '" + name + "'");
   }
 }
@@ -133,9 +132,9 @@ struct CompressorDeleter {
 // Frames of `frame_bytes` bytes each, compressed one by one as HDF5's shuffle
 // (for element_size > 1) and deflate filters would.
 CompressedDemoImages::Dataset CompressFrames(libdeflate_compressor* compressor,
-                                             const std::uint8_t* data, std::size_t size,
-                                             int frames, std::size_t frame_bytes,
-                                             std::size_t element_size, const char* name) {
+                                             const std::uint8_t* data, std::size_t size, int frames,
+                                             std::size_t frame_bytes, std::size_t element_size,
+                                             const char* name) {
   if (size != static_cast<std::size_t>(frames) * frame_bytes) {
     throw std::invalid_argument("demos: " + std::string(name) + " holds " + std::to_string(size) +
                                 " bytes, not " + std::to_string(frames) + " frames x " +
@@ -215,8 +214,8 @@ CompressedDemoImages CompressDemoImages(const DemoTrajectory& t) {
   const std::size_t main_pixels = static_cast<std::size_t>(t.main_width) * t.main_height;
   const std::size_t wrist_pixels = static_cast<std::size_t>(t.wrist_width) * t.wrist_height;
   CompressedDemoImages images;
-  images.main_rgb = CompressFrames(compressor.get(), t.main_rgb.data(), t.main_rgb.size(),
-                                   t.frames, main_pixels * 3, 1, "main_rgb");
+  images.main_rgb = CompressFrames(compressor.get(), t.main_rgb.data(), t.main_rgb.size(), t.frames,
+                                   main_pixels * 3, 1, "main_rgb");
   images.wrist_rgb = CompressFrames(compressor.get(), t.wrist_rgb.data(), t.wrist_rgb.size(),
                                     t.frames, wrist_pixels * 3, 1, "wrist_rgb");
   images.main_robot_only_rgb =

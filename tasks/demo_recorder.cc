@@ -12,8 +12,8 @@ namespace wiser::tasks {
 int DemosPerTask(Split split) { return split == Split::kTrain ? 6 : 1; }
 
 DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
-                          std::shared_ptr<const scenes::World> world, const Task& task,
-                          int episode, std::uint64_t seed) {
+                          std::shared_ptr<const scenes::World> world, const Task& task, int episode,
+                          std::uint64_t seed) {
   DemoTrajectory t;
   RecordDemo(sim, renderer, std::move(world), task, episode, seed, &t);
   return t;
@@ -57,7 +57,9 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   robot_request.mode = scenes::RenderMode::kRobotOnly;
   const scenes::RenderRequest wrist_request;
   EpisodeMetricsAccumulator metrics(cube, picture);
-  const auto append = [](auto& to, const auto& from) { to.insert(to.end(), from.begin(), from.end()); };
+  const auto append = [](auto& to, const auto& from) {
+    to.insert(to.end(), from.begin(), from.end());
+  };
   for (size_t frame = 0; frame < actions.size(); ++frame) {
     const std::vector<double>& action = actions[frame];
     const auto poses = sim.VisualPoses();

@@ -17,8 +17,8 @@ namespace wiser::tasks {
 // observed BEFORE action t, the action t, and the metrics after it.
 // `sim` and `renderer` must belong to `world` (the scene of the task).
 DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
-                          std::shared_ptr<const scenes::World> world, const Task& task,
-                          int episode, std::uint64_t seed);
+                          std::shared_ptr<const scenes::World> world, const Task& task, int episode,
+                          std::uint64_t seed);
 // The same, into `out`, whose buffers are reused: a worker recording many
 // demonstrations keeps one DemoTrajectory and allocates its ~100 MB of
 // images once.

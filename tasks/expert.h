@@ -21,15 +21,15 @@
 namespace wiser::tasks {
 
 struct ExpertOptions {
-  double above_m = 0.05;     // pre-grasp height above the cube centre
+  double above_m = 0.05;  // pre-grasp height above the cube centre
   double lift_m = 0.08;
   double place_clearance_m = 0.002;  // TCP above the goal point when placing
   int reach_steps = 25;
   int descend_steps = 15;
   int close_steps = 6;
   int lift_steps = 14;
-  int carry_steps = 30;   // to above the goal, at lift height
-  int lower_steps = 15;   // then down onto the picture; hold for the rest
+  int carry_steps = 30;  // to above the goal, at lift height
+  int lower_steps = 15;  // then down onto the picture; hold for the rest
   int episode_steps = scenes::kEpisodeSteps;
 };
 

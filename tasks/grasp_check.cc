@@ -28,15 +28,15 @@ std::vector<GraspCheckStep> PlanGraspCheck(std::shared_ptr<const scenes::World> 
   const Eigen::Vector3d lifted = p_cube0 + options.lift_m * up;
   const Eigen::Vector3d carried = lifted + options.carry_m * side;
   const std::vector<TcpWaypoint> plan = {
-      {p_cube0 + 0.05 * up, 1, 25},                          // above
-      {p_cube0, 1, 15},                                      // down
-      {p_cube0, -1, 6},                                      // close
-      {lifted, -1, 20},                                      // lift
-      {carried, -1, 30},                                     // carry
-      {carried, -1, std::max(hold_steps, 1)},                // hold
-      {p_cube0 + options.carry_m * side, -1, 20},            // lower
-      {p_cube0 + options.carry_m * side, 1, 10},             // open
-      {p_cube0 + options.carry_m * side + 0.06 * up, 1, 20}, // retreat
+      {p_cube0 + 0.05 * up, 1, 25},                           // above
+      {p_cube0, 1, 15},                                       // down
+      {p_cube0, -1, 6},                                       // close
+      {lifted, -1, 20},                                       // lift
+      {carried, -1, 30},                                      // carry
+      {carried, -1, std::max(hold_steps, 1)},                 // hold
+      {p_cube0 + options.carry_m * side, -1, 20},             // lower
+      {p_cube0 + options.carry_m * side, 1, 10},              // open
+      {p_cube0 + options.carry_m * side + 0.06 * up, 1, 20},  // retreat
   };
   std::vector<GraspCheckStep> steps;
   for (const PlannedStep& planned :
@@ -90,8 +90,7 @@ GraspCheckResult RunGraspCheck(scenes::Simulation& sim, std::shared_ptr<const sc
   result.final_table_force_N = sim.Contacts().cube_table_normal_N[options.cube_slot];
   result.grip_force_N = grip_samples > 0 ? grip_sum / grip_samples : 0;
   result.finger_gap_m = grip_samples > 0 ? gap_sum / grip_samples : 0;
-  result.wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   std::ostringstream failure;
   const double cube_weight = scenes::kCubeDensity * std::pow(scenes::kCubeEdge, 3) * 9.81;

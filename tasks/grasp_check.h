@@ -22,7 +22,7 @@ struct GraspCheckOptions {
   double carry_m = 0.20;  // along world +y
   double hold_s = 3.0;
   // Pass thresholds.
-  double max_slip_m = 0.005;        // held cube vs hand
+  double max_slip_m = 0.005;  // held cube vs hand
   double max_other_motion_m = 0.001;
   double rest_height_tolerance_m = 0.002;
 };
@@ -31,15 +31,15 @@ struct GraspCheckResult {
   bool passed = false;
   std::string failure;  // empty when passed; otherwise which check failed and by how much
   int steps = 0;
-  double max_slip_m = 0;           // max |(p_cube - p_tcp) - offset at lift start| while held
-  double lift_height_m = 0;        // cube centre rise at the end of the hold
-  double carried_m = 0;            // cube displacement along +y at the end of the hold
-  double max_other_motion_m = 0;   // largest displacement of any other cube
-  double final_height_m = 0;       // cube centre z after release
+  double max_slip_m = 0;          // max |(p_cube - p_tcp) - offset at lift start| while held
+  double lift_height_m = 0;       // cube centre rise at the end of the hold
+  double carried_m = 0;           // cube displacement along +y at the end of the hold
+  double max_other_motion_m = 0;  // largest displacement of any other cube
+  double final_height_m = 0;      // cube centre z after release
   double final_speed_m_s = 0;
   double final_table_force_N = 0;
-  double grip_force_N = 0;         // mean finger normal force while held
-  double finger_gap_m = 0;         // finger joint sum while held
+  double grip_force_N = 0;  // mean finger normal force while held
+  double finger_gap_m = 0;  // finger joint sum while held
   double wall_s = 0;
 };
 

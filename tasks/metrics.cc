@@ -42,7 +42,8 @@ StepMetrics ComputeStepMetrics(const MetricInput& input, int target_cube, int go
   m.grasp = IsGrasping(input.contacts, target_cube, t);
   m.tcp_to_goal_m = (input.p_WTcp - goal).norm();
   m.cube_to_goal_m = (input.p_WCubes[target_cube] - goal).norm();
-  for (double speed : input.arm_speeds) m.max_arm_speed = std::max(m.max_arm_speed, std::abs(speed));
+  for (double speed : input.arm_speeds)
+    m.max_arm_speed = std::max(m.max_arm_speed, std::abs(speed));
   m.reach = m.tcp_to_goal_m <= t.reach_m;
   m.success = m.cube_to_goal_m <= t.success_m && m.max_arm_speed <= t.static_joint_speed;
   return m;

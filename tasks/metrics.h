@@ -22,8 +22,8 @@ struct MetricThresholds {
   // cube lies within `grasp_max_angle_deg` of the finger's closing direction.
   double grasp_min_force_N = 0.5;
   double grasp_max_angle_deg = 85.0;
-  double reach_m = 0.05;          // TCP within this of the goal point (3-D)
-  double success_m = 0.025;       // target cube centre within this of the goal (3-D)
+  double reach_m = 0.05;            // TCP within this of the goal point (3-D)
+  double success_m = 0.025;         // target cube centre within this of the goal (3-D)
   double static_joint_speed = 0.2;  // rad/s, max |arm joint velocity| for success
 };
 
@@ -40,10 +40,10 @@ struct StepMetrics {
   bool grasp = false;
   bool reach = false;
   bool success = false;
-  int held_cube = -1;           // cube gripped by both fingers, or -1
+  int held_cube = -1;  // cube gripped by both fingers, or -1
   double tcp_to_goal_m = 0;
   double cube_to_goal_m = 0;
-  double max_arm_speed = 0;     // rad/s
+  double max_arm_speed = 0;  // rad/s
 };
 
 // True if both fingers hold cube `cube` by the grasp criterion above.
@@ -63,8 +63,8 @@ struct EpisodeMetrics {
   bool success = false;
   bool success_once = false;
   // Diagnostics.
-  int first_grasp_step = -1;   // 1-based control step of the first grasp of the target, or -1
-  int held_cube_end = -1;      // cube held at the end, or -1
+  int first_grasp_step = -1;      // 1-based control step of the first grasp of the target, or -1
+  int held_cube_end = -1;         // cube held at the end, or -1
   int cube_nearest_picture = -1;  // picture slot nearest the target cube at the end
   int tcp_nearest_picture = -1;   // picture slot nearest the TCP at the end
   double cube_to_goal_m = 0;

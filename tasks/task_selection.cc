@@ -27,8 +27,8 @@ std::vector<const Task*> SelectTasks(const Catalog& catalog, const TaskSelection
     try {
       pattern.emplace(selection.filter, std::regex::ECMAScript);
     } catch (const std::regex_error& e) {
-      throw std::invalid_argument("filter '" + selection.filter + "' is not a valid regex: " +
-                                  e.what());
+      throw std::invalid_argument("filter '" + selection.filter +
+                                  "' is not a valid regex: " + e.what());
     }
   }
   std::vector<const Task*> tasks;

@@ -13,7 +13,7 @@ namespace wiser::tasks {
 struct TaskSelection {
   std::optional<Split> split;           // empty: both splits
   std::vector<std::string> categories;  // empty: all
-  std::string filter;                   // ECMAScript regex searched in "split/category/index"; empty: all
+  std::string filter;  // ECMAScript regex searched in "split/category/index"; empty: all
 };
 
 // Parses "train", "test" or "both"; throws std::invalid_argument naming the

@@ -24,8 +24,8 @@ struct TcpWaypoint {
 };
 
 struct PlannedStep {
-  int waypoint = 0;             // index of the waypoint this step moves towards
-  std::vector<double> action;   // 8 numbers, pd_joint_pos
+  int waypoint = 0;            // index of the waypoint this step moves towards
+  std::vector<double> action;  // 8 numbers, pd_joint_pos
 };
 
 // Gripper pointing straight down with the fingers closing along world x (so an
@@ -37,10 +37,10 @@ Eigen::Matrix3d TopDownGraspRotation(scenes::RobotKinematics& kinematics,
 // Plans from `start` through `waypoints` with TCP orientation R_WTcp.
 // Throws std::runtime_error naming the waypoint if IK does not converge and
 // std::invalid_argument for a waypoint with steps < 1.
-std::vector<PlannedStep> PlanThroughWaypoints(scenes::RobotKinematics& kinematics,
-                                              const std::array<scenes::JointInfo, scenes::kNumJoints>& joints,
-                                              const scenes::JointVector& start,
-                                              const Eigen::Matrix3d& R_WTcp,
-                                              const std::vector<TcpWaypoint>& waypoints);
+std::vector<PlannedStep> PlanThroughWaypoints(
+    scenes::RobotKinematics& kinematics,
+    const std::array<scenes::JointInfo, scenes::kNumJoints>& joints,
+    const scenes::JointVector& start, const Eigen::Matrix3d& R_WTcp,
+    const std::vector<TcpWaypoint>& waypoints);
 
 }  // namespace wiser::tasks

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include <pcl/filters/crop_box.h>
-#include <pcl/pcl_config.h>
 #include <pcl/filters/voxel_grid.h>
+#include <pcl/pcl_config.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 

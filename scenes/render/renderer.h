@@ -32,8 +32,8 @@ struct RenderRequest {
 };
 
 struct RenderOutput {
-  ImageRgb8 rgb;        // empty unless requested
-  ImageDepth depth;     // empty unless requested
+  ImageRgb8 rgb;            // empty unless requested
+  ImageDepth depth;         // empty unless requested
   ImageLabel segmentation;  // empty unless requested
 };
 
@@ -69,8 +69,7 @@ class Renderer {
   // Throws std::invalid_argument if X_WB has the wrong size or the camera is
   // invalid (non-positive size, fov outside (0, 180)).
   RenderOutput Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
-                      const std::vector<Eigen::Isometry3d>& X_WB,
-                      const RenderRequest& request);
+                      const std::vector<Eigen::Isometry3d>& X_WB, const RenderRequest& request);
   // The same images written straight into `targets` (no allocation or copy
   // per frame; recorders append frames into one buffer this way). Throws as
   // Render does, and std::invalid_argument if a requested image has no buffer.

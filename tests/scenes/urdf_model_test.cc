@@ -52,8 +52,9 @@ TEST(UrdfModel, MissingFileNamesThePath) {
 }
 
 TEST(UrdfModel, UnparsableXmlIsAnErrorNamingTheSource) {
-  EXPECT_THAT([] { ParseUrdf("<robot name=\"r\"><link name=", "broken.urdf"); },
-              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("broken.urdf: not a valid URDF")));
+  EXPECT_THAT(
+      [] { ParseUrdf("<robot name=\"r\"><link name=", "broken.urdf"); },
+      ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("broken.urdf: not a valid URDF")));
 }
 
 TEST(UrdfModel, NonPositiveMassIsRejectedWithTheValue) {
@@ -69,14 +70,14 @@ TEST(UrdfModel, NonPositiveMassIsRejectedWithTheValue) {
 }
 
 TEST(UrdfModel, MimicOfAMissingJointIsRejected) {
-  const std::string xml =
-      Robot(Link("base") + Link("a") + Link("b") +
-            "<joint name=\"j1\" type=\"prismatic\"><parent link=\"base\"/><child link=\"a\"/>"
-            "<axis xyz=\"0 1 0\"/><limit lower=\"0\" upper=\"0.04\" effort=\"20\" velocity=\"0.2\"/>"
-            "</joint>"
-            "<joint name=\"j2\" type=\"prismatic\"><parent link=\"base\"/><child link=\"b\"/>"
-            "<axis xyz=\"0 -1 0\"/><limit lower=\"0\" upper=\"0.04\" effort=\"20\" velocity=\"0.2\"/>"
-            "<mimic joint=\"j9\"/></joint>");
+  const std::string xml = Robot(
+      Link("base") + Link("a") + Link("b") +
+      "<joint name=\"j1\" type=\"prismatic\"><parent link=\"base\"/><child link=\"a\"/>"
+      "<axis xyz=\"0 1 0\"/><limit lower=\"0\" upper=\"0.04\" effort=\"20\" velocity=\"0.2\"/>"
+      "</joint>"
+      "<joint name=\"j2\" type=\"prismatic\"><parent link=\"base\"/><child link=\"b\"/>"
+      "<axis xyz=\"0 -1 0\"/><limit lower=\"0\" upper=\"0.04\" effort=\"20\" velocity=\"0.2\"/>"
+      "<mimic joint=\"j9\"/></joint>");
   EXPECT_THAT([&] { ParseUrdf(xml, "mimic.urdf"); },
               ::testing::ThrowsMessage<std::runtime_error>(
                   HasSubstr("joint 'j2' mimics missing joint 'j9'; valid: j1")));

@@ -83,8 +83,8 @@ TEST(World, BadDescriptionsAreRejectedWithTheValue) {
                                             HasSubstr("got 3 cubes; valid: exactly 4")));
   d = DefaultSceneDescription(AssetDir());
   d.cubes[2].rgb = Eigen::Vector3f(0.5f, 1.5f, 0.0f);
-  EXPECT_THAT([&] { World::Build(d); },
-              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("cube 2 ('blue') has colour")));
+  EXPECT_THAT([&] { World::Build(d); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                            HasSubstr("cube 2 ('blue') has colour")));
   d = DefaultSceneDescription(AssetDir());
   d.pictures[1].texture_path = "/nonexistent/giraffe.png";
   EXPECT_THAT([&] { World::Build(d); },
@@ -92,9 +92,7 @@ TEST(World, BadDescriptionsAreRejectedWithTheValue) {
                   HasSubstr("picture 1 ('card-triangle'): image: file '/nonexistent/giraffe.png' "
                             "does not exist")));
   const std::string not_image = AssetDir() + "/not-an-image.png";
-  {
-    std::ofstream(not_image) << "this is text";
-  }
+  { std::ofstream(not_image) << "this is text"; }
   d.pictures[1].texture_path = not_image;
   EXPECT_THAT([&] { World::Build(d); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("is not a readable image")));
@@ -132,8 +130,8 @@ TEST(Simulation, ActionsOfWrongLengthOrNonFiniteAreRejected) {
   const auto world = DefaultWorld();
   Simulation sim(world);
   const std::vector<double> short_action(7, 0.0);
-  EXPECT_THAT([&] { sim.Step(short_action); },
-              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("got 7 numbers; valid: 8")));
+  EXPECT_THAT([&] { sim.Step(short_action); }, ::testing::ThrowsMessage<std::invalid_argument>(
+                                                   HasSubstr("got 7 numbers; valid: 8")));
   std::vector<double> action(kResetJoints.begin(), kResetJoints.begin() + 7);
   action.push_back(1.0);
   action[3] = std::nan("");
@@ -200,8 +198,10 @@ TEST(Simulation, SameActionsGiveBitwiseIdenticalStatesAndImages) {
     }
     RenderRequest all;
     all.depth = all.segmentation = true;
-    auto main = renderer.Render(world->main_camera(), world->X_WMainCamera(), sim.VisualPoses(), all);
-    auto wrist = renderer.Render(world->wrist_camera(), sim.WristCameraPose(), sim.VisualPoses(), all);
+    auto main =
+        renderer.Render(world->main_camera(), world->X_WMainCamera(), sim.VisualPoses(), all);
+    auto wrist =
+        renderer.Render(world->wrist_camera(), sim.WristCameraPose(), sim.VisualPoses(), all);
     return std::make_tuple(sim.StateBytes(), main.rgb, main.depth, main.segmentation, wrist.rgb);
   };
   const auto a = run();
@@ -268,10 +268,10 @@ TEST(World, MainCameraSeesTheLayoutWhereThePinholeModelPutsIt) {
     EXPECT_NEAR(v, camera.fy() * p_C.y() / p_C.z() + camera.cy(), 4.0) << "cube " << c;
   }
   previous_u = -1;
-  double cube_row = std::get<1>(Centroid(out.segmentation, SegmentId(*world, SegmentKind::kCube, 0)));
+  double cube_row =
+      std::get<1>(Centroid(out.segmentation, SegmentId(*world, SegmentKind::kCube, 0)));
   for (int p = 0; p < kNumPictures; ++p) {
-    const auto [u, v, n] =
-        Centroid(out.segmentation, SegmentId(*world, SegmentKind::kPicture, p));
+    const auto [u, v, n] = Centroid(out.segmentation, SegmentId(*world, SegmentKind::kPicture, p));
     ASSERT_GT(n, 500) << "picture " << p;
     EXPECT_GT(u, previous_u);
     previous_u = u;
@@ -292,8 +292,8 @@ TEST(World, RobotOnlyRenderNeedsNoPhysics) {
   request.mode = RenderMode::kRobotOnly;
   request.segmentation = true;
   kinematics.SetJoints(JointVector(kResetJoints));
-  const auto from_kinematics =
-      renderer.Render(world->main_camera(), world->X_WMainCamera(), kinematics.VisualPoses(), request);
+  const auto from_kinematics = renderer.Render(world->main_camera(), world->X_WMainCamera(),
+                                               kinematics.VisualPoses(), request);
   const auto from_sim =
       renderer.Render(world->main_camera(), world->X_WMainCamera(), sim.VisualPoses(), request);
   EXPECT_TRUE(from_kinematics.rgb == from_sim.rgb);
@@ -309,8 +309,8 @@ TEST(World, RobotOnlyRenderNeedsNoPhysics) {
   q[1] += 0.3;
   q[3] += 0.3;
   kinematics.SetJoints(q);
-  const auto moved =
-      renderer.Render(world->main_camera(), world->X_WMainCamera(), kinematics.VisualPoses(), request);
+  const auto moved = renderer.Render(world->main_camera(), world->X_WMainCamera(),
+                                     kinematics.VisualPoses(), request);
   EXPECT_FALSE(moved.rgb == from_sim.rgb);
 }
 

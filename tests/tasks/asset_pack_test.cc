@@ -240,7 +240,8 @@ TEST_F(AssetPackTest, CubeColoursAreNamedInSlotOrderWithTheOriginalRgb) {
 }
 
 TEST_F(AssetPackTest, ColourNamesAreCaseInsensitiveAndOtherRgbIsNamedByValue) {
-  Edit("configs/config_1.yaml", "[green, yellow, red, blue]", "[Green, YELLOW, [0.5, 0.25, 1], blue]");
+  Edit("configs/config_1.yaml", "[green, yellow, red, blue]",
+       "[Green, YELLOW, [0.5, 0.25, 1], blue]");
   const Catalog c = Load();
   EXPECT_EQ(c.scenes[2].cubes[0].name, "green");
   EXPECT_EQ(c.scenes[2].cubes[1].name, "yellow");
@@ -258,9 +259,12 @@ TEST_F(AssetPackTest, TableImagesDefineThePicturesInTheirOrder) {
   EXPECT_EQ(train.pictures[1].id, "planet/train/train_mars");
   EXPECT_EQ(train.pictures[2].id, "planet/train/train_earth");
   // Relative to images/, to the pack, and by file name in the category folder.
-  EXPECT_EQ(train.pictures[0].source, (nlohmann::json{{"file", Abs("images/0_planet/train_saturn.jpg")}}));
-  EXPECT_EQ(train.pictures[1].source, (nlohmann::json{{"file", Abs("images/0_planet/train_mars.png")}}));
-  EXPECT_EQ(train.pictures[2].source, (nlohmann::json{{"file", Abs("images/0_planet/train_earth.png")}}));
+  EXPECT_EQ(train.pictures[0].source,
+            (nlohmann::json{{"file", Abs("images/0_planet/train_saturn.jpg")}}));
+  EXPECT_EQ(train.pictures[1].source,
+            (nlohmann::json{{"file", Abs("images/0_planet/train_mars.png")}}));
+  EXPECT_EQ(train.pictures[2].source,
+            (nlohmann::json{{"file", Abs("images/0_planet/train_earth.png")}}));
   EXPECT_EQ(c.scenes[1].pictures[1].id, "planet/test/test_jupiter");
   EXPECT_TRUE(fs::path(train.pictures[0].source["file"].get<std::string>()).is_absolute());
 }
@@ -273,7 +277,8 @@ TEST_F(AssetPackTest, WithoutTableImagesThePicturesArePlainSortedFileNames) {
   EXPECT_EQ(c.scenes[3].pictures[0].id, "digit/test/test_Z");
   EXPECT_EQ(c.scenes[3].pictures[1].id, "digit/test/test_a");
   EXPECT_EQ(c.scenes[3].pictures[2].id, "digit/test/test_b");
-  EXPECT_EQ(c.scenes[2].pictures[0].source, (nlohmann::json{{"file", Abs("images/1_digit/train_10.png")}}));
+  EXPECT_EQ(c.scenes[2].pictures[0].source,
+            (nlohmann::json{{"file", Abs("images/1_digit/train_10.png")}}));
 }
 
 TEST_F(AssetPackTest, PhrasingsComeFromRefExpJsonByStemFileNameOrObject) {
@@ -457,8 +462,10 @@ TEST_F(AssetPackTest, WrongNumberOfColoursNamesCategorySplitAndField) {
 }
 
 TEST_F(AssetPackTest, MissingColoursIsAnError) {
-  Edit("configs/config_1.yaml", "  cube_colors: [orange, [0.157, 0.157, 0.157], purple, cyan]\n", "");
-  EXPECT_THAT(Error(), HasSubstr("split 'test', field 'cube_colors': is missing; valid: 4 distinct"));
+  Edit("configs/config_1.yaml", "  cube_colors: [orange, [0.157, 0.157, 0.157], purple, cyan]\n",
+       "");
+  EXPECT_THAT(Error(),
+              HasSubstr("split 'test', field 'cube_colors': is missing; valid: 4 distinct"));
 }
 
 TEST_F(AssetPackTest, UnknownColourIsAnError) {
@@ -487,8 +494,9 @@ TEST_F(AssetPackTest, TableImagesNotThreeIsAnError) {
 TEST_F(AssetPackTest, TableImageWithoutPathIsAnError) {
   Edit("configs/config_0.yaml", "    - path: \"0_planet/test_jupiter.png\"",
        "    - file: \"0_planet/test_jupiter.png\"");
-  EXPECT_THAT(Error(), HasSubstr("split 'test', field 'table_images[1].path': is missing; valid: an "
-                                 "entry {path: P}"));
+  EXPECT_THAT(Error(),
+              HasSubstr("split 'test', field 'table_images[1].path': is missing; valid: an "
+                        "entry {path: P}"));
 }
 
 TEST_F(AssetPackTest, MissingPictureFileNamesItsPath) {

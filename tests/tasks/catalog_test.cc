@@ -12,10 +12,10 @@
 namespace wiser::tasks {
 namespace {
 
+using nlohmann::json;
 using ::testing::AllOf;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
-using nlohmann::json;
 
 const json& BundledJson() {
   static const json j = [] {
@@ -72,12 +72,12 @@ TEST(BundledCatalog, LoadsWithExpectedCounts) {
     EXPECT_EQ(literal, 6) << s.category;
   }
   EXPECT_EQ(tasks, 576);
-  EXPECT_THAT(c.CategoryNames(),
-              ElementsAre("country", "number", "animal", "logo", "fruit", "vegetable", "food",
-                          "electronics", "instruments", "furniture", "sports", "vehicles",
-                          "clothing", "tools", "landscape", "shapes", "traffic_sign",
-                          "animal_extra", "kitchenware", "weather", "num_extra", "building",
-                          "office", "food_extra"));
+  EXPECT_THAT(
+      c.CategoryNames(),
+      ElementsAre("country", "number", "animal", "logo", "fruit", "vegetable", "food",
+                  "electronics", "instruments", "furniture", "sports", "vehicles", "clothing",
+                  "tools", "landscape", "shapes", "traffic_sign", "animal_extra", "kitchenware",
+                  "weather", "num_extra", "building", "office", "food_extra"));
 }
 
 TEST(BundledCatalog, ColourPermutationsOfFirstAndLastCategory) {
@@ -117,7 +117,8 @@ TEST(BundledCatalog, TrainAndTestShareNothingVerbalOrVisual) {
   EXPECT_EQ(all_ids.size(), 144u);
   EXPECT_EQ(sources[Split::kTrain].size() + sources[Split::kTest].size(), 144u);
   for (auto* sets : {&cube_phrases, &picture_phrases, &sources, &colours}) {
-    for (const auto& x : (*sets)[Split::kTrain]) EXPECT_FALSE((*sets)[Split::kTest].contains(x)) << x;
+    for (const auto& x : (*sets)[Split::kTrain])
+      EXPECT_FALSE((*sets)[Split::kTest].contains(x)) << x;
   }
 }
 
@@ -173,16 +174,16 @@ TEST(TaskIdTest, OrdersBySplitThenCategoryThenIndex) {
 }
 
 TEST(TaskIdTest, BadTextNamesTextAndValidForm) {
-  for (const std::string text : {"test/animal", "dev/animal/4", "test/animal/12", "test/animal/x",
-                                 "test//3", "test/animal/04", "test/Animal/4", "test/animal/4/",
-                                 "test/animal/-1", ""}) {
+  for (const std::string text :
+       {"test/animal", "dev/animal/4", "test/animal/12", "test/animal/x", "test//3",
+        "test/animal/04", "test/Animal/4", "test/animal/4/", "test/animal/-1", ""}) {
     try {
       TaskId::Parse(text);
       ADD_FAILURE() << "accepted '" << text << "'";
     } catch (const std::invalid_argument& e) {
-      EXPECT_THAT(e.what(), AllOf(HasSubstr("task id '" + text + "'"),
-                                  HasSubstr("valid: split/category/index"),
-                                  HasSubstr("e.g. test/animal/4")));
+      EXPECT_THAT(e.what(),
+                  AllOf(HasSubstr("task id '" + text + "'"),
+                        HasSubstr("valid: split/category/index"), HasSubstr("e.g. test/animal/4")));
     }
   }
 }
@@ -344,9 +345,10 @@ TEST(LoadCatalogErrors, ColourTable) {
 TEST(LoadCatalogErrors, UnknownCubeColourName) {
   json j = BundledJson();
   j["categories"][2]["train"]["cubes"][1] = "pink";
-  EXPECT_THAT(ErrorOf(j), AllOf(HasSubstr("category 'animal', split 'train', cube 1, field 'cubes'"),
-                                HasSubstr("unknown colour 'pink'"),
-                                HasSubstr("valid: red, green, blue, yellow, purple")));
+  EXPECT_THAT(ErrorOf(j),
+              AllOf(HasSubstr("category 'animal', split 'train', cube 1, field 'cubes'"),
+                    HasSubstr("unknown colour 'pink'"),
+                    HasSubstr("valid: red, green, blue, yellow, purple")));
 }
 
 TEST(LoadCatalogErrors, ColourPermutationRule) {
@@ -423,10 +425,10 @@ TEST(LoadCatalogErrors, TestPositionalPhraseCopiedIntoTrain) {
   json j = BundledJson();
   const std::string test_phrase = j["positional_phrases"]["test"][0][0];
   j["categories"][2]["train"]["tasks"][1]["cube"] = test_phrase;  // task 1: cube slot 0
-  EXPECT_THAT(ErrorOf(j),
-              AllOf(HasSubstr("category 'animal', split 'train', task 1, field 'cube'"),
-                    HasSubstr("'" + test_phrase + "' is a test positional phrase; a train scene "
-                              "may not use it")));
+  EXPECT_THAT(ErrorOf(j), AllOf(HasSubstr("category 'animal', split 'train', task 1, field 'cube'"),
+                                HasSubstr("'" + test_phrase +
+                                          "' is a test positional phrase; a train scene "
+                                          "may not use it")));
 }
 
 TEST(LoadCatalogErrors, TestPicturePhrasingCopiedIntoTrain) {
@@ -440,7 +442,8 @@ TEST(LoadCatalogErrors, TestPicturePhrasingCopiedIntoTrain) {
   }
   EXPECT_THAT(ErrorOf(j),
               AllOf(HasSubstr("category 'vegetable', split 'test', picture 0, field 'literal'"),
-                    HasSubstr("'" + test_literal + "' is also used in training (category "
+                    HasSubstr("'" + test_literal +
+                              "' is also used in training (category "
                               "'country', split 'train', picture 0 literal)")));
 }
 

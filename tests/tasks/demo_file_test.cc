@@ -69,7 +69,8 @@ TEST(DemoFile, RecordedDemoReplaysBitwiseFromTheFile) {
   replay.Reset(start);
   EpisodeMetricsAccumulator metrics(task.id.cube_slot(), task.id.picture_slot());
   for (int t = 0; t < read.frames; ++t) {
-    replay.Step(std::vector<double>(read.actions.begin() + 8 * t, read.actions.begin() + 8 * t + 8));
+    replay.Step(
+        std::vector<double>(read.actions.begin() + 8 * t, read.actions.begin() + 8 * t + 8));
     metrics.Add(MetricInputFrom(replay));
     EXPECT_EQ(metrics.result().per_step.back().grasp, read.grasp[t] != 0) << "step " << t;
     EXPECT_EQ(metrics.result().per_step.back().success, read.success_flags[t] != 0) << "step " << t;
@@ -94,9 +95,9 @@ TEST(DemoFile, UncommittedWriterLeavesNoFile) {
 TEST(DemoFile, ReadingANonHdf5FileNamesIt) {
   const std::string path = TempPath("not.h5");
   std::ofstream(path) << "not hdf5";
-  EXPECT_THAT([&] { ListDemoTrajectories(path); },
-              ::testing::ThrowsMessage<std::runtime_error>(
-                  HasSubstr(path + ": not a readable HDF5 file")));
+  EXPECT_THAT(
+      [&] { ListDemoTrajectories(path); },
+      ::testing::ThrowsMessage<std::runtime_error>(HasSubstr(path + ": not a readable HDF5 file")));
   std::filesystem::remove(path);
 }
 

@@ -67,8 +67,7 @@ namespace {
 // fresh simulator built from the same description, reproduce the final
 // state bitwise and the same metrics.
 TEST(Expert, OpenLoopReplayReproducesTheEpisodeBitwise) {
-  const auto description = scenes::DefaultSceneDescription(
-      testing::TestAssetDir());
+  const auto description = scenes::DefaultSceneDescription(testing::TestAssetDir());
   const auto world = scenes::World::Build(description);
   scenes::Simulation sim(world);
   const TaskId id{Split::kTrain, "animal", 5};
@@ -97,11 +96,11 @@ TEST(DemoStart, IsResetForEpisodeZeroAndSeededNoiseOtherwise) {
   const TaskId id{Split::kTrain, "fruit", 7};
   EXPECT_EQ(DemoStart(id, 0, 1), scenes::JointVector(scenes::kResetJoints));
   const scenes::JointVector a = DemoStart(id, 2, 1);
-  EXPECT_EQ(a, DemoStart(id, 2, 1));        // same inputs, same start
-  EXPECT_NE(a, DemoStart(id, 3, 1));        // another episode
-  EXPECT_NE(a, DemoStart(id, 2, 2));        // another seed
+  EXPECT_EQ(a, DemoStart(id, 2, 1));                           // same inputs, same start
+  EXPECT_NE(a, DemoStart(id, 3, 1));                           // another episode
+  EXPECT_NE(a, DemoStart(id, 2, 2));                           // another seed
   EXPECT_NE(a, DemoStart({Split::kTrain, "fruit", 8}, 2, 1));  // another task
-  EXPECT_EQ(a[7], 0.04);                    // fingers open, untouched
+  EXPECT_EQ(a[7], 0.04);                                       // fingers open, untouched
   EXPECT_EQ(a[8], 0.04);
   // The noise has the documented scale: over many starts, std ~ 0.05 rad.
   double sum2 = 0;

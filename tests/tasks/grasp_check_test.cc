@@ -32,8 +32,7 @@ TEST(GraspCheck, HeldCubeFollowsTheHandAndIsReleasedOntoTheTable) {
 // A grip too weak to carry the cube's weight by friction must fail to lift:
 // the check is not satisfied by construction.
 TEST(GraspCheck, TooLittleFrictionDropsTheCube) {
-  scenes::SceneDescription d = scenes::DefaultSceneDescription(
-      testing::TestAssetDir());
+  scenes::SceneDescription d = scenes::DefaultSceneDescription(testing::TestAssetDir());
   d.physics.mu_finger_cube = 0.005;  // 2 fingers x 20 N x 0.005 = 0.2 N < 0.63 N weight
   const auto world = scenes::World::Build(d);
   scenes::Simulation sim(world);
