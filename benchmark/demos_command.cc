@@ -16,6 +16,7 @@
 
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
+#include "benchmark/progress.h"
 #include "benchmark/task_flags.h"
 #include "scenes/atomic_file.h"
 #include "scenes/render/renderer.h"
@@ -153,17 +154,7 @@ int DemosCommand(const std::vector<std::string>& args) {
   size_t next = 0, done = 0;
   int failures = 0;
   const auto start_time = Clock::now();
-  const auto progress = [&] {
-    const double s = std::chrono::duration<double>(Clock::now() - start_time).count();
-    const size_t recorded = done;
-    const double rate = s > 0 ? recorded / s : 0;
-    const size_t remaining = total - kept - recorded;
-    const int width = 30;
-    const int filled = static_cast<int>(width * (kept + recorded) / std::max<size_t>(total, 1));
-    std::fprintf(stderr, "\rdemos [%s%s] %zu/%zu  %.2f/s  ETA %.0f s   ",
-                 std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(),
-                 kept + recorded, total, rate, rate > 0 ? remaining / rate : 0.0);
-  };
+  Progress progress("demos", total, kept);
   const auto worker = [&] {
     tasks::DemoTrajectory buffer;  // one per worker: its image buffers are reused
     for (;;) {
@@ -202,10 +193,10 @@ int DemosCommand(const std::vector<std::string>& args) {
           ++done;
           if (!trajectory.success) {
             ++failures;
-            std::fprintf(stderr, "\ndemos: %s start %d did not succeed\n", t->id.ToString().c_str(),
-                         e);
+            progress.Message("demos: " + t->id.ToString() + " start " + std::to_string(e) +
+                             " did not succeed");
           }
-          progress();
+          progress.Update(done, failures > 0 ? std::to_string(failures) + " not successful" : "");
         }
       }
       std::lock_guard<std::mutex> lock(hdf5_mutex);
@@ -224,7 +215,7 @@ int DemosCommand(const std::vector<std::string>& args) {
     WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - start_time).count();
-  std::fprintf(stderr, "\n");
+  progress.Finish();
   std::printf(
       "wiser demos: %zu trajectories in %zu files under %s (%zu recorded in %.1f s, %zu "
       "kept); %d not successful\n",

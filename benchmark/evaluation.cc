@@ -15,6 +15,7 @@
 #include <opencv2/core/version.hpp>
 #include <thread>
 
+#include "benchmark/progress.h"
 #include "benchmark/run_log.h"
 #include "scenes/point_cloud/point_cloud.h"
 #include "tasks/scene_setup.h"
@@ -237,6 +238,7 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
   std::atomic<bool> stop{false};
   bool context_written = false;
   std::string harness_error;
+  Progress progress("eval", plan.size(), plan.size() - todo.size());
   const auto worker = [&] {
     std::unique_ptr<policies::Policy> policy;
     std::unique_ptr<EpisodeRunner> runner;
@@ -286,11 +288,11 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
             if (resumed) context["resumed_at"].push_back(UtcNow());
             log.WriteHeader(h);
             context_written = true;
-            std::fprintf(stderr, "eval: policy %s (%s), replan_steps %d%s\n", info.name.c_str(),
-                         info.protocol.c_str(), options.replan_steps,
-                         config.replan_steps > 0 ? " (--replan-steps)"
-                         : info.replan_steps     ? " (declared by the policy)"
-                                                 : " (default)");
+            progress.Message("eval: policy " + info.name + " (" + info.protocol +
+                             "), replan_steps " + std::to_string(options.replan_steps) +
+                             (config.replan_steps > 0 ? " (--replan-steps)"
+                              : info.replan_steps     ? " (declared by the policy)"
+                                                      : " (default)"));
           }
         }
         record = runner->Run(*policy, info, job);
@@ -313,9 +315,9 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
       if (error) {
         ++result.errors;
         const std::string reason = record["reason"].get<std::string>();
-        std::fprintf(stderr, "\neval: %s episode %d: error %s: %s\n",
-                     job.task->id.ToString().c_str(), job.episode, reason.c_str(),
-                     CanonicalJson(record["detail"]).c_str());
+        progress.Message("eval: " + job.task->id.ToString() + " episode " +
+                         std::to_string(job.episode) + ": error " + reason + ": " +
+                         CanonicalJson(record["detail"]));
         const bool stops_run = reason == "connect_failed" || reason == "handshake_invalid";
         if (stops_run || config.on_error == "stop") {
           stop = true;
@@ -326,15 +328,16 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
                                          : "--on-error stop";
         }
       }
-      std::fprintf(stderr, "\reval: %d/%zu episodes, %d success, %d errors", result.episodes_run,
-                   todo.size(), successes, result.errors);
+      progress.Update(
+          static_cast<std::size_t>(result.episodes_run),
+          std::to_string(successes) + " success, " + std::to_string(result.errors) + " errors");
     }
   };
   std::vector<std::thread> threads;
   const int jobs = std::max(1, std::min<int>(config.jobs, static_cast<int>(todo.size())));
   for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
   for (auto& t : threads) t.join();
-  std::fprintf(stderr, "\n");
+  progress.Finish();
   if (!harness_error.empty()) throw std::runtime_error(harness_error);
   if (result.stopped) {
     std::fprintf(stderr, "eval: stopped after %d episodes: %s\n", result.episodes_run,

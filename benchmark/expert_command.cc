@@ -10,6 +10,7 @@
 
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
+#include "benchmark/progress.h"
 #include "benchmark/task_flags.h"
 #include "scenes/simulation.h"
 #include "tasks/expert.h"
@@ -77,6 +78,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
   std::mutex mutex;  // guards next_scene and the progress counter
   size_t next_scene = 0, done = 0;
   const auto start_time = std::chrono::steady_clock::now();
+  Progress progress("expert", work.size());
   const auto worker = [&] {
     for (;;) {
       size_t s;
@@ -114,9 +116,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
         }
         std::lock_guard<std::mutex> lock(mutex);
         ++done;
-        if (done % 12 == 0 || done == work.size()) {
-          std::fprintf(stderr, "\rexpert: %zu/%zu episodes", done, work.size());
-        }
+        progress.Update(done);
       }
     }
   };
@@ -127,7 +127,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
   for (auto& t : threads) t.join();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
-  std::fprintf(stderr, "\n");
+  progress.Finish();
 
   struct Totals {
     int n = 0, grasp = 0, reach = 0, success = 0, success_once = 0, errors = 0;
