@@ -185,7 +185,7 @@ int LeaderboardCommand(const std::vector<std::string>& args) {
   }
   const reports::Leaderboard board = reports::BuildLeaderboard(std::move(runs));
   const reports::PaperReference& reference = reports::BundledPaperReference();
-  std::cout << reports::MarkdownLeaderboard(board, reference);
+  std::cout << reports::MarkdownLeaderboard(board, reference) << std::flush;
   if (!out.empty()) {
     reports::SiteOptions site;
     site.out_dir = out;

@@ -5,16 +5,26 @@
 # builds the leaderboard and its static site, and prints the table.
 #
 # Runs go to out/runs-<git revision>/: re-running the job resumes them; a new
-# revision starts fresh folders. The site is written to out/site/.
+# revision starts fresh folders. The site is written to out/site/. Each part's
+# wall time is printed as it ends and again, all together, at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh
-bash scripts/build.sh
+parts=()
+part() {  # NAME COMMAND...: runs COMMAND and records its wall time
+  local name=$1 t0=$SECONDS
+  shift
+  echo "== $name" >&2
+  "$@"
+  parts+=("$name $((SECONDS - t0))")
+  echo "== $name: $((SECONDS - t0)) s" >&2
+}
+part install-deps bash scripts/install-deps.sh
+part build bash scripts/build.sh
 mkdir -p out
 wiser=./build/wiser
 pictures=out/pictures
-$wiser render --out out/render --cards-dir out/cards
-$wiser grasp-check --cards-dir out/cards
+part render $wiser render --out out/render --cards-dir out/cards
+part grasp-check $wiser grasp-check --cards-dir out/cards
 
 revision=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
 runs=out/runs-$revision
@@ -22,9 +32,8 @@ mkdir -p "$runs"
 eval_policy() {  # NAME [eval flags...]
   local name=$1
   shift
-  echo "== $name" >&2
-  $wiser eval --split both --jobs 2 --picture-cache "$pictures" --run-dir "$runs/$name" \
-    --label "$name" "$@"
+  part "$name" $wiser eval --split both --jobs 2 --picture-cache "$pictures" \
+    --run-dir "$runs/$name" --label "$name" "$@"
 }
 eval_policy expert --policy expert
 if $wiser eval --help | grep -- "--backend" >/dev/null; then
@@ -40,5 +49,10 @@ for logged in baselines/*/; do
   cp -r "$logged" "$runs/$name"
 done
 
-$wiser leaderboard "$runs" --out out/site --picture-cache "$pictures" --jobs 2
-echo "site: $(pwd)/out/site/index.html" >&2
+part leaderboard $wiser leaderboard "$runs" --out out/site --picture-cache "$pictures" --jobs 2
+{
+  echo "main job wall time, per part (s):"
+  for p in "${parts[@]}"; do printf '  %-18s %6s\n' "${p% *}" "${p##* }"; done
+  printf '  %-18s %6s\n' total "$SECONDS"
+  echo "site: $(pwd)/out/site/index.html"
+} >&2

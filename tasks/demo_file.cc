@@ -13,8 +13,10 @@ namespace wiser::tasks {
 namespace {
 
 constexpr int kSchemaVersion = 1;
-// Level 1 keeps a trajectory at about 4 MB; higher levels save little on
-// these images and cost more time than rendering them.
+// Level 2 keeps a trajectory at about 2.7 MB. Measured with `wiser bench
+// demos --jobs 1 --count 12`: level 1 (libdeflate's fastest matchfinder) is
+// slower on these images (0.25 s against 0.17 s per demo) for a slightly
+// larger file; higher levels save little and cost more than rendering.
 constexpr int kDeflateLevel = 2;
 
 [[noreturn]] void Fail(const std::string& path, const std::string& what) {
