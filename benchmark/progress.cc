@@ -42,15 +42,15 @@ void Progress::Update(std::size_t done, const std::string& detail) {
   done_ = done;
   detail_ = detail;
   const auto now = Clock::now();
-  const std::size_t remaining = total_ - already_done_;
+  const std::size_t this_run = total_ - already_done_;  // what this run has to do
+  const bool last = done_ >= this_run;
   if (interactive_) {
-    if (printed_once_ && now - last_print_ < kRedrawInterval && done_ < remaining) return;
+    if (printed_once_ && now - last_print_ < kRedrawInterval && !last) return;
   } else {
-    const std::size_t tenth = std::max<std::size_t>(1, remaining / 10);
-    const bool step = done_ >= last_printed_done_ + tenth || done_ >= remaining;
-    if (!step && now - last_print_ < kLogInterval) return;
+    const std::size_t tenth = std::max<std::size_t>(1, this_run / 10);
+    if (done_ < last_printed_done_ + tenth && !last && now - last_print_ < kLogInterval) return;
   }
-  Print(done_ >= remaining);  // the last item's line gives the elapsed time
+  Print(last);  // the last item's line gives the elapsed time
   last_print_ = now;
   last_printed_done_ = done_;
 }
