@@ -1,5 +1,6 @@
 // Progress of a long command on stderr, shared by `wiser eval`, `wiser
-// expert` and `wiser demos`.
+// expert`, `wiser demos` and replay verification (`wiser replay`, `wiser
+// leaderboard`).
 //
 // On a terminal one line is redrawn in place (bar, count, rate, ETA, the
 // caller's detail), at most ten times a second. When stderr is a file or a

@@ -9,6 +9,7 @@
 
 #include "benchmark/episode_runner.h"
 #include "benchmark/evaluation.h"
+#include "benchmark/progress.h"
 #include "benchmark/run_log.h"
 #include "scenes/atomic_file.h"
 #include "tasks/scene_setup.h"
@@ -42,8 +43,9 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
   std::vector<std::vector<const nlohmann::json*>> groups;
   for (auto& [key, list] : by_scene) groups.push_back(std::move(list));
 
-  std::mutex mutex;  // guards next and verdict
-  size_t next = 0;
+  std::mutex mutex;  // guards next, done and verdict
+  size_t next = 0, done = 0;
+  Progress progress("replay", run.records.size());
   const auto worker = [&] {
     for (;;) {
       size_t g;
@@ -91,6 +93,14 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
         } else {
           verdict.mismatches.push_back(key + ": " + mismatch);
         }
+        std::string detail = std::to_string(verdict.verified) + " verified";
+        if (!verdict.mismatches.empty()) {
+          detail += ", " + std::to_string(verdict.mismatches.size()) + " mismatched";
+        }
+        if (verdict.unverifiable > 0) {
+          detail += ", " + std::to_string(verdict.unverifiable) + " unverifiable";
+        }
+        progress.Update(++done, detail);
       }
     }
   };
@@ -99,6 +109,7 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
     threads.emplace_back(worker);
   }
   for (auto& t : threads) t.join();
+  progress.Finish();
   std::sort(verdict.mismatches.begin(), verdict.mismatches.end());
   nlohmann::json out = verdict.ToJson();
   out["context"] = BuildContext({"wiser", "replay", run_dir});
