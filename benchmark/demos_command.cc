@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -252,7 +253,9 @@ int BenchDemos(const std::vector<std::string>& args) {
           .string();
   std::filesystem::create_directories(dir);
   std::mutex hdf5_mutex;  // guards every HDF5 call
-  std::vector<double> rates, record_s, compress_s, write_s;
+  // fastest_s / slowest_s: the busiest and least busy worker's own rate; far
+  // apart, the cores are not equally fast (on a shared host one often is not).
+  std::vector<double> rates, record_s, compress_s, write_s, fastest_s, slowest_s;
   for (int r = 0; r < repeats; ++r) {
     std::vector<double> per_record(jobs, 0), per_compress(jobs, 0), per_write(jobs, 0);
     const auto start = Clock::now();
@@ -296,11 +299,17 @@ int BenchDemos(const std::vector<std::string>& args) {
     const double wall = std::chrono::duration<double>(Clock::now() - start).count();
     rates.push_back(jobs * count / wall);
     double rec = 0, comp = 0, wr = 0;
+    double fastest = 0, slowest = std::numeric_limits<double>::infinity();
     for (int j = 0; j < jobs; ++j) {
       rec += per_record[j];
       comp += per_compress[j];
       wr += per_write[j];
+      const double worker_rate = count / (per_record[j] + per_compress[j] + per_write[j]);
+      fastest = std::max(fastest, worker_rate);
+      slowest = std::min(slowest, worker_rate);
     }
+    fastest_s.push_back(fastest);
+    slowest_s.push_back(slowest);
     record_s.push_back(rec / (jobs * count));
     compress_s.push_back(comp / (jobs * count));
     write_s.push_back(wr / (jobs * count));
@@ -315,15 +324,23 @@ int BenchDemos(const std::vector<std::string>& args) {
   };
   const double rate = median(rates);
   std::printf("wiser bench demos  (%d workers x %d demos, %d runs)\n", jobs, count, repeats);
-  std::printf("| measurement                                   | median     |\n");
-  std::printf("|-----------------------------------------------|------------|\n");
-  std::printf("| demos/s, all images, written to HDF5          | %10.3f |\n", rate);
-  std::printf("| per demo: simulate + render (s, one worker)   | %10.3f |\n", median(record_s));
-  std::printf("| per demo: compress images (s, one worker)     | %10.3f |\n", median(compress_s));
-  std::printf("| per demo: HDF5 write, incl. lock wait (s)     | %10.3f |\n", median(write_s));
-  std::printf("| file size per demo (MB)                       | %10.2f |\n",
-              bytes / 1e6 / (jobs * count));
-  std::printf("| full set, 2016 trajectories, at this rate (min) | %8.1f |\n", 2016 / rate / 60);
+  const auto row = [](const char* what, const char* format, double value) {
+    char cell[32];
+    std::snprintf(cell, sizeof cell, format, value);
+    std::printf("| %-50s | %10s |\n", what, cell);
+  };
+  std::printf("| %-50s | %-10s |\n", "measurement", "median");
+  std::printf("|%s|%s|\n", std::string(52, '-').c_str(), std::string(12, '-').c_str());
+  row("demos/s, all images, written to HDF5", "%.3f", rate);
+  if (jobs > 1) {
+    row("one worker's demos/s: the fastest", "%.3f", median(fastest_s));
+    row("one worker's demos/s: the slowest", "%.3f", median(slowest_s));
+  }
+  row("per demo: simulate + render (s, one worker)", "%.3f", median(record_s));
+  row("per demo: compress images (s, one worker)", "%.3f", median(compress_s));
+  row("per demo: HDF5 write, incl. lock wait (s)", "%.3f", median(write_s));
+  row("file size per demo (MB)", "%.2f", bytes / 1e6 / (jobs * count));
+  row("full set, 2016 trajectories, at this rate (min)", "%.1f", 2016 / rate / 60);
   return 0;
 }
 

@@ -31,6 +31,8 @@ check "missing value" 2 "--out: missing value" "$wiser" render --out
 check "bad choice" 2 "--integrator: 'euler' is invalid; valid: rk-merson" \
   "$wiser" bench sim --integrator euler
 check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim, demos" "$wiser" bench gpu
+check "bench demos reports each worker's rate" 0 "one worker's demos/s: the slowest" \
+  "$wiser" bench demos --jobs 2 --count 1 --repeats 1 --picture-cache "$work/pictures"
 check "help exits 0" 0 "--cube-slot" "$wiser" grasp-check --help
 check "version" 0 "wiser 0.1.0" "$wiser" version
 check "unknown GL driver is a clear error, not a crash" 1 "GALLIUM_DRIVER='bogus' is not a driver" \
