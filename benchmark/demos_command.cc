@@ -253,9 +253,9 @@ int BenchDemos(const std::vector<std::string>& args) {
           .string();
   std::filesystem::create_directories(dir);
   std::mutex hdf5_mutex;  // guards every HDF5 call
-  // fastest_s / slowest_s: the busiest and least busy worker's own rate; far
-  // apart, the cores are not equally fast (on a shared host one often is not).
-  std::vector<double> rates, record_s, compress_s, write_s, fastest_s, slowest_s;
+  // Per run: the fastest and the slowest worker's own demos/s; far apart, the
+  // cores are not equally fast (on a shared host one often is not).
+  std::vector<double> rates, record_s, compress_s, write_s, fastest_rates, slowest_rates;
   for (int r = 0; r < repeats; ++r) {
     std::vector<double> per_record(jobs, 0), per_compress(jobs, 0), per_write(jobs, 0);
     const auto start = Clock::now();
@@ -308,8 +308,8 @@ int BenchDemos(const std::vector<std::string>& args) {
       fastest = std::max(fastest, worker_rate);
       slowest = std::min(slowest, worker_rate);
     }
-    fastest_s.push_back(fastest);
-    slowest_s.push_back(slowest);
+    fastest_rates.push_back(fastest);
+    slowest_rates.push_back(slowest);
     record_s.push_back(rec / (jobs * count));
     compress_s.push_back(comp / (jobs * count));
     write_s.push_back(wr / (jobs * count));
@@ -333,8 +333,8 @@ int BenchDemos(const std::vector<std::string>& args) {
   std::printf("|%s|%s|\n", std::string(52, '-').c_str(), std::string(12, '-').c_str());
   row("demos/s, all images, written to HDF5", "%.3f", rate);
   if (jobs > 1) {
-    row("one worker's demos/s: the fastest", "%.3f", median(fastest_s));
-    row("one worker's demos/s: the slowest", "%.3f", median(slowest_s));
+    row("one worker's demos/s: the fastest", "%.3f", median(fastest_rates));
+    row("one worker's demos/s: the slowest", "%.3f", median(slowest_rates));
   }
   row("per demo: simulate + render (s, one worker)", "%.3f", median(record_s));
   row("per demo: compress images (s, one worker)", "%.3f", median(compress_s));
