@@ -34,6 +34,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(msgpack REQUIRED CONFIG)  # Debian's libmsgpack-cxx-dev: target msgpackc-cxx
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of policy identities
 # PCL: only the header folder and the two libraries the point cloud needs.
 # PCL's pkg-config files put the OpenMPI HDF5 headers on the include path,
 # which clash with the serial HDF5 the demonstration files use.
@@ -62,6 +63,8 @@ if(NOT WISER_GIT_REVISION)
   set(WISER_GIT_REVISION "unknown")
 endif()
 
+add_subdirectory(common)
+add_subdirectory(runs)
 add_subdirectory(scenes)
 add_subdirectory(tasks)
 add_subdirectory(policies)

@@ -19,7 +19,7 @@
 #include "benchmark/commands.h"
 #include "benchmark/progress.h"
 #include "benchmark/task_flags.h"
-#include "scenes/atomic_file.h"
+#include "common/file_io.h"
 #include "scenes/render/renderer.h"
 #include "tasks/demo_recorder.h"
 #include "tasks/scene_setup.h"
@@ -68,7 +68,7 @@ void WriteIndex(const std::string& dir, const std::vector<FileJob>& files,
   }
   index["files"] = entries;
   const std::string path = (std::filesystem::path(dir) / "index.json").string();
-  scenes::WriteFileAtomically(path, index.dump(2) + "\n");
+  common::WriteFileAtomically(path, index.dump(2) + "\n");
 }
 
 // Is `path` a finished file holding exactly `groups`?

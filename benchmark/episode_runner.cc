@@ -11,24 +11,16 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "scenes/atomic_file.h"
+#include "common/file_io.h"
+#include "common/stopwatch.h"
+#include "common/text.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
-
-double SecondsSince(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-std::string Hex64(std::uint64_t v) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(v));
-  return text;
-}
+using common::Stopwatch;
 
 cv::Mat ToBgr(const scenes::ImageRgb8& image) {
   cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.data.data()));
@@ -42,7 +34,7 @@ void WriteJpeg(const std::string& path, const scenes::ImageRgb8& image) {
   if (!cv::imencode(".jpg", ToBgr(image), bytes, {cv::IMWRITE_JPEG_QUALITY, 90})) {
     throw std::runtime_error("cannot encode JPEG for '" + path + "'");
   }
-  scenes::WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
+  common::WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
 // An MP4 of the main camera, written under a temporary name and renamed when
@@ -67,7 +59,7 @@ class Video {
   void Add(const scenes::ImageRgb8& frame) { writer_.write(ToBgr(frame)); }
   void Finish() {
     writer_.release();
-    scenes::CommitTemporaryFile(temp_, path_);
+    common::CommitTemporaryFile(temp_, path_);
   }
   ~Video() {
     if (writer_.isOpened()) {
@@ -82,10 +74,6 @@ class Video {
   cv::VideoWriter writer_;
 };
 
-nlohmann::json JointsJson(const scenes::JointVector& q) {
-  return nlohmann::json(std::vector<double>(q.begin(), q.end()));
-}
-
 std::string FlagString(const std::vector<tasks::StepMetrics>& steps,
                        bool tasks::StepMetrics::*flag) {
   std::string s;
@@ -96,49 +84,50 @@ std::string FlagString(const std::vector<tasks::StepMetrics>& steps,
 
 }  // namespace
 
-nlohmann::json EpisodeRecordHeader(const EpisodeJob& job) {
+runs::EpisodeRecord EpisodeRecordHeader(const EpisodeJob& job) {
   const tasks::Task& t = *job.task;
-  return {{"task_id", t.id.ToString()},
-          {"split", tasks::SplitName(t.id.split)},
-          {"category", t.id.category},
-          {"index", t.id.index},
-          {"episode", job.episode},
-          {"plan_index", job.plan_index},
-          {"seed", job.seed},
-          {"instruction", t.instruction},
-          {"cube_by_colour", t.cube_by_colour},
-          {"picture_literal", t.picture_literal}};
+  runs::EpisodeRecord r;
+  r.task_id = t.id.ToString();
+  r.split = tasks::SplitName(t.id.split);
+  r.category = t.id.category;
+  r.index = t.id.index;
+  r.episode = job.episode;
+  r.plan_index = job.plan_index;
+  r.seed = job.seed;
+  r.attempt = job.attempt;
+  r.instruction = t.instruction;
+  r.cube_by_colour = t.cube_by_colour;
+  r.picture_literal = t.picture_literal;
+  return r;
 }
 
 std::string EpisodeStem(const tasks::TaskId& id, int episode) {
-  char index[8];
-  std::snprintf(index, sizeof index, "%02d", id.index);
-  return std::string(tasks::SplitName(id.split)) + "_" + id.category + "_" + index + "_ep" +
-         std::to_string(episode);
+  return runs::EpisodeStem(tasks::SplitName(id.split), id.category, id.index, episode);
 }
 
-nlohmann::json MetricsJson(const tasks::EpisodeMetrics& m, const scenes::Simulation& sim) {
-  nlohmann::json cubes_moved = nlohmann::json::array();
+runs::RecordMetrics RecordMetricsOf(const tasks::EpisodeMetrics& m, const scenes::Simulation& sim) {
+  static_assert(scenes::kNumCubes == runs::kRecordCubes);
+  runs::RecordMetrics r;
+  r.grasp = m.grasp;
+  r.reach = m.reach;
+  r.success = m.success;
+  r.has_diagnostics = true;
+  r.success_once = m.success_once;
+  r.first_grasp_step = m.first_grasp_step;
+  r.held_cube_end = m.held_cube_end;
+  r.cube_nearest_picture = m.cube_nearest_picture;
+  r.tcp_nearest_picture = m.tcp_nearest_picture;
+  r.cube_to_goal_m = m.cube_to_goal_m;
+  r.tcp_to_goal_m = m.tcp_to_goal_m;
   const auto poses = sim.CubePoses();
   for (int c = 0; c < scenes::kNumCubes; ++c) {
-    cubes_moved.push_back((poses[c].translation() - scenes::CubeRestPosition(c)).norm());
+    r.cubes_moved_m[c] = (poses[c].translation() - scenes::CubeRestPosition(c)).norm();
   }
-  return {{"grasp", m.grasp},
-          {"reach", m.reach},
-          {"success", m.success},
-          {"success_once", m.success_once},
-          {"first_grasp_step", m.first_grasp_step},
-          {"held_cube_end", m.held_cube_end},
-          {"cube_nearest_picture", m.cube_nearest_picture},
-          {"tcp_nearest_picture", m.tcp_nearest_picture},
-          {"cube_to_goal_m", m.cube_to_goal_m},
-          {"tcp_to_goal_m", m.tcp_to_goal_m},
-          {"cubes_moved_m", cubes_moved},
-          {"steps", m.steps},
-          {"step_flags",
-           {{"grasp", FlagString(m.per_step, &tasks::StepMetrics::grasp)},
-            {"reach", FlagString(m.per_step, &tasks::StepMetrics::reach)},
-            {"success", FlagString(m.per_step, &tasks::StepMetrics::success)}}}};
+  r.steps = m.steps;
+  r.grasp_flags = FlagString(m.per_step, &tasks::StepMetrics::grasp);
+  r.reach_flags = FlagString(m.per_step, &tasks::StepMetrics::reach);
+  r.success_flags = FlagString(m.per_step, &tasks::StepMetrics::success);
+  return r;
 }
 
 struct EpisodeRunner::Impl {
@@ -181,8 +170,8 @@ std::string EpisodeRunner::GlRenderer(const tasks::Task& any_task) {
   return impl_->renderer->GlRenderer() + " / " + impl_->renderer->GlVersion();
 }
 
-nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::PolicyInfo& info,
-                                  const EpisodeJob& job) {
+runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies::PolicyInfo& info,
+                                       const EpisodeJob& job) {
   using policies::ErrorReason;
   using policies::PolicyError;
   const tasks::Task& task = *job.task;
@@ -195,7 +184,7 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
   const Eigen::Isometry3d X_WMain = world.X_WMainCamera();
   const policies::ObservationRequest& want = info.observations;
 
-  const auto t_start = Clock::now();
+  const Stopwatch episode_time;
   const scenes::JointVector start(scenes::kResetJoints);
   sim.Reset(start);
   policies::EpisodeContext context;
@@ -214,27 +203,26 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
   }
 
   tasks::EpisodeMetricsAccumulator metrics(task.id.cube_slot(), task.id.picture_slot());
-  nlohmann::json actions = nlohmann::json::array();
-  nlohmann::json queries = nlohmann::json::array();
-  std::string outcome, reason, detail;
+  runs::EpisodeRecord record = EpisodeRecordHeader(job);
+  bool errored = false;
   double policy_s = 0, render_s = 0, physics_s = 0;
   scenes::ImageRgb8 first_rgb, last_rgb;
 
   const auto render_main = [&](bool extras) {
-    const auto t = Clock::now();
+    const Stopwatch t;
     scenes::RenderRequest request;
     request.depth = extras && (want.depth || want.point_cloud);
     request.segmentation = extras && want.segmentation;
     scenes::RenderOutput out = renderer.Render(main, X_WMain, sim.VisualPoses(), request);
-    render_s += SecondsSince(t);
+    render_s += t.seconds();
     return out;
   };
 
   try {
     {
-      const auto t = Clock::now();
+      const Stopwatch t;
       policy.BeginEpisode(context);
-      policy_s += SecondsSince(t);
+      policy_s += t.seconds();
     }
     int step = 0;
     std::vector<std::vector<double>> pending;  // rows of the current chunk still to execute
@@ -259,7 +247,7 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
         obs.main_depth = std::move(frame.depth);
         obs.main_segmentation = std::move(frame.segmentation);
         if (want.first_image) obs.first_rgb = first_rgb;
-        const auto t = Clock::now();
+        const Stopwatch t;
         if (want.wrist_image) {
           obs.wrist_rgb = renderer.Render(wrist, sim.WristCameraPose(), sim.VisualPoses(), {}).rgb;
         }
@@ -267,15 +255,18 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
           obs.point_cloud = scenes::BuildPointCloud(obs.main_depth, &obs.main_rgb, main, X_WMain,
                                                     opt.point_cloud);
         }
-        render_s += SecondsSince(t);
-        const auto t_policy = Clock::now();
+        render_s += t.seconds();
+        const Stopwatch t_policy;
         policies::ActionChunk chunk = policy.Infer(obs);
-        policy_s += SecondsSince(t_policy);
+        policy_s += t_policy.seconds();
         const int rows = static_cast<int>(chunk.actions.size());
         const int n = std::min({opt.replan_steps, rows, opt.episode_steps - step});
-        nlohmann::json q = {{"step", step}, {"rows", rows}, {"latency_ms", chunk.latency_ms}};
-        if (!chunk.timing.empty()) q["timing"] = chunk.timing;
-        queries.push_back(std::move(q));
+        runs::QueryRecord q;
+        q.step = step;
+        q.rows = rows;
+        q.latency_ms = chunk.latency_ms;
+        if (!chunk.timing.empty()) q.timing = chunk.timing;
+        record.queries.push_back(std::move(q));
         for (int r = 0; r < n; ++r) {
           for (int c = 0; c < scenes::kActionSize; ++c) {
             if (!std::isfinite(chunk.actions[r][c])) {
@@ -292,7 +283,7 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
       }
       const std::vector<double> action = std::move(pending.back());
       pending.pop_back();
-      const auto t = Clock::now();
+      const Stopwatch t;
       try {
         sim.Step(action);
       } catch (const std::exception& e) {
@@ -300,18 +291,21 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
                           "step " + std::to_string(step) + ": " + e.what());
       }
       metrics.Add(tasks::MetricInputFrom(sim));
-      physics_s += SecondsSince(t);
-      actions.push_back(action);
+      physics_s += t.seconds();
+      std::array<double, runs::kRecordActionSize> row{};
+      std::copy(action.begin(), action.end(), row.begin());
+      record.actions.push_back(row);
       ++step;
       (void)have_frame;
     }
-    outcome = metrics.result().success ? "success" : "failure";
+    record.outcome = metrics.result().success ? runs::Outcome::kSuccess : runs::Outcome::kFailure;
   } catch (const PolicyError& e) {
-    outcome = "error";
-    reason = policies::ErrorReasonName(e.reason());
-    detail = e.what();
+    errored = true;
+    record.outcome = runs::Outcome::kError;
+    record.reason = policies::ErrorReasonName(e.reason());
+    record.detail = e.what();
   }
-  policy.EndEpisode(outcome == "error");
+  policy.EndEpisode(errored);
   if (video || !opt.frames_dir.empty()) last_rgb = render_main(false).rgb;
   if (video) {
     video->Add(last_rgb);
@@ -324,61 +318,33 @@ nlohmann::json EpisodeRunner::Run(policies::Policy& policy, const policies::Poli
     }
     WriteJpeg((fs::path(opt.frames_dir) / (stem + "_last.jpg")).string(), last_rgb);
   }
-  const double wall_s = SecondsSince(t_start);
-  const tasks::EpisodeMetrics& m = metrics.result();
-  const int steps = static_cast<int>(actions.size());
-  nlohmann::json record = EpisodeRecordHeader(job);
-  record.update(nlohmann::json{{"outcome", outcome},
-                               {"reason", reason},
-                               {"detail", detail},
-                               {"replan_steps", opt.replan_steps},
-                               {"start_joints", JointsJson(start)},
-                               {"actions", actions},
-                               {"metrics", MetricsJson(m, sim)},
-                               {"final_state_hash", Hex64(sim.StateHash())},
-                               {"queries", queries},
-                               {"timing",
-                                {{"wall_s", wall_s},
-                                 {"policy_s", policy_s},
-                                 {"render_s", render_s},
-                                 {"physics_s", physics_s},
-                                 {"env_steps_per_s", wall_s > 0 ? steps / wall_s : 0.0}}}});
+  const double wall_s = episode_time.seconds();
+  const int steps = static_cast<int>(record.actions.size());
+  record.replan_steps = opt.replan_steps;
+  record.start_joints = std::vector<double>(start.begin(), start.end());
+  record.metrics = RecordMetricsOf(metrics.result(), sim);
+  record.final_state_hash = common::Hex64(sim.StateHash());
+  record.timing =
+      runs::EpisodeTiming{wall_s, policy_s, render_s, physics_s, wall_s > 0 ? steps / wall_s : 0.0};
   return record;
 }
 
-nlohmann::json ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
-                            const nlohmann::json& record) {
-  const auto field = [&](const char* name) -> const nlohmann::json& {
-    if (!record.contains(name)) {
-      throw std::runtime_error("episode " + task.id.ToString() + ": record has no '" +
-                               std::string(name) + "'");
-    }
-    return record[name];
-  };
-  scenes::JointVector start{};
-  const auto& q = field("start_joints");
-  if (!q.is_array() || q.size() != scenes::kNumJoints) {
-    throw std::runtime_error("episode " + task.id.ToString() + ": start_joints must hold " +
-                             std::to_string(scenes::kNumJoints) + " numbers");
+ReplayedEpisode ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
+                             const runs::EpisodeRecord& record) {
+  static_assert(scenes::kActionSize == runs::kRecordActionSize &&
+                scenes::kNumJoints == runs::kRecordJoints);
+  if (!record.start_joints) {
+    throw std::runtime_error("episode " + task.id.ToString() + ": record has no 'start_joints'");
   }
-  for (int i = 0; i < scenes::kNumJoints; ++i) start[i] = q[i].get<double>();
+  scenes::JointVector start{};
+  std::copy(record.start_joints->begin(), record.start_joints->end(), start.begin());
   sim.Reset(start);
   tasks::EpisodeMetricsAccumulator metrics(task.id.cube_slot(), task.id.picture_slot());
-  const auto& actions = field("actions");
-  if (!actions.is_array()) {
-    throw std::runtime_error("episode " + task.id.ToString() + ": actions must be a list");
-  }
-  for (size_t i = 0; i < actions.size(); ++i) {
-    const auto& a = actions[i];
-    if (!a.is_array() || a.size() != scenes::kActionSize) {
-      throw std::runtime_error("episode " + task.id.ToString() + ": action " + std::to_string(i) +
-                               " must hold 8 numbers");
-    }
-    sim.Step(a.get<std::vector<double>>());
+  for (const auto& a : record.actions) {
+    sim.Step(std::vector<double>(a.begin(), a.end()));
     metrics.Add(tasks::MetricInputFrom(sim));
   }
-  return {{"metrics", MetricsJson(metrics.result(), sim)},
-          {"final_state_hash", Hex64(sim.StateHash())}};
+  return {RecordMetricsOf(metrics.result(), sim), common::Hex64(sim.StateHash())};
 }
 
 }  // namespace wiser::benchmark

@@ -5,8 +5,9 @@
 // answers with an action chunk whose first min(replan_steps, H) rows are
 // executed. Observations are rendered only at query steps (and at every step
 // when a video is recorded). Metrics are computed after every step; tables
-// use the values at the final step. The result is one JSON episode record
-// (run_log.h) holding everything needed to replay and report the episode.
+// use the values at the final step. The result is one episode record
+// (runs/episode_record.h) holding everything needed to replay and report the
+// episode.
 //
 // An EpisodeRunner owns one simulator and one renderer for the scene it last
 // ran (rebuilt when the scene changes): use one per worker thread.
@@ -19,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "policies/policy.h"
+#include "runs/episode_record.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/catalog.h"
@@ -41,11 +43,13 @@ struct EpisodeJob {
   int episode = 0;         // round index
   std::uint64_t seed = 0;  // MixSeed(run seed, task id, episode)
   int plan_index = 0;      // position in the run's plan (for canonical order)
+  int attempt = 1;         // 1 + the episode's earlier records in the run folder
 };
 
-// The fields every episode record starts with: task id, split, category,
-// index, episode, plan index, seed, instruction and phrasing flags.
-nlohmann::json EpisodeRecordHeader(const EpisodeJob& job);
+// A record with what every episode record starts with: task id, split,
+// category, index, episode, plan index, seed, attempt, instruction and
+// phrasing flags.
+runs::EpisodeRecord EpisodeRecordHeader(const EpisodeJob& job);
 
 // File stem of an episode's media: "test_animal_04_ep0".
 std::string EpisodeStem(const tasks::TaskId& id, int episode);
@@ -58,8 +62,8 @@ class EpisodeRunner {
   // Runs one episode and returns its record. Policy errors end the episode
   // with outcome "error" and a reason; they are not thrown. Throws only for
   // harness failures (the scene cannot be built, media cannot be written).
-  nlohmann::json Run(policies::Policy& policy, const policies::PolicyInfo& info,
-                     const EpisodeJob& job);
+  runs::EpisodeRecord Run(policies::Policy& policy, const policies::PolicyInfo& info,
+                          const EpisodeJob& job);
 
   // The GL renderer string of the current scene's renderer (for the run
   // context); builds the first scene's renderer if none exists yet.
@@ -73,14 +77,19 @@ class EpisodeRunner {
 
 // What every record and replay agrees on: the final metrics and diagnostics
 // of an episode (EpisodeMetrics at the final step, plus how far each cube
-// moved) as JSON.
-nlohmann::json MetricsJson(const tasks::EpisodeMetrics& metrics, const scenes::Simulation& sim);
+// moved).
+runs::RecordMetrics RecordMetricsOf(const tasks::EpisodeMetrics& metrics,
+                                    const scenes::Simulation& sim);
 
+struct ReplayedEpisode {
+  runs::RecordMetrics metrics;
+  std::string final_state_hash;
+};
 // Re-simulates `record` (its start joints and actions) in `sim` (a simulator
-// of the record's scene) and returns {"metrics": ..., "final_state_hash": ...}
-// as the runner would have recorded them. Throws std::runtime_error naming
-// the field for a malformed record.
-nlohmann::json ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
-                            const nlohmann::json& record);
+// of the record's scene) and returns the metrics and state hash the runner
+// would have recorded. Throws std::runtime_error if the record has no start
+// joints.
+ReplayedEpisode ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
+                             const runs::EpisodeRecord& record);
 
 }  // namespace wiser::benchmark

@@ -14,10 +14,10 @@
 #include "benchmark/commands.h"
 #include "benchmark/evaluation.h"
 #include "benchmark/replay.h"
-#include "benchmark/run_log.h"
 #include "benchmark/task_flags.h"
 #include "policies/socket_policy.h"
-#include "scenes/atomic_file.h"
+#include "runs/json_fields.h"
+#include "runs/run_folder.h"
 
 namespace wiser::benchmark {
 namespace {
@@ -245,33 +245,35 @@ int MergeCommand(const std::vector<std::string>& args) {
   if (shards.empty()) throw UsageError("merge: give the shard folders to join");
   if (fs::exists(out)) throw UsageError("merge: --out '" + out + "' exists; give a new folder");
 
-  std::vector<RunContents> runs;
-  for (const auto& dir : shards) runs.push_back(ReadRun(dir));
-  nlohmann::json base = runs[0].header["config"];
-  base.erase("shard");
+  std::vector<runs::RunFolder> shard_runs;
+  for (const auto& dir : shards) shard_runs.push_back(runs::ReadRunFolder(dir));
+  const runs::RunFolder& first = shard_runs[0];
+  const auto unsharded = [](runs::RunConfig config) {
+    config.shard.clear();
+    return config.ToJson();
+  };
   std::map<int, std::string> seen;
   int count = -1;
-  for (const RunContents& r : runs) {
-    nlohmann::json config = r.header["config"];
-    const Shard shard = ParseShard(config.value("shard", "0/1"));
-    config.erase("shard");
-    const auto diffs = JsonDifferences(config, base);
+  for (const runs::RunFolder& r : shard_runs) {
+    const Shard shard = ParseShard(r.header.config.shard);
+    const auto diffs =
+        runs::JsonDifferences(unsharded(r.header.config), unsharded(first.header.config), "config");
     if (!diffs.empty()) {
       std::string text;
-      for (const auto& d : diffs) text += "\n  config." + d;
-      throw std::runtime_error("merge: '" + r.dir + "' has a different config from '" +
-                               runs[0].dir + "':" + text);
+      for (const auto& d : diffs) text += "\n  " + d;
+      throw std::runtime_error("merge: '" + r.dir + "' has a different config from '" + first.dir +
+                               "':" + text);
     }
     if (count >= 0 && shard.count != count) {
       throw std::runtime_error("merge: '" + r.dir + "' is shard " + shard.ToString() + " but '" +
-                               runs[0].dir + "' is one of " + std::to_string(count));
+                               first.dir + "' is one of " + std::to_string(count));
     }
     count = shard.count;
     if (!seen.emplace(shard.index, r.dir).second) {
       throw std::runtime_error("merge: shard " + shard.ToString() + " given twice: '" +
                                seen[shard.index] + "' and '" + r.dir + "'");
     }
-    const int planned = r.header["context"].value("planned_episodes", -1);
+    const int planned = r.header.context.planned_episodes;
     if (planned >= 0 && static_cast<int>(r.records.size()) != planned) {
       throw std::runtime_error(
           "merge: shard '" + r.dir + "' is incomplete: " + std::to_string(r.records.size()) +
@@ -286,29 +288,30 @@ int MergeCommand(const std::vector<std::string>& args) {
     throw std::runtime_error("merge: shards " + missing + " of " + std::to_string(count) +
                              " are missing");
   }
-  std::vector<nlohmann::json> records;
-  for (const RunContents& r : runs)
-    records.insert(records.end(), r.records.begin(), r.records.end());
-  std::sort(records.begin(), records.end(), [](const nlohmann::json& a, const nlohmann::json& b) {
-    return a.value("plan_index", 0) < b.value("plan_index", 0);
-  });
-  nlohmann::json header = runs[0].header;
-  header["config"]["shard"] = Shard{}.ToString();
-  header["context"]["planned_episodes"] = records.size();
-  nlohmann::json from = nlohmann::json::array();
-  for (const RunContents& r : runs) {
-    from.push_back(
-        {{"dir", r.dir}, {"shard", r.header["config"]["shard"]}, {"context", r.header["context"]}});
+  // Every record, earlier attempts included, in plan order.
+  std::vector<runs::EpisodeRecord> finals, all;
+  for (const runs::RunFolder& r : shard_runs) {
+    finals.insert(finals.end(), r.records.begin(), r.records.end());
+    all.insert(all.end(), r.records.begin(), r.records.end());
+    all.insert(all.end(), r.earlier_attempts.begin(), r.earlier_attempts.end());
   }
-  header["context"]["merged_from"] = from;
-  fs::create_directories(out);
-  std::string lines;
-  for (const auto& r : records) lines += CanonicalJson(r) + "\n";
-  scenes::WriteFileAtomically((fs::path(out) / "episodes.jsonl").string(), lines);
-  scenes::WriteFileAtomically(
-      (fs::path(out) / "run.json").string(),
-      header.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
-  PrintRunSummary("wiser merge  " + std::to_string(runs.size()) + " shards -> " + out, records);
+  std::sort(all.begin(), all.end(), [](const runs::EpisodeRecord& a, const runs::EpisodeRecord& b) {
+    return std::make_pair(a.plan_index, a.attempt) < std::make_pair(b.plan_index, b.attempt);
+  });
+  std::sort(finals.begin(), finals.end(),
+            [](const auto& a, const auto& b) { return a.plan_index < b.plan_index; });
+  runs::RunHeader header = first.header;
+  header.config.shard = Shard{}.ToString();
+  header.context.planned_episodes = static_cast<int>(finals.size());
+  nlohmann::json from = nlohmann::json::array();
+  for (const runs::RunFolder& r : shard_runs) {
+    from.push_back(
+        {{"dir", r.dir}, {"shard", r.header.config.shard}, {"context", r.header.context.ToJson()}});
+  }
+  header.context.merged_from = from;
+  runs::WriteRunFolder(out, header, all);
+  PrintRunSummary("wiser merge  " + std::to_string(shard_runs.size()) + " shards -> " + out,
+                  finals);
   return 0;
 }
 

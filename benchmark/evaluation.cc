@@ -13,10 +13,13 @@
 #include <msgpack/version.hpp>
 #include <mutex>
 #include <opencv2/core/version.hpp>
+#include <set>
 #include <thread>
 
 #include "benchmark/progress.h"
-#include "benchmark/run_log.h"
+#include "runs/counts.h"
+#include "runs/json_fields.h"
+#include "runs/run_folder.h"
 #include "scenes/point_cloud/point_cloud.h"
 #include "tasks/scene_setup.h"
 
@@ -38,32 +41,34 @@ int ParseNonNegative(const std::string& text, const std::string& what) {
   return v;
 }
 
-nlohmann::json ConfigJson(const tasks::Catalog& catalog, const EvaluationConfig& c) {
-  return {{"policy", c.policy},
-          {"label", c.label},
-          {"catalog_version", catalog.version},
-          {"selection",
-           {{"split", c.split_text}, {"categories", c.categories_text}, {"filter", c.filter_text}}},
-          {"rounds", c.rounds},
-          {"seed", c.seed},
-          {"replan_steps_flag", c.replan_steps},
-          {"episode_steps", scenes::kEpisodeSteps},
-          {"cameras",
-           {{"main", {scenes::kMainCameraWidth, scenes::kMainCameraHeight}},
-            {"wrist", {c.wrist_size, c.wrist_size}}}},
-          {"shard", c.shard.ToString()}};
+runs::RunConfig RunConfigOf(const tasks::Catalog& catalog, const EvaluationConfig& c) {
+  runs::RunConfig r;
+  r.policy = c.policy;
+  r.label = c.label;
+  r.catalog_version = catalog.version;
+  r.selection = {c.split_text, c.categories_text, c.filter_text};
+  r.rounds = c.rounds;
+  r.seed = c.seed;
+  r.replan_steps_flag = c.replan_steps;
+  r.episode_steps = scenes::kEpisodeSteps;
+  r.main_camera = {scenes::kMainCameraWidth, scenes::kMainCameraHeight};
+  r.wrist_camera = {c.wrist_size, c.wrist_size};
+  r.shard = c.shard.ToString();
+  return r;
 }
 
-nlohmann::json OperationalJson(const EvaluationConfig& c) {
-  return {{"endpoint", c.endpoint},
-          {"jobs", c.jobs},
-          {"step_timeout_s", c.step_timeout_s},
-          {"connect_timeout_s", c.connect_timeout_s},
-          {"max_message_mb", c.max_message_mb},
-          {"on_error", c.on_error},
-          {"videos", c.videos},
-          {"frames", c.frames},
-          {"picture_cache", c.picture_cache}};
+runs::RunOperational RunOperationalOf(const EvaluationConfig& c) {
+  runs::RunOperational o;
+  o.endpoint = c.endpoint;
+  o.jobs = c.jobs;
+  o.step_timeout_s = c.step_timeout_s;
+  o.connect_timeout_s = c.connect_timeout_s;
+  o.max_message_mb = c.max_message_mb;
+  o.on_error = c.on_error;
+  o.videos = c.videos;
+  o.frames = c.frames;
+  o.picture_cache = c.picture_cache;
+  return o;
 }
 
 nlohmann::json PolicyInfoJson(const policies::PolicyInfo& info) {
@@ -80,15 +85,11 @@ nlohmann::json PolicyInfoJson(const policies::PolicyInfo& info) {
 
 // The record of an episode that never started (the policy could not be
 // reached or refused the handshake).
-nlohmann::json UnstartedRecord(const EpisodeJob& job, const policies::PolicyError& e) {
-  nlohmann::json record = EpisodeRecordHeader(job);
-  record.update(
-      nlohmann::json{{"outcome", "error"},
-                     {"reason", policies::ErrorReasonName(e.reason())},
-                     {"detail", e.what()},
-                     {"actions", nlohmann::json::array()},
-                     {"metrics", {{"grasp", false}, {"reach", false}, {"success", false}}},
-                     {"queries", nlohmann::json::array()}});
+runs::EpisodeRecord UnstartedRecord(const EpisodeJob& job, const policies::PolicyError& e) {
+  runs::EpisodeRecord record = EpisodeRecordHeader(job);
+  record.outcome = runs::Outcome::kError;
+  record.reason = policies::ErrorReasonName(e.reason());
+  record.detail = e.what();
   return record;
 }
 
@@ -158,71 +159,59 @@ std::vector<EpisodeJob> PlanEpisodes(const tasks::Catalog& catalog, const Evalua
   return plan;
 }
 
-nlohmann::json BuildContext(const std::vector<std::string>& command_line) {
+runs::RunContext BuildContext(const std::vector<std::string>& command_line) {
   char host[256] = {0};
   if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
-  return {{"wiser_version", WISER_VERSION},
-          {"git_revision", WISER_GIT_REVISION},
-          {"build_type", WISER_BUILD_TYPE},
-          {"compiler", std::string("GCC ") + __VERSION__},
-          {"libraries",
-           {{"physics", scenes::PhysicsLibraryVersions()},
-            {"opencv", CV_VERSION},
-            {"boost", BOOST_LIB_VERSION},
-            {"msgpack", msgpack_version()},
-            {"pcl", scenes::PclVersion()}}},
-          {"date", UtcNow()},
-          {"host", host},
-          {"command_line", command_line}};
+  runs::RunContext c;
+  c.wiser_version = WISER_VERSION;
+  c.git_revision = WISER_GIT_REVISION;
+  c.build_type = WISER_BUILD_TYPE;
+  c.compiler = std::string("GCC ") + __VERSION__;
+  c.libraries = {{"physics", scenes::PhysicsLibraryVersions()},
+                 {"opencv", CV_VERSION},
+                 {"boost", BOOST_LIB_VERSION},
+                 {"msgpack", msgpack_version()},
+                 {"pcl", scenes::PclVersion()}};
+  c.date = UtcNow();
+  c.host = host;
+  c.command_line = command_line;
+  return c;
 }
 
-void PrintRunSummary(const std::string& title, const std::vector<nlohmann::json>& records) {
-  struct Totals {
-    int n = 0, grasp = 0, reach = 0, success = 0, errors = 0;
-    double steps = 0, wall = 0;
-  };
-  std::map<std::string, Totals> by_split;
-  for (const auto& r : records) {
-    Totals& t = by_split[r.value("split", "?")];
-    ++t.n;
-    const auto& m = r["metrics"];
-    t.grasp += m.value("grasp", false);
-    t.reach += m.value("reach", false);
-    t.success += m.value("success", false);
-    t.errors += r.value("outcome", "") == "error";
-    if (r.contains("timing")) {
-      t.steps += static_cast<double>(r["actions"].size());
-      t.wall += r["timing"].value("wall_s", 0.0);
-    }
+void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRecord>& records) {
+  // Rollout speed per split: control steps over episode wall time.
+  std::map<std::string, std::pair<double, double>> speed;  // split -> (steps, wall s)
+  for (const runs::EpisodeRecord& r : records) {
+    if (!r.timing) continue;
+    speed[r.split].first += static_cast<double>(r.actions.size());
+    speed[r.split].second += r.timing->wall_s;
   }
-  std::printf("%s\n", title.c_str());
-  std::printf("| split | episodes | grasp | reach | success | errors | env steps/s |\n");
-  std::printf("|-------|----------|-------|-------|---------|--------|-------------|\n");
-  for (const char* split : {"train", "test"}) {
-    const auto it = by_split.find(split);
-    if (it == by_split.end()) continue;
-    const Totals& t = it->second;
-    const auto rate = [&](int k) { return t.n ? static_cast<double>(k) / t.n : 0.0; };
-    std::printf("| %-5s | %8d | %5.3f | %5.3f | %7.3f | %6d | %11.1f |\n", split, t.n,
-                rate(t.grasp), rate(t.reach), rate(t.success), t.errors,
-                t.wall > 0 ? t.steps / t.wall : 0.0);
+  runs::SplitTableColumn fps{"env steps/s", {}};
+  for (const auto& [split, s] : speed) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.1f", s.second > 0 ? s.first / s.second : 0.0);
+    fps.by_split[split] = text;
   }
+  std::printf("%s\n%s", title.c_str(),
+              runs::SplitTable(runs::CountBySplit(records), false, {fps}).c_str());
 }
 
 EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
                                const policies::PolicyFactory& factory) {
   const std::vector<EpisodeJob> plan = PlanEpisodes(catalog, config);
   if (plan.empty()) throw std::invalid_argument("no episode to run: the selection is empty");
-  nlohmann::json header = {{"schema_version", kRunSchemaVersion},
-                           {"config", ConfigJson(catalog, config)},
-                           {"operational", OperationalJson(config)},
-                           {"context", BuildContext(config.command_line)}};
-  header["context"]["planned_episodes"] = plan.size();
-  RunLog log(config.run_dir, header);
-  const bool resumed = !log.finished().empty();
+  runs::RunHeader header;
+  header.config = RunConfigOf(catalog, config);
+  header.operational = RunOperationalOf(config);
+  header.context = BuildContext(config.command_line);
+  header.context.planned_episodes = static_cast<int>(plan.size());
+  runs::RunWriter log(config.run_dir, header);
+  const bool resumed = log.resumed();
+  std::set<std::string> finished;
+  for (const runs::EpisodeRecord& r : log.existing().records) finished.insert(r.Key());
   std::vector<EpisodeJob> todo;
   for (const EpisodeJob& job : plan) {
-    if (!log.finished().count(EpisodeKey(job.task->id.ToString(), job.episode))) {
+    if (!finished.count(runs::EpisodeKey(job.task->id.ToString(), job.episode))) {
       todo.push_back(job);
     }
   }
@@ -250,7 +239,7 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
         if (stop || next >= todo.size()) return;
         job = todo[next++];
       }
-      nlohmann::json record;
+      runs::EpisodeRecord record;
       try {
         if (!runner) {
           if (!policy) policy = factory();
@@ -261,32 +250,31 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
                                                          : 20;
           options.wrist_size = config.wrist_size;
           options.picture_cache = config.picture_cache;
-          if (config.videos) options.video_dir = (fs::path(config.run_dir) / "videos").string();
-          if (config.frames) options.frames_dir = (fs::path(config.run_dir) / "frames").string();
+          if (config.videos) options.video_dir = runs::VideosDir(config.run_dir);
+          if (config.frames) options.frames_dir = runs::FramesDir(config.run_dir);
           runner = std::make_unique<EpisodeRunner>(catalog, options);
           const std::string gl = runner->GlRenderer(*job.task);
           std::lock_guard<std::mutex> lock(mutex);
-          nlohmann::json h = log.header();
-          nlohmann::json& context = h["context"];
-          if (context.contains("replan_steps") &&
-              context["replan_steps"].get<int>() != options.replan_steps) {
-            harness_error = "the run in " + config.run_dir + " used replan_steps " +
-                            context["replan_steps"].dump() + ", the policy now gives " +
-                            std::to_string(options.replan_steps) +
-                            "; use another --run-dir or --replan-steps " +
-                            context["replan_steps"].dump();
+          const runs::RunContext stored = log.header().context;
+          if (stored.replan_steps && *stored.replan_steps != options.replan_steps) {
+            const std::string used = std::to_string(*stored.replan_steps);
+            harness_error = "the run in " + config.run_dir + " used replan_steps " + used +
+                            ", the policy now gives " + std::to_string(options.replan_steps) +
+                            "; use another --run-dir or --replan-steps " + used;
             stop = true;
             return;
           }
           if (!context_written) {
-            if (!context.contains("replan_steps")) {
-              context["replan_steps"] = options.replan_steps;
-              context["policy"] = PolicyInfoJson(info);
-              context["gl_renderer"] = gl;
-              context["protocol"] = info.protocol;
-            }
-            if (resumed) context["resumed_at"].push_back(UtcNow());
-            log.WriteHeader(h);
+            log.UpdateHeader([&](runs::RunHeader& h) {
+              runs::RunContext& context = h.context;
+              if (!context.replan_steps) {
+                context.replan_steps = options.replan_steps;
+                context.policy = PolicyInfoJson(info);
+                context.gl_renderer = gl;
+                context.protocol = info.protocol;
+              }
+              if (resumed) context.resumed_at.push_back(UtcNow());
+            });
             context_written = true;
             progress.Message("eval: policy " + info.name + " (" + info.protocol +
                              "), replan_steps " + std::to_string(options.replan_steps) +
@@ -310,14 +298,14 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
       log.Append(record);
       std::lock_guard<std::mutex> lock(mutex);
       ++result.episodes_run;
-      const bool error = record["outcome"] == "error";
-      successes += record["outcome"] == "success";
+      const bool error = record.outcome == runs::Outcome::kError;
+      successes += record.outcome == runs::Outcome::kSuccess;
       if (error) {
         ++result.errors;
-        const std::string reason = record["reason"].get<std::string>();
+        const std::string reason = record.reason;
         progress.Message("eval: " + job.task->id.ToString() + " episode " +
                          std::to_string(job.episode) + ": error " + reason + ": " +
-                         CanonicalJson(record["detail"]));
+                         runs::CanonicalJson(record.detail));
         const bool stops_run = reason == "connect_failed" || reason == "handshake_invalid";
         if (stops_run || config.on_error == "stop") {
           stop = true;
@@ -343,7 +331,7 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
     std::fprintf(stderr, "eval: stopped after %d episodes: %s\n", result.episodes_run,
                  result.stop_reason.c_str());
   }
-  const RunContents run = ReadRun(config.run_dir);
+  const runs::RunFolder run = runs::ReadRunFolder(config.run_dir);
   PrintRunSummary("wiser eval  " + config.label + "  (" + std::to_string(run.records.size()) +
                       " of " + std::to_string(plan.size()) + " planned episodes in " +
                       config.run_dir + ")",

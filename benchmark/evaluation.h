@@ -12,6 +12,7 @@
 
 #include "benchmark/episode_runner.h"
 #include "policies/policy.h"
+#include "runs/run_header.h"
 #include "tasks/catalog.h"
 #include "tasks/task_selection.h"
 
@@ -75,9 +76,10 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
                                const policies::PolicyFactory& factory);
 
 // The context block of a run (versions, build, host, date).
-nlohmann::json BuildContext(const std::vector<std::string>& command_line);
+runs::RunContext BuildContext(const std::vector<std::string>& command_line);
 
-// Prints the per-split table of a run's records to stdout.
-void PrintRunSummary(const std::string& title, const std::vector<nlohmann::json>& records);
+// Prints the per-split table of a run's final records (runs::SplitTable,
+// with env steps/s) under `title` to stdout.
+void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRecord>& records);
 
 }  // namespace wiser::benchmark

@@ -12,6 +12,7 @@
 #include "benchmark/commands.h"
 #include "benchmark/progress.h"
 #include "benchmark/task_flags.h"
+#include "runs/counts.h"
 #include "scenes/simulation.h"
 #include "tasks/expert.h"
 #include "tasks/scene_setup.h"
@@ -129,42 +130,33 @@ int ExpertCommand(const std::vector<std::string>& args) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   progress.Finish();
 
-  struct Totals {
-    int n = 0, grasp = 0, reach = 0, success = 0, success_once = 0, errors = 0;
-  };
-  std::map<tasks::Split, Totals> totals;
+  std::map<std::string, runs::Counts> totals;
   int failures = 0;
   for (size_t i = 0; i < work.size(); ++i) {
-    Totals& t = totals[work[i].task->id.split];
     const Outcome& o = outcomes[i];
-    ++t.n;
-    if (!o.error.empty()) {
-      ++t.errors;
+    runs::RecordMetrics m;
+    m.grasp = o.metrics.grasp;
+    m.reach = o.metrics.reach;
+    m.success = o.metrics.success;
+    m.success_once = o.metrics.success_once;
+    const runs::Outcome outcome = !o.error.empty() ? runs::Outcome::kError
+                                  : m.success      ? runs::Outcome::kSuccess
+                                                   : runs::Outcome::kFailure;
+    totals[tasks::SplitName(work[i].task->id.split)].Add(outcome, m);
+    if (outcome == runs::Outcome::kError) {
       ++failures;
       std::printf("error  %s start %d: %s\n", work[i].task->id.ToString().c_str(), work[i].episode,
                   o.error.c_str());
-      continue;
-    }
-    t.grasp += o.metrics.grasp;
-    t.reach += o.metrics.reach;
-    t.success += o.metrics.success;
-    t.success_once += o.metrics.success_once;
-    if (!o.metrics.success) {
+    } else if (outcome == runs::Outcome::kFailure) {
       ++failures;
       std::printf("failed %s start %d: grasp %d reach %d, cube %.4f m from goal, held cube %d\n",
                   work[i].task->id.ToString().c_str(), work[i].episode, o.metrics.grasp,
                   o.metrics.reach, o.metrics.cube_to_goal_m, o.metrics.held_cube_end);
     }
   }
-  std::printf("wiser expert  (catalog %s, starts %s, %zu episodes, %.1f s wall, %d jobs)\n",
-              catalog.version.c_str(), starts.c_str(), work.size(), wall_s, jobs);
-  std::printf("| split | episodes | grasp | reach | success | success once | errors |\n");
-  std::printf("|-------|----------|-------|-------|---------|--------------|--------|\n");
-  for (const auto& [split, t] : totals) {
-    const auto rate = [&](int k) { return t.n ? static_cast<double>(k) / t.n : 0.0; };
-    std::printf("| %-5s | %8d | %5.3f | %5.3f | %7.3f | %12.3f | %6d |\n", tasks::SplitName(split),
-                t.n, rate(t.grasp), rate(t.reach), rate(t.success), rate(t.success_once), t.errors);
-  }
+  std::printf("wiser expert  (catalog %s, starts %s, %zu episodes, %.1f s wall, %d jobs)\n%s",
+              catalog.version.c_str(), starts.c_str(), work.size(), wall_s, jobs,
+              runs::SplitTable(totals, true).c_str());
   return failures == 0 ? 0 : 1;
 }
 

@@ -16,10 +16,11 @@
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
 #include "benchmark/evaluation.h"
-#include "benchmark/run_log.h"
 #include "benchmark/task_flags.h"
+#include "common/file_io.h"
 #include "policies/gwm_mpc_policy.h"
-#include "scenes/atomic_file.h"
+#include "runs/counts.h"
+#include "runs/run_folder.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/metrics.h"
@@ -72,10 +73,6 @@ struct SweepPoint {
     return "replan" + std::to_string(replan) + "_horizon" + std::to_string(horizon) + "_keyframes" +
            std::to_string(keyframes);
   }
-};
-
-struct Rates {
-  int n = 0, grasp = 0, reach = 0, success = 0, errors = 0;
 };
 
 }  // namespace
@@ -235,17 +232,8 @@ int SweepCommand(const std::vector<std::string>& args) {
       "|-----------|--------|---------|-----------|---------|-------|-------|---------|--------|"
       "-------|-------|---------|\n");
   for (const SweepPoint& p : points) {
-    const RunContents run = ReadRun((fs::path(out) / p.Name()).string());
-    std::map<std::string, Rates> by_split;
-    for (const auto& record : run.records) {
-      Rates& t = by_split[record.value("split", "?")];
-      const auto& m = record["metrics"];
-      ++t.n;
-      t.grasp += m.value("grasp", false);
-      t.reach += m.value("reach", false);
-      t.success += m.value("success", false);
-      t.errors += record.value("outcome", "") == "error";
-    }
+    const runs::RunFolder run = runs::ReadRunFolder((fs::path(out) / p.Name()).string());
+    std::map<std::string, runs::Counts> by_split = runs::CountBySplit(run.records);
     nlohmann::json row = {{"factor", p.factor},
                           {"replan_steps", p.replan},
                           {"horizon", p.horizon},
@@ -257,16 +245,15 @@ int SweepCommand(const std::vector<std::string>& args) {
     line.resize(12, ' ');
     line += text;
     for (const char* split : {"train", "test"}) {
-      const Rates& t = by_split[split];
-      const auto rate = [&](int k) { return t.n ? static_cast<double>(k) / t.n : 0.0; };
+      const runs::Counts& t = by_split[split];
       std::snprintf(text, sizeof text, "| %*d | %5.3f | %5.3f | %7.3f ",
-                    std::string(split) == "train" ? 7 : 6, t.n, rate(t.grasp), rate(t.reach),
-                    rate(t.success));
+                    std::string(split) == "train" ? 7 : 6, t.n, t.Grasp().rate, t.Reach().rate,
+                    t.Success().rate);
       line += text;
       row[split] = {{"n", t.n},
-                    {"grasp", rate(t.grasp)},
-                    {"reach", rate(t.reach)},
-                    {"success", rate(t.success)},
+                    {"grasp", t.Grasp().rate},
+                    {"reach", t.Reach().rate},
+                    {"success", t.Success().rate},
                     {"errors", t.errors}};
     }
     std::printf("%s|\n", line.c_str());
@@ -277,7 +264,7 @@ int SweepCommand(const std::vector<std::string>& args) {
                                   {"policy", policy},
                                   {"backend", builtin.backend},
                                   {"rows", rows}};
-  scenes::WriteFileAtomically((fs::path(out) / "sweep.json").string(), summary.dump(2) + "\n");
+  common::WriteFileAtomically((fs::path(out) / "sweep.json").string(), summary.dump(2) + "\n");
   return errors == 0 ? 0 : 1;
 }
 

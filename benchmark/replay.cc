@@ -10,8 +10,9 @@
 #include "benchmark/episode_runner.h"
 #include "benchmark/evaluation.h"
 #include "benchmark/progress.h"
-#include "benchmark/run_log.h"
-#include "scenes/atomic_file.h"
+#include "common/file_io.h"
+#include "runs/json_fields.h"
+#include "runs/run_folder.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
@@ -25,22 +26,20 @@ nlohmann::json ReplayVerdict::ToJson() const {
 
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
                         const std::string& picture_cache, int jobs) {
-  const RunContents run = ReadRun(run_dir);
+  const runs::RunFolder run = runs::ReadRunFolder(run_dir);
   ReplayVerdict verdict;
   verdict.run_dir = run_dir;
   verdict.problems = run.problems;
-  const std::string version = run.header["config"].value("catalog_version", "");
+  const std::string version = run.header.config.catalog_version;
   if (version != catalog.version) {
     verdict.problems.push_back("the run used catalog version '" + version + "', this catalog is '" +
                                catalog.version + "'");
   }
   verdict.episodes = static_cast<int>(run.records.size());
   // Group records by scene so each worker builds a world once per scene.
-  std::map<std::pair<std::string, std::string>, std::vector<const nlohmann::json*>> by_scene;
-  for (const auto& r : run.records) {
-    by_scene[{r.value("split", ""), r.value("category", "")}].push_back(&r);
-  }
-  std::vector<std::vector<const nlohmann::json*>> groups;
+  std::map<std::pair<std::string, std::string>, std::vector<const runs::EpisodeRecord*>> by_scene;
+  for (const auto& r : run.records) by_scene[{r.split, r.category}].push_back(&r);
+  std::vector<std::vector<const runs::EpisodeRecord*>> groups;
   for (auto& [key, list] : by_scene) groups.push_back(std::move(list));
 
   std::mutex mutex;  // guards next, done and verdict
@@ -56,14 +55,13 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
       }
       std::shared_ptr<const scenes::World> world;
       std::unique_ptr<scenes::Simulation> sim;
-      for (const nlohmann::json* record : groups[g]) {
-        const std::string key =
-            EpisodeKey(record->value("task_id", "?"), record->value("episode", -1));
+      for (const runs::EpisodeRecord* record : groups[g]) {
+        const std::string key = record->Key();
         std::string mismatch;
         bool unverifiable = false;
         try {
-          const tasks::Task& task = catalog.Find(tasks::TaskId::Parse(record->at("task_id")));
-          if (!record->contains("start_joints")) {
+          const tasks::Task& task = catalog.Find(tasks::TaskId::Parse(record->task_id));
+          if (!record->start_joints) {
             unverifiable = true;
           } else {
             if (!sim) {
@@ -71,14 +69,13 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
               world = scenes::World::Build(tasks::DescribeScene(scene, picture_cache));
               sim = std::make_unique<scenes::Simulation>(world);
             }
-            const nlohmann::json replayed = ReplayRecord(*sim, task, *record);
-            if (replayed["final_state_hash"] != record->value("final_state_hash", "")) {
-              mismatch = "final_state_hash " + replayed["final_state_hash"].get<std::string>() +
-                         " (replayed) vs " + CanonicalJson(record->value("final_state_hash", "")) +
-                         " (recorded)";
+            const ReplayedEpisode replayed = ReplayRecord(*sim, task, *record);
+            if (replayed.final_state_hash != record->final_state_hash) {
+              mismatch = "final_state_hash " + replayed.final_state_hash + " (replayed) vs " +
+                         runs::CanonicalJson(record->final_state_hash) + " (recorded)";
             }
-            for (const auto& d : JsonDifferences(
-                     replayed["metrics"], record->value("metrics", nlohmann::json()), "metrics")) {
+            for (const auto& d : runs::JsonDifferences(replayed.metrics.ToJson(),
+                                                       record->metrics.ToJson(), "metrics")) {
               mismatch += (mismatch.empty() ? "" : "; ") + d + " (replayed vs recorded)";
             }
           }
@@ -112,10 +109,8 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
   progress.Finish();
   std::sort(verdict.mismatches.begin(), verdict.mismatches.end());
   nlohmann::json out = verdict.ToJson();
-  out["context"] = BuildContext({"wiser", "replay", run_dir});
-  scenes::WriteFileAtomically(
-      (std::filesystem::path(run_dir) / "replay.json").string(),
-      out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  out["context"] = BuildContext({"wiser", "replay", run_dir}).ToJson();
+  common::WriteFileAtomically(runs::ReplayPath(run_dir), runs::PrettyJson(out));
   return verdict;
 }
 

@@ -13,7 +13,7 @@
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
 #include "benchmark/task_flags.h"
-#include "scenes/atomic_file.h"
+#include "common/file_io.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/grasp_check.h"
@@ -35,7 +35,7 @@ double Median(std::vector<double> values) {
 }
 
 void WriteTextAtomically(const std::string& path, const std::string& text) {
-  scenes::WriteFileAtomically(path, text);
+  common::WriteFileAtomically(path, text);
 }
 
 struct SceneFlags {

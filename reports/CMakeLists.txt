@@ -1,5 +1,6 @@
 # wiser_reports: reads result files (run folders) and writes tables and the
-# static site. Links no simulator: nlohmann_json and the standard library only.
+# static site. Links no simulator: the run-folder library (wiser_runs),
+# nlohmann_json and the standard library only.
 set(WISER_REPORT_ASSETS
   ${CMAKE_CURRENT_SOURCE_DIR}/../web/style.css
   ${CMAKE_CURRENT_SOURCE_DIR}/../web/sort.js
@@ -15,7 +16,6 @@ add_custom_command(
   VERBATIM)
 
 add_library(wiser_reports
-  stats.cc
   run_data.cc
   failure_modes.cc
   run_summary.cc
@@ -24,4 +24,4 @@ add_library(wiser_reports
   file_output.cc
   site_writer.cc
   ${WISER_REPORT_EMBEDDED})
-target_link_libraries(wiser_reports PUBLIC nlohmann_json::nlohmann_json)
+target_link_libraries(wiser_reports PUBLIC wiser_runs nlohmann_json::nlohmann_json)

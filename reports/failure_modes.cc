@@ -42,15 +42,16 @@ FailureMode ClassifyEpisode(const EpisodeRecord& r) {
   if (r.outcome == Outcome::kError) return FailureMode::kError;
   if (r.outcome == Outcome::kSuccess) return FailureMode::kNone;
   const int target = r.cube_slot();
-  if (r.held_cube_end >= 0 && r.held_cube_end != target) return FailureMode::kWrongCube;
-  for (int slot = 0; slot < static_cast<int>(r.cubes_moved_m.size()); ++slot) {
-    if (slot != target && r.cubes_moved_m[slot] > kMovedThresholdM) return FailureMode::kWrongCube;
+  const runs::RecordMetrics& m = r.metrics;
+  if (m.held_cube_end >= 0 && m.held_cube_end != target) return FailureMode::kWrongCube;
+  for (int slot = 0; slot < static_cast<int>(m.cubes_moved_m.size()); ++slot) {
+    if (slot != target && m.cubes_moved_m[slot] > kMovedThresholdM) return FailureMode::kWrongCube;
   }
-  if (r.cubes_moved_m[target] > kMovedThresholdM && r.cube_nearest_picture >= 0 &&
-      r.cube_nearest_picture != r.picture_slot()) {
+  if (m.cubes_moved_m[target] > kMovedThresholdM && m.cube_nearest_picture >= 0 &&
+      m.cube_nearest_picture != r.picture_slot()) {
     return FailureMode::kWrongPicture;
   }
-  if (r.first_grasp_step >= 0 && r.held_cube_end != target) return FailureMode::kDropped;
+  if (m.first_grasp_step >= 0 && m.held_cube_end != target) return FailureMode::kDropped;
   return FailureMode::kTimedOut;
 }
 

@@ -1,14 +1,9 @@
 #include "reports/file_output.h"
 
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <functional>
 #include <stdexcept>
-#include <thread>
+
+#include "common/file_io.h"
 
 namespace wiser::reports {
 namespace fs = std::filesystem;
@@ -20,26 +15,7 @@ void WriteTextFile(const std::string& path, const std::string& contents) {
   if (ec) {
     throw std::runtime_error("cannot create the folder of '" + path + "': " + ec.message());
   }
-  // A name private to this process and thread, so concurrent writers of the
-  // same file never share a temporary.
-  const std::string temp = path + ".tmp." + std::to_string(::getpid()) + "." +
-                           std::to_string(std::hash<std::thread::id>()(std::this_thread::get_id()));
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write '" + temp + "': " + std::strerror(errno));
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.flush();
-    if (!out) {
-      fs::remove(temp, ec);
-      throw std::runtime_error("cannot write '" + temp + "': " + std::strerror(errno));
-    }
-  }
-  fs::rename(temp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
-    throw std::runtime_error("cannot move '" + temp + "' to '" + path + "': " + ec.message());
-  }
+  common::WriteFileAtomically(path, contents);
 }
 
 void WriteFiles(const std::string& dir, const std::map<std::string, std::string>& files) {

@@ -442,11 +442,12 @@ std::map<std::string, std::string> CsvReport(const std::vector<RunSummary>& runs
       }
     }
     for (const EpisodeRecord& r : run.records) {
-      episodes += CsvRow({run.name, r.task_id, std::to_string(r.episode), r.split, r.category,
-                          std::to_string(r.index), r.cube_by_colour ? "colour" : "positional",
-                          r.picture_literal ? "literal" : "knowledge", OutcomeName(r.outcome),
-                          FailureModeName(ClassifyEpisode(r)), r.reason, r.grasp ? "1" : "0",
-                          r.reach ? "1" : "0", r.success ? "1" : "0"});
+      episodes +=
+          CsvRow({run.name, r.task_id, std::to_string(r.episode), r.split, r.category,
+                  std::to_string(r.index), r.cube_by_colour ? "colour" : "positional",
+                  r.picture_literal ? "literal" : "knowledge", OutcomeName(r.outcome),
+                  FailureModeName(ClassifyEpisode(r)), r.reason, r.metrics.grasp ? "1" : "0",
+                  r.metrics.reach ? "1" : "0", r.metrics.success ? "1" : "0"});
     }
   }
   return {{"runs.csv", runs_csv},
@@ -528,9 +529,9 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
                       {"outcome", OutcomeName(r.outcome)},
                       {"mode", FailureModeName(ClassifyEpisode(r))},
                       {"reason", r.reason},
-                      {"grasp", r.grasp},
-                      {"reach", r.reach},
-                      {"success", r.success}});
+                      {"grasp", r.metrics.grasp},
+                      {"reach", r.metrics.reach},
+                      {"success", r.metrics.success}});
     }
     j["tasks"] = list;
   }

@@ -1,5 +1,7 @@
 #include "reports/run_summary.h"
 
+#include "common/numeric.h"
+
 #include <algorithm>
 #include <set>
 #include <stdexcept>
@@ -204,17 +206,6 @@ std::vector<std::string> CategoryOrder(const std::vector<EpisodeRecord>& records
 
 }  // namespace
 
-void Counts::Add(const EpisodeRecord& r) {
-  ++n;
-  if (r.outcome == Outcome::kError) {
-    ++errors;
-    return;
-  }
-  grasp += r.grasp;
-  reach += r.reach;
-  success += r.success;
-}
-
 const char* VerificationName(Verification v) {
   switch (v) {
     case Verification::kVerified:
@@ -293,17 +284,17 @@ RunSummary Summarize(const RunData& run, const ReportOptions& options) {
     if (mode == FailureMode::kError) {
       ++s.error_reasons[r.split][r.reason.empty() ? std::string("unknown") : r.reason];
     }
-    if (r.has_timing && r.wall_s > 0) {
-      wall_s += r.wall_s;
-      steps += r.steps;
+    if (r.timing && r.timing->wall_s > 0) {
+      wall_s += r.timing->wall_s;
+      steps += r.metrics.has_diagnostics ? r.metrics.steps : static_cast<int>(r.actions.size());
     }
-    latencies.insert(latencies.end(), r.latencies_ms.begin(), r.latencies_ms.end());
+    for (const runs::QueryRecord& q : r.queries) latencies.push_back(q.latency_ms);
   }
   s.has_fps = wall_s > 0;
   s.env_steps_per_s = s.has_fps ? steps / wall_s : 0;
   s.queries = static_cast<int>(latencies.size());
   s.has_latency = !latencies.empty();
-  s.median_latency_ms = Median(std::move(latencies));
+  s.median_latency_ms = common::Median(std::move(latencies));
 
   AssessProtocol(run, options, &s);
   AssessVerification(run, options, &s);

@@ -3,10 +3,7 @@
 // failure modes, timing, provenance, verification and whether the run follows
 // the standard protocol. A plain value; thread-compatible.
 //
-// Counting rules (docs/reports.md): every episode counts once (rounds > 1
-// count every round); an episode with outcome error counts as a failure in
-// every rate (its grasp and reach count as not achieved, whatever its last
-// metrics said) and is also counted under `errors`.
+// Counting rules: runs::Counts (runs/counts.h), the same for every table.
 #pragma once
 
 #include <map>
@@ -19,12 +16,8 @@
 
 #include "reports/failure_modes.h"
 #include "reports/run_data.h"
-#include "reports/stats.h"
 
 namespace wiser::reports {
-
-// The splits in table order.
-inline constexpr const char* kSplits[] = {"train", "test"};
 
 // The standard protocol: every task of both splits once, as the paper ran it.
 inline constexpr int kStandardEpisodes = 576;  // 2 splits x 24 categories x 12 tasks
@@ -46,18 +39,6 @@ struct ReportOptions {
   // This host's name: with git_revision, marks runs evaluated here as live.
   // Empty: no run counts as live.
   std::string host;
-};
-
-struct Counts {
-  int n = 0;
-  int grasp = 0;
-  int reach = 0;
-  int success = 0;
-  int errors = 0;
-  void Add(const EpisodeRecord& record);
-  Rate Grasp() const { return MakeRate(grasp, n); }
-  Rate Reach() const { return MakeRate(reach, n); }
-  Rate Success() const { return MakeRate(success, n); }
 };
 
 // kLive: no replay.json, and the run was evaluated by this very build on this

@@ -366,8 +366,9 @@ std::string TaskGrid(const RunSummary& run, const std::string& page_dir, bool co
               r->task_id + " #" + std::to_string(r->episode) + ": " + FailureModeTitle(mode);
           if (mode == FailureMode::kError) title += " (" + r->reason + ")";
           title += "\n" + r->instruction;
-          title += std::string("\ngrasp ") + (r->grasp ? "yes" : "no") + ", reach " +
-                   (r->reach ? "yes" : "no") + ", success " + (r->success ? "yes" : "no");
+          title += std::string("\ngrasp ") + (r->metrics.grasp ? "yes" : "no") + ", reach " +
+                   (r->metrics.reach ? "yes" : "no") + ", success " +
+                   (r->metrics.success ? "yes" : "no");
           g << "<div class=\"cell\"><span class=\"ep m-" << FailureModeName(mode) << "\" title=\""
             << E(title) << "\">" << ModeCode(mode) << "</span>";
           const MediaLinks links = CopyEpisodeMedia(run, *r, page_dir, copy_media);

@@ -1,7 +1,6 @@
 # wiser_scenes: robot description, world model, contact physics, control.
 # The only target that includes Simbody and urdfdom.
 add_library(wiser_scenes
-  atomic_file.cc
   image.cc
   visual.cc
   urdf_model.cc
@@ -13,7 +12,7 @@ add_library(wiser_scenes
   inverse_kinematics.cc
 )
 target_link_libraries(wiser_scenes
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen wiser_common
   PRIVATE SimTKsimbody SimTKmath SimTKcommon urdfdom::urdfdom_model
           opencv::core opencv::imgproc opencv::imgcodecs)
 target_include_directories(wiser_scenes PRIVATE ${Simbody_INCLUDE_DIR})

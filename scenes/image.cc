@@ -9,7 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "scenes/atomic_file.h"
+#include "common/file_io.h"
 
 namespace wiser::scenes {
 
@@ -71,7 +71,7 @@ void WritePng(const std::string& path, const ImageRgb8& image) {
   if (!cv::imencode(".png", bgr, bytes)) {
     throw std::runtime_error("image: PNG encoding failed for '" + path + "'");
   }
-  WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
+  common::WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
 ImageRgb8 DepthToRgb(const ImageDepth& depth, float min_m, float max_m) {

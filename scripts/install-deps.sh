@@ -11,7 +11,7 @@ packages=(
   nlohmann-json3-dev libyaml-cpp-dev
   libfreetype-dev fonts-noto-color-emoji fonts-dejavu-core
   libhdf5-dev libdeflate-dev
-  libboost-dev libmsgpack-cxx-dev
+  libboost-dev libmsgpack-cxx-dev libssl-dev
   libpcl-dev
   libgtest-dev libgmock-dev
   chromium

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "scenes/atomic_file.h"
+#include "common/file_io.h"
 #include "tasks/picture_shapes.h"
 
 namespace wiser::tasks {
@@ -412,9 +412,9 @@ std::string CachedPicture(const PictureSource& source, const std::string& cache_
   // A temporary name of this process, thread and call, then a rename:
   // concurrent writers of the same picture never share a temporary file, and
   // readers only ever see a complete PNG.
-  const std::string part = scenes::UniqueTemporaryPath(path.string());
+  const std::string part = common::UniqueTemporaryPath(path.string());
   scenes::WritePng(part, image);
-  scenes::CommitTemporaryFile(part, path.string());
+  common::CommitTemporaryFile(part, path.string());
   return path.string();
 }
 

@@ -1,6 +1,15 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+add_executable(runs_test
+  common/numeric_test.cc
+  runs/rates_test.cc
+  runs/run_folder_test.cc
+)
+target_link_libraries(runs_test PRIVATE wiser_runs GTest::gtest_main GTest::gmock)
+target_compile_definitions(runs_test PRIVATE WISER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(runs_test TEST_PREFIX "runs." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 add_executable(scenes_test
   scenes/urdf_model_test.cc
   scenes/world_test.cc

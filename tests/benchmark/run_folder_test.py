@@ -76,12 +76,13 @@ class RunFolderTest(unittest.TestCase):
             self.assertEqual([q["step"] for q in r["queries"]], [0, 20, 40, 60, 80, 100])
             self.assertEqual(len(r["metrics"]["step_flags"]["success"]), 120)
         header = read_json(os.path.join(self.full, "run.json"))
-        self.assertEqual(header["schema_version"], 1)
+        self.assertEqual(header["schema_version"], 2)
         self.assertEqual(header["context"]["replan_steps"], 20)
         for key in ("wiser_version", "git_revision", "compiler", "libraries", "gl_renderer",
                     "date", "host", "policy"):
             self.assertIn(key, header["context"])
-        self.assertIn("| test  |        6 | 1.000 | 1.000 |   1.000 |", self.full_stdout)
+        self.assertIn("| test  |        6 | 1.000 (6/6) | 1.000 (6/6) | 1.000 (6/6) |      0 |",
+                      self.full_stdout)
 
     def test_rerun_of_a_finished_run_runs_nothing(self):
         p = run(["eval", "--policy", "expert", "--run-dir", self.full] + common(WORK))

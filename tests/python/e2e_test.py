@@ -86,8 +86,8 @@ check(sorted(r.get("task_id", "") for r in A) ==
 try:
     with open(os.path.join(run_a, "run.json")) as f:
         meta = json.load(f)
-    check(meta.get("schema_version") == 1 and "config" in meta and "context" in meta,
-          "A: run.json has schema_version 1, config, context", repr(list(meta)))
+    check(meta.get("schema_version") == 2 and "config" in meta and "context" in meta,
+          "A: run.json has schema_version 2, config, context", repr(list(meta)))
 except (OSError, ValueError) as error:
     check(False, "A: run.json readable", repr(error))
 for r in A:

@@ -1,5 +1,4 @@
 add_executable(reports_test
-  stats_test.cc
   failure_modes_test.cc
   run_data_test.cc
   leaderboard_test.cc

@@ -14,16 +14,16 @@ EpisodeRecord Failure() {
   r.category = "animal";
   r.index = 4;
   r.outcome = Outcome::kFailure;
-  r.has_diagnostics = true;
-  r.cubes_moved_m = {0.0002, 0.0002, 0.0002, 0.0002};
-  r.cube_nearest_picture = 0;  // an untouched cube is nearest some picture
+  r.metrics.has_diagnostics = true;
+  r.metrics.cubes_moved_m = {0.0002, 0.0002, 0.0002, 0.0002};
+  r.metrics.cube_nearest_picture = 0;  // an untouched cube is nearest some picture
   return r;
 }
 
 TEST(FailureModeTest, SuccessIsNoFailure) {
   EpisodeRecord r = Failure();
   r.outcome = Outcome::kSuccess;
-  r.success = true;
+  r.metrics.success = true;
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kNone);
 }
 
@@ -31,7 +31,7 @@ TEST(FailureModeTest, ErrorWinsOverEverything) {
   EpisodeRecord r = Failure();
   r.outcome = Outcome::kError;
   r.reason = "step_timeout";
-  r.held_cube_end = 0;  // would be wrong cube
+  r.metrics.held_cube_end = 0;  // would be wrong cube
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kError);
 }
 
@@ -42,47 +42,47 @@ TEST(FailureModeTest, UntouchedTargetTimesOutNotWrongPicture) {
 
 TEST(FailureModeTest, OtherCubeHeldAtTheEndIsWrongCube) {
   EpisodeRecord r = Failure();
-  r.held_cube_end = 3;
-  r.cubes_moved_m[1] = 0.2;  // the target moved too, to another picture
-  r.cube_nearest_picture = 2;
+  r.metrics.held_cube_end = 3;
+  r.metrics.cubes_moved_m[1] = 0.2;  // the target moved too, to another picture
+  r.metrics.cube_nearest_picture = 2;
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kWrongCube);
 }
 
 TEST(FailureModeTest, OtherCubeMovedBeyondTheThresholdIsWrongCube) {
   EpisodeRecord r = Failure();
-  r.cubes_moved_m[2] = kMovedThresholdM + 0.001;
+  r.metrics.cubes_moved_m[2] = kMovedThresholdM + 0.001;
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kWrongCube);
-  r.cubes_moved_m[2] = kMovedThresholdM - 0.001;  // a nudge is not a wrong pick
+  r.metrics.cubes_moved_m[2] = kMovedThresholdM - 0.001;  // a nudge is not a wrong pick
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kTimedOut);
 }
 
 TEST(FailureModeTest, TargetCarriedToAnotherPictureIsWrongPicture) {
   EpisodeRecord r = Failure();
-  r.first_grasp_step = 46;
-  r.held_cube_end = 1;
-  r.cubes_moved_m[1] = 0.25;
-  r.cube_nearest_picture = 2;
+  r.metrics.first_grasp_step = 46;
+  r.metrics.held_cube_end = 1;
+  r.metrics.cubes_moved_m[1] = 0.25;
+  r.metrics.cube_nearest_picture = 2;
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kWrongPicture);
 }
 
 TEST(FailureModeTest, TargetAtTheRightPictureButNotPlacedTimesOut) {
   EpisodeRecord r = Failure();
-  r.first_grasp_step = 46;
-  r.held_cube_end = 1;  // still held, above the goal or off by 3 cm
-  r.cubes_moved_m[1] = 0.2;
-  r.cube_nearest_picture = 1;
+  r.metrics.first_grasp_step = 46;
+  r.metrics.held_cube_end = 1;  // still held, above the goal or off by 3 cm
+  r.metrics.cubes_moved_m[1] = 0.2;
+  r.metrics.cube_nearest_picture = 1;
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kTimedOut);
 }
 
 TEST(FailureModeTest, GraspedThenLostIsDropped) {
   EpisodeRecord r = Failure();
-  r.first_grasp_step = 50;
-  r.held_cube_end = -1;
-  r.cubes_moved_m[1] = 0.01;  // fell back near its start
+  r.metrics.first_grasp_step = 50;
+  r.metrics.held_cube_end = -1;
+  r.metrics.cubes_moved_m[1] = 0.01;  // fell back near its start
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kDropped);
   // Dropped onto another picture: wrong picture comes first.
-  r.cubes_moved_m[1] = 0.2;
-  r.cube_nearest_picture = 0;
+  r.metrics.cubes_moved_m[1] = 0.2;
+  r.metrics.cube_nearest_picture = 0;
   EXPECT_EQ(ClassifyEpisode(r), FailureMode::kWrongPicture);
 }
 

@@ -41,18 +41,18 @@ TEST(LoadRunTest, MissingRunJsonIsNamed) {
 }
 
 TEST(LoadRunTest, OtherSchemaVersionIsRefused) {
-  const std::string dir = FreshDir("v2");
-  nlohmann::json header = Header("v2");
-  header["schema_version"] = 2;
+  const std::string dir = FreshDir("v3");
+  nlohmann::json header = Header("v3");
+  header["schema_version"] = 3;
   WriteRun(dir, header, {});
   EXPECT_EQ(LoadError(dir), "run '" + dir +
-                                "': run.json schema_version 2 is not supported; this wiser reads "
-                                "version 1");
+                                "': run.json schema_version 3 is not supported; this wiser reads "
+                                "versions 1 to 2");
   header.erase("schema_version");
   WriteRun(dir, header, {});
   EXPECT_EQ(LoadError(dir), "run '" + dir +
                                 "': run.json schema_version (absent) is not supported; this wiser "
-                                "reads version 1");
+                                "reads versions 1 to 2");
 }
 
 TEST(LoadRunTest, InvalidJsonAndBadRecordsAreNamed) {
@@ -112,8 +112,8 @@ TEST(LoadRunTest, UnstartedErrorRecordsParse) {
   WriteRun(dir, Header("unstarted", 1), {record});
   const RunData run = LoadRun(dir);
   ASSERT_EQ(run.records.size(), 1u);
-  EXPECT_FALSE(run.records[0].has_diagnostics);
-  EXPECT_FALSE(run.records[0].has_timing);
+  EXPECT_FALSE(run.records[0].metrics.has_diagnostics);
+  EXPECT_FALSE(run.records[0].timing.has_value());
   EXPECT_EQ(run.records[0].Stem(), "test_animal_04_ep0");
   EXPECT_EQ(ClassifyEpisode(run.records[0]), FailureMode::kError);
 }

@@ -1,7 +1,7 @@
 """The reports commands end to end, and the HTML site rendered in headless Chromium.
 
 Builds synthetic run folders (three standard-protocol runs, one complete subset run, an
-incomplete run, one of schema version 2, one on another catalog version, a folder that is no
+incomplete run, one of an unknown schema version (3), one on another catalog version, a folder that is no
 run) plus a small real expert run (`wiser eval`, two test tasks with frames and videos), then:
   - `wiser leaderboard DIR --out SITE`: replays the real run, ranks the standard runs;
   - Chromium --dump-dom of every page reachable from index.html: the leaderboard has one row
@@ -216,7 +216,7 @@ class SiteTest(unittest.TestCase):
                   for i in range(12)]
         write_run("subset", header("subset", planned=12, split="test"), subset, rev)
         write_run("partial", header("partial"), standard(lambda s, c, i: "success")[:100])
-        write_run("schema-v2", header("schema-v2", schema=2), [])
+        write_run("schema-v3", header("schema-v3", schema=3), [])
         write_run("old-catalog", header("old-catalog", catalog="wiser-catalog-0"),
                   standard(lambda s, c, i: "success"), rev)
         os.makedirs(os.path.join(RUNS, "notes"))  # no run.json: skipped
@@ -248,7 +248,7 @@ class SiteTest(unittest.TestCase):
         self.assertIn("| expert-real [privileged] |", unranked)
         excluded = md[md.index("## Not included"):md.index("## Reference")]
         self.assertIn("incomplete: 100 of 576 planned episodes", excluded)
-        self.assertIn("schema_version 2 is not supported", excluded)
+        self.assertIn("schema_version 3 is not supported", excluded)
         self.assertIn("other catalog: the run used catalog version 'wiser-catalog-0'", excluded)
         self.assertIn("ManiSkill", md[md.index("## Reference"):])
         self.assertIn("skipping '%s' (no run.json)" % os.path.join(RUNS, "notes"),
@@ -363,9 +363,9 @@ class SiteTest(unittest.TestCase):
         self.assertIn("--format csv writes files: give --out DIR", p.stderr)
         p = run(["report"], check=False)
         self.assertEqual(p.returncode, 2)
-        p = run(["report", os.path.join(RUNS, "schema-v2")], check=False)
+        p = run(["report", os.path.join(RUNS, "schema-v3")], check=False)
         self.assertEqual(p.returncode, 1)
-        self.assertIn("run.json schema_version 2 is not supported; this wiser reads version 1",
+        self.assertIn("run.json schema_version 3 is not supported; this wiser reads versions 1 to 2",
                       p.stderr)
         p = run(["report", os.path.join(RUNS, "notes")], check=False)
         self.assertEqual(p.returncode, 1)

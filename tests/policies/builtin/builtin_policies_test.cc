@@ -542,7 +542,7 @@ nlohmann::json RunEpisode(MpcVariant variant, std::unique_ptr<ScoringBackend> ba
   benchmark::EpisodeJob job;
   job.task = &Catalog().Find(id);
   job.seed = seed;
-  return runner.Run(policy, info, job);
+  return runner.Run(policy, info, job).ToJson();
 }
 
 TEST(EndToEnd, OracleGwmMpcSolvesTestTasks) {

@@ -1,11 +1,11 @@
-#include "reports/stats.h"
+#include "runs/rates.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-namespace wiser::reports {
+namespace wiser::runs {
 
 Interval WilsonInterval(int k, int n, double z) {
   if (n < 0 || k < 0 || k > n) {
@@ -31,18 +31,10 @@ Rate MakeRate(int k, int n) {
   return r;
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  const size_t mid = values.size() / 2;
-  if (values.size() % 2 == 1) return values[mid];
-  return (values[mid - 1] + values[mid]) / 2;
-}
-
 double RoundTo(double value, int decimals) {
   const double scale = std::pow(10.0, decimals);
   const double r = std::round(value * scale) / scale;
   return r == 0 ? 0.0 : r;  // no "-0"
 }
 
-}  // namespace wiser::reports
+}  // namespace wiser::runs

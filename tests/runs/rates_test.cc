@@ -1,11 +1,11 @@
-#include "reports/stats.h"
+#include "runs/rates.h"
 
 #include <cmath>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
 
-namespace wiser::reports {
+namespace wiser::runs {
 namespace {
 
 // Reference values from an independent evaluation (Python, double precision)
@@ -53,12 +53,6 @@ TEST(RateTest, PointEstimateAndInterval) {
   EXPECT_EQ(MakeRate(0, 0).rate, 0.0);
 }
 
-TEST(MedianTest, OddEvenEmpty) {
-  EXPECT_EQ(Median({3, 1, 2}), 2.0);
-  EXPECT_EQ(Median({4, 1, 3, 2}), 2.5);
-  EXPECT_EQ(Median({}), 0.0);
-}
-
 TEST(RoundToTest, FixedPrecisionWithoutNegativeZero) {
   EXPECT_EQ(RoundTo(0.123456, 4), 0.1235);
   EXPECT_EQ(RoundTo(2.5, 0), 3.0);
@@ -66,4 +60,4 @@ TEST(RoundToTest, FixedPrecisionWithoutNegativeZero) {
 }
 
 }  // namespace
-}  // namespace wiser::reports
+}  // namespace wiser::runs

@@ -1,10 +1,8 @@
-// Rates with binomial confidence intervals, and the few order statistics the
-// reports print. Pure functions; no state, safe from any thread.
+// Rates with binomial confidence intervals: what every table of Grasp /
+// Reach / Success prints. Pure functions; no state, safe from any thread.
 #pragma once
 
-#include <vector>
-
-namespace wiser::reports {
+namespace wiser::runs {
 
 // The two-sided 95% normal quantile used for every interval in the reports.
 inline constexpr double kZ95 = 1.959963984540054;
@@ -30,12 +28,8 @@ struct Rate {
 };
 Rate MakeRate(int k, int n);
 
-// The median (mean of the two middle values for an even count); 0 for an
-// empty input.
-double Median(std::vector<double> values);
-
 // Rounds to `decimals` places (half away from zero), so that canonical files
 // print a fixed precision.
 double RoundTo(double value, int decimals);
 
-}  // namespace wiser::reports
+}  // namespace wiser::runs
