@@ -15,6 +15,8 @@
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
 #include "benchmark/task_flags.h"
+#include "common/numeric.h"
+#include "common/stopwatch.h"
 #include "policies/socket_policy.h"
 #include "scenes/render/renderer.h"
 #include "tasks/scene_setup.h"
@@ -85,11 +87,7 @@ class ServerProcess {
   int out_ = -1;  // read end of the child's stdout/stderr
 };
 
-double Percentile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
-  return v[i];
-}
+using common::Percentile;
 
 }  // namespace
 
@@ -150,9 +148,9 @@ int BenchSocket(const std::vector<std::string>& args) {
     std::vector<double> rtt, codec, server_ms;
     for (int q = 0; q < queries; ++q) {
       obs.step = q % scenes::kEpisodeSteps;
-      const auto t0 = Clock::now();
+      const common::Stopwatch t0;
       const policies::ActionChunk chunk = socket.Infer(obs);
-      rtt.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      rtt.push_back(t0.milliseconds());
       codec.push_back(socket.last_codec_ms());
       for (const char* key : {"server_timing", "policy_timing"}) {
         if (chunk.timing.contains(key) && chunk.timing[key].contains("infer_ms") &&

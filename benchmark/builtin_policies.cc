@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "common/text.h"
 #include "policies/baselines.h"
 #include "policies/demo_library.h"
 #include "policies/expert_policy.h"
@@ -15,12 +16,6 @@ namespace wiser::benchmark {
 namespace {
 
 const std::vector<std::string> kBackends = {"oracle", "uniform", "embeddings", "gwm-server"};
-
-std::string Number(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
 
 struct BackendSpec {
   std::string name, url, model;
@@ -168,11 +163,13 @@ std::string BuiltinPolicyFlags::DefaultLabel(const std::string& name) const {
   const policies::MpcOptions d;
   std::string label = std::string(MpcTitle(variant)) + " (" + backend;
   if (mpc.k != d.k) label += ", k " + std::to_string(mpc.k);
-  if (mpc.max_distance != d.max_distance) label += ", max-distance " + Number(mpc.max_distance);
+  if (mpc.max_distance != d.max_distance)
+    label += ", max-distance " + common::ShortNumber(mpc.max_distance);
   if (mpc.replan_steps != d.replan_steps) label += ", replan " + std::to_string(mpc.replan_steps);
   if (mpc.horizon != d.horizon) label += ", horizon " + std::to_string(mpc.horizon);
   if (mpc.keyframes != d.keyframes) label += ", keyframes " + std::to_string(mpc.keyframes);
-  if (mpc.temperature != d.temperature) label += ", temperature " + Number(mpc.temperature);
+  if (mpc.temperature != d.temperature)
+    label += ", temperature " + common::ShortNumber(mpc.temperature);
   if (!library_category.empty() && variant != policies::MpcVariant::kGtMpc) {
     label += ", library " + library_category;
   }

@@ -1,7 +1,6 @@
 // `wiser demos`: the demonstration dataset, one HDF5 file per (category,
 // split), resumable, with a JSON index. `wiser bench demos` times it.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -9,7 +8,6 @@
 #include <limits>
 #include <map>
 #include <mutex>
-#include <thread>
 
 #include <unistd.h>
 
@@ -20,14 +18,15 @@
 #include "benchmark/progress.h"
 #include "benchmark/task_flags.h"
 #include "common/file_io.h"
+#include "common/numeric.h"
+#include "common/parallel_for.h"
+#include "common/stopwatch.h"
 #include "scenes/render/renderer.h"
 #include "tasks/demo_recorder.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 struct FileJob {
   const tasks::Scene* scene = nullptr;
@@ -151,71 +150,59 @@ int DemosCommand(const std::vector<std::string>& args) {
                total, files.size(), kept, total - kept);
 
   std::mutex hdf5_mutex;   // guards every HDF5 call (Debian's HDF5 is not thread-safe)
-  std::mutex queue_mutex;  // guards next, done and failures
-  size_t next = 0, done = 0;
+  std::mutex queue_mutex;  // guards done and failures
+  size_t done = 0;
   int failures = 0;
-  const auto start_time = Clock::now();
+  const common::Stopwatch wall;
   Progress progress("demos", total, kept);
-  const auto worker = [&] {
-    tasks::DemoTrajectory buffer;  // one per worker: its image buffers are reused
-    for (;;) {
-      size_t f;
-      {
-        std::lock_guard<std::mutex> lock(queue_mutex);
-        if (next >= todo.size()) return;
-        f = todo[next++];
-      }
-      const FileJob& job = files[f];
-      tasks::DemoTrajectory& trajectory = buffer;
-      scenes::SceneDescription d = tasks::DescribeScene(*job.scene, task_flags.picture_cache);
-      d.wrist_width = d.wrist_height = wrist_size;
-      const auto world = scenes::World::Build(d);
-      scenes::Simulation sim(world);
-      scenes::Renderer renderer(world->visuals());
-      std::unique_ptr<tasks::DemoFileWriter> writer;
-      {
-        std::lock_guard<std::mutex> lock(hdf5_mutex);
-        writer = std::make_unique<tasks::DemoFileWriter>(
-            job.path, tasks::DemoFileInfo{job.scene->category, job.scene->split, catalog.version,
-                                          SegmentsJson(*world)});
-      }
-      for (const tasks::Task* t : job.tasks) {
-        for (int e = 0; e < tasks::DemosPerTask(t->id.split); ++e) {
-          tasks::RecordDemo(sim, renderer, world, *t, e, static_cast<std::uint64_t>(seed),
-                            &trajectory);
-          // Compression needs no HDF5, so it runs here in parallel; the
-          // lock covers only the writes of the finished chunks.
-          const tasks::CompressedDemoImages images = tasks::CompressDemoImages(trajectory);
-          {
-            std::lock_guard<std::mutex> lock(hdf5_mutex);
-            writer->Add(trajectory, images);
-          }
-          std::lock_guard<std::mutex> lock(queue_mutex);
-          ++done;
-          if (!trajectory.success) {
-            ++failures;
-            progress.Message("demos: " + t->id.ToString() + " start " + std::to_string(e) +
-                             " did not succeed");
-          }
-          progress.Update(done, failures > 0 ? std::to_string(failures) + " not successful" : "");
-        }
-      }
+  // One per worker: its ~100 MB of image buffers are allocated once and reused.
+  std::vector<tasks::DemoTrajectory> buffers(static_cast<size_t>(std::max(1, jobs)));
+  common::ParallelFor(todo.size(), jobs, [&](int worker, size_t item) {
+    const FileJob& job = files[todo[item]];
+    tasks::DemoTrajectory& trajectory = buffers[static_cast<size_t>(worker)];
+    scenes::SceneDescription d = tasks::DescribeScene(*job.scene, task_flags.picture_cache);
+    d.wrist_width = d.wrist_height = wrist_size;
+    const auto world = scenes::World::Build(d);
+    scenes::Simulation sim(world);
+    scenes::Renderer renderer(world->visuals());
+    std::unique_ptr<tasks::DemoFileWriter> writer;
+    {
       std::lock_guard<std::mutex> lock(hdf5_mutex);
-      writer->Commit();
-      writer.reset();
-      WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
+      writer = std::make_unique<tasks::DemoFileWriter>(
+          job.path, tasks::DemoFileInfo{job.scene->category, job.scene->split, catalog.version,
+                                        SegmentsJson(*world)});
     }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(todo.size())); ++j) {
-    threads.emplace_back(worker);
-  }
-  for (auto& t : threads) t.join();
+    for (const tasks::Task* t : job.tasks) {
+      for (int e = 0; e < tasks::DemosPerTask(t->id.split); ++e) {
+        tasks::RecordDemo(sim, renderer, world, *t, e, static_cast<std::uint64_t>(seed),
+                          &trajectory);
+        // Compression needs no HDF5, so it runs here in parallel; the
+        // lock covers only the writes of the finished chunks.
+        const tasks::CompressedDemoImages images = tasks::CompressDemoImages(trajectory);
+        {
+          std::lock_guard<std::mutex> lock(hdf5_mutex);
+          writer->Add(trajectory, images);
+        }
+        std::lock_guard<std::mutex> lock(queue_mutex);
+        ++done;
+        if (!trajectory.success) {
+          ++failures;
+          progress.Message("demos: " + t->id.ToString() + " start " + std::to_string(e) +
+                           " did not succeed");
+        }
+        progress.Update(done, failures > 0 ? std::to_string(failures) + " not successful" : "");
+      }
+    }
+    std::lock_guard<std::mutex> lock(hdf5_mutex);
+    writer->Commit();
+    writer.reset();
+    WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
+  });
   {
     std::lock_guard<std::mutex> lock(hdf5_mutex);
     WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
   }
-  const double wall_s = std::chrono::duration<double>(Clock::now() - start_time).count();
+  const double wall_s = wall.seconds();
   progress.Finish();
   std::printf(
       "wiser demos: %zu trajectories in %zu files under %s (%zu recorded in %.1f s, %zu "
@@ -258,45 +245,42 @@ int BenchDemos(const std::vector<std::string>& args) {
   std::vector<double> rates, record_s, compress_s, write_s, fastest_rates, slowest_rates;
   for (int r = 0; r < repeats; ++r) {
     std::vector<double> per_record(jobs, 0), per_compress(jobs, 0), per_write(jobs, 0);
-    const auto start = Clock::now();
-    std::vector<std::thread> threads;
-    for (int j = 0; j < jobs; ++j) {
-      threads.emplace_back([&, j] {
-        const tasks::Task& first = *selected[j % selected.size()];
-        const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
-        const auto world =
-            scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
-        scenes::Simulation sim(world);
-        scenes::Renderer renderer(world->visuals());
-        const std::string path = dir + "/worker" + std::to_string(j) + ".h5";
-        std::unique_ptr<tasks::DemoFileWriter> writer;
+    const common::Stopwatch run_time;
+    // Exactly one worker per job, all at once: the figures are per worker.
+    common::OnEachWorker(jobs, [&](int j) {
+      const tasks::Task& first = *selected[j % selected.size()];
+      const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
+      const auto world =
+          scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
+      scenes::Simulation sim(world);
+      scenes::Renderer renderer(world->visuals());
+      const std::string path = dir + "/worker" + std::to_string(j) + ".h5";
+      std::unique_ptr<tasks::DemoFileWriter> writer;
+      {
+        std::lock_guard<std::mutex> lock(hdf5_mutex);
+        writer = std::make_unique<tasks::DemoFileWriter>(
+            path, tasks::DemoFileInfo{scene.category, scene.split, catalog.version, "[]"});
+      }
+      tasks::DemoTrajectory t;
+      for (int k = 0; k < count; ++k) {
+        const tasks::Task& task = scene.tasks[k % tasks::kTasksPerScene];
+        common::Stopwatch step;
+        tasks::RecordDemo(sim, renderer, world, task, k / tasks::kTasksPerScene, 0, &t);
+        per_record[j] += step.seconds();
+        step.Restart();
+        const tasks::CompressedDemoImages images = tasks::CompressDemoImages(t);
+        per_compress[j] += step.seconds();
+        step.Restart();
         {
           std::lock_guard<std::mutex> lock(hdf5_mutex);
-          writer = std::make_unique<tasks::DemoFileWriter>(
-              path, tasks::DemoFileInfo{scene.category, scene.split, catalog.version, "[]"});
+          writer->Add(t, images);
         }
-        tasks::DemoTrajectory t;
-        for (int k = 0; k < count; ++k) {
-          const tasks::Task& task = scene.tasks[k % tasks::kTasksPerScene];
-          const auto t0 = Clock::now();
-          tasks::RecordDemo(sim, renderer, world, task, k / tasks::kTasksPerScene, 0, &t);
-          const auto t1 = Clock::now();
-          const tasks::CompressedDemoImages images = tasks::CompressDemoImages(t);
-          const auto t2 = Clock::now();
-          {
-            std::lock_guard<std::mutex> lock(hdf5_mutex);
-            writer->Add(t, images);
-          }
-          per_record[j] += std::chrono::duration<double>(t1 - t0).count();
-          per_compress[j] += std::chrono::duration<double>(t2 - t1).count();
-          per_write[j] += std::chrono::duration<double>(Clock::now() - t2).count();
-        }
-        std::lock_guard<std::mutex> lock(hdf5_mutex);
-        writer->Commit();
-      });
-    }
-    for (auto& t : threads) t.join();
-    const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+        per_write[j] += step.seconds();
+      }
+      std::lock_guard<std::mutex> lock(hdf5_mutex);
+      writer->Commit();
+    });
+    const double wall = run_time.seconds();
     rates.push_back(jobs * count / wall);
     double rec = 0, comp = 0, wr = 0;
     double fastest = 0, slowest = std::numeric_limits<double>::infinity();
@@ -318,11 +302,7 @@ int BenchDemos(const std::vector<std::string>& args) {
   std::uintmax_t bytes = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) bytes += entry.file_size();
   std::filesystem::remove_all(dir);
-  const auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-  };
-  const double rate = median(rates);
+  const double rate = common::Median(rates);
   std::printf("wiser bench demos  (%d workers x %d demos, %d runs)\n", jobs, count, repeats);
   const auto row = [](const char* what, const char* format, double value) {
     char cell[32];
@@ -333,12 +313,12 @@ int BenchDemos(const std::vector<std::string>& args) {
   std::printf("|%s|%s|\n", std::string(52, '-').c_str(), std::string(12, '-').c_str());
   row("demos/s, all images, written to HDF5", "%.3f", rate);
   if (jobs > 1) {
-    row("one worker's demos/s: the fastest", "%.3f", median(fastest_rates));
-    row("one worker's demos/s: the slowest", "%.3f", median(slowest_rates));
+    row("one worker's demos/s: the fastest", "%.3f", common::Median(fastest_rates));
+    row("one worker's demos/s: the slowest", "%.3f", common::Median(slowest_rates));
   }
-  row("per demo: simulate + render (s, one worker)", "%.3f", median(record_s));
-  row("per demo: compress images (s, one worker)", "%.3f", median(compress_s));
-  row("per demo: HDF5 write, incl. lock wait (s)", "%.3f", median(write_s));
+  row("per demo: simulate + render (s, one worker)", "%.3f", common::Median(record_s));
+  row("per demo: compress images (s, one worker)", "%.3f", common::Median(compress_s));
+  row("per demo: HDF5 write, incl. lock wait (s)", "%.3f", common::Median(write_s));
   row("file size per demo (MB)", "%.2f", bytes / 1e6 / (jobs * count));
   row("full set, 2016 trajectories, at this rate (min)", "%.1f", 2016 / rate / 60);
   return 0;

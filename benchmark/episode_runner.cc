@@ -1,7 +1,6 @@
 #include "benchmark/episode_runner.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>

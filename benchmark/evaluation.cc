@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <boost/version.hpp>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -14,9 +13,9 @@
 #include <mutex>
 #include <opencv2/core/version.hpp>
 #include <set>
-#include <thread>
 
 #include "benchmark/progress.h"
+#include "common/parallel_for.h"
 #include "runs/counts.h"
 #include "runs/json_fields.h"
 #include "runs/run_folder.h"
@@ -221,112 +220,108 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
                plan.size(), config.shard.ToString().c_str(), result.episodes_kept,
                config.run_dir.c_str(), todo.size());
 
-  std::mutex mutex;  // guards next, result, the header's context and stderr lines
-  size_t next = 0;
+  std::mutex mutex;  // guards result, successes, context_written and the header's context
   int successes = 0;
   std::atomic<bool> stop{false};
   bool context_written = false;
-  std::string harness_error;
   Progress progress("eval", plan.size(), plan.size() - todo.size());
-  const auto worker = [&] {
+  // Each worker keeps its policy (connection) and runner from one episode to
+  // the next; a policy error drops both so the next episode starts afresh.
+  struct Worker {
     std::unique_ptr<policies::Policy> policy;
     std::unique_ptr<EpisodeRunner> runner;
     policies::PolicyInfo info;
-    for (;;) {
-      EpisodeJob job;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (stop || next >= todo.size()) return;
-        job = todo[next++];
-      }
-      runs::EpisodeRecord record;
-      try {
-        if (!runner) {
-          if (!policy) policy = factory();
-          info = policy->Start();
-          RunnerOptions options;
-          options.replan_steps = config.replan_steps > 0 ? config.replan_steps
-                                 : info.replan_steps     ? *info.replan_steps
-                                                         : 20;
-          options.wrist_size = config.wrist_size;
-          options.picture_cache = config.picture_cache;
-          if (config.videos) options.video_dir = runs::VideosDir(config.run_dir);
-          if (config.frames) options.frames_dir = runs::FramesDir(config.run_dir);
-          runner = std::make_unique<EpisodeRunner>(catalog, options);
-          const std::string gl = runner->GlRenderer(*job.task);
-          std::lock_guard<std::mutex> lock(mutex);
-          const runs::RunContext stored = log.header().context;
-          if (stored.replan_steps && *stored.replan_steps != options.replan_steps) {
-            const std::string used = std::to_string(*stored.replan_steps);
-            harness_error = "the run in " + config.run_dir + " used replan_steps " + used +
-                            ", the policy now gives " + std::to_string(options.replan_steps) +
-                            "; use another --run-dir or --replan-steps " + used;
-            stop = true;
-            return;
-          }
-          if (!context_written) {
-            log.UpdateHeader([&](runs::RunHeader& h) {
-              runs::RunContext& context = h.context;
-              if (!context.replan_steps) {
-                context.replan_steps = options.replan_steps;
-                context.policy = PolicyInfoJson(info);
-                context.gl_renderer = gl;
-                context.protocol = info.protocol;
-              }
-              if (resumed) context.resumed_at.push_back(UtcNow());
-            });
-            context_written = true;
-            progress.Message("eval: policy " + info.name + " (" + info.protocol +
-                             "), replan_steps " + std::to_string(options.replan_steps) +
-                             (config.replan_steps > 0 ? " (--replan-steps)"
-                              : info.replan_steps     ? " (declared by the policy)"
-                                                      : " (default)"));
-          }
-        }
-        record = runner->Run(*policy, info, job);
-      } catch (const policies::PolicyError& e) {
-        record = UnstartedRecord(job, e);
-        policy.reset();  // start over with a fresh connection next time
-        runner.reset();
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(mutex);
-        harness_error =
-            job.task->id.ToString() + " episode " + std::to_string(job.episode) + ": " + e.what();
-        stop = true;
-        return;
-      }
-      log.Append(record);
-      std::lock_guard<std::mutex> lock(mutex);
-      ++result.episodes_run;
-      const bool error = record.outcome == runs::Outcome::kError;
-      successes += record.outcome == runs::Outcome::kSuccess;
-      if (error) {
-        ++result.errors;
-        const std::string reason = record.reason;
-        progress.Message("eval: " + job.task->id.ToString() + " episode " +
-                         std::to_string(job.episode) + ": error " + reason + ": " +
-                         runs::CanonicalJson(record.detail));
-        const bool stops_run = reason == "connect_failed" || reason == "handshake_invalid";
-        if (stops_run || config.on_error == "stop") {
-          stop = true;
-          result.stopped = true;
-          result.stop_reason = stops_run ? reason +
-                                               " (the policy cannot be reached or refused "
-                                               "the protocol)"
-                                         : "--on-error stop";
-        }
-      }
-      progress.Update(
-          static_cast<std::size_t>(result.episodes_run),
-          std::to_string(successes) + " success, " + std::to_string(result.errors) + " errors");
-    }
   };
-  std::vector<std::thread> threads;
-  const int jobs = std::max(1, std::min<int>(config.jobs, static_cast<int>(todo.size())));
-  for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
+  std::vector<Worker> workers(static_cast<size_t>(std::max(1, config.jobs)));
+  const auto run_episode = [&](int worker_index, size_t item) {
+    Worker& w = workers[static_cast<size_t>(worker_index)];
+    const EpisodeJob& job = todo[item];
+    runs::EpisodeRecord record;
+    try {
+      if (!w.runner) {
+        if (!w.policy) w.policy = factory();
+        w.info = w.policy->Start();
+        RunnerOptions options;
+        options.replan_steps = config.replan_steps > 0 ? config.replan_steps
+                               : w.info.replan_steps   ? *w.info.replan_steps
+                                                       : 20;
+        options.wrist_size = config.wrist_size;
+        options.picture_cache = config.picture_cache;
+        if (config.videos) options.video_dir = runs::VideosDir(config.run_dir);
+        if (config.frames) options.frames_dir = runs::FramesDir(config.run_dir);
+        w.runner = std::make_unique<EpisodeRunner>(catalog, options);
+        const std::string gl = w.runner->GlRenderer(*job.task);
+        std::lock_guard<std::mutex> lock(mutex);
+        const runs::RunContext stored = log.header().context;
+        if (stored.replan_steps && *stored.replan_steps != options.replan_steps) {
+          const std::string used = std::to_string(*stored.replan_steps);
+          throw std::runtime_error("the run in " + config.run_dir + " used replan_steps " + used +
+                                   ", the policy now gives " +
+                                   std::to_string(options.replan_steps) +
+                                   "; use another --run-dir or --replan-steps " + used);
+        }
+        if (!context_written) {
+          const policies::PolicyInfo& info = w.info;
+          log.UpdateHeader([&](runs::RunHeader& h) {
+            runs::RunContext& context = h.context;
+            if (!context.replan_steps) {
+              context.replan_steps = options.replan_steps;
+              context.policy = PolicyInfoJson(info);
+              context.gl_renderer = gl;
+              context.protocol = info.protocol;
+            }
+            if (resumed) context.resumed_at.push_back(UtcNow());
+          });
+          context_written = true;
+          progress.Message("eval: policy " + info.name + " (" + info.protocol + "), replan_steps " +
+                           std::to_string(options.replan_steps) +
+                           (config.replan_steps > 0 ? " (--replan-steps)"
+                            : info.replan_steps     ? " (declared by the policy)"
+                                                    : " (default)"));
+        }
+      }
+      record = w.runner->Run(*w.policy, w.info, job);
+    } catch (const policies::PolicyError& e) {
+      record = UnstartedRecord(job, e);
+      w.policy.reset();  // start over with a fresh connection next time
+      w.runner.reset();
+    } catch (const std::exception& e) {
+      stop = true;
+      throw std::runtime_error(job.task->id.ToString() + " episode " + std::to_string(job.episode) +
+                               ": " + e.what());
+    }
+    log.Append(record);
+    std::lock_guard<std::mutex> lock(mutex);
+    ++result.episodes_run;
+    const bool error = record.outcome == runs::Outcome::kError;
+    successes += record.outcome == runs::Outcome::kSuccess;
+    if (error) {
+      ++result.errors;
+      const std::string reason = record.reason;
+      progress.Message("eval: " + job.task->id.ToString() + " episode " +
+                       std::to_string(job.episode) + ": error " + reason + ": " +
+                       runs::CanonicalJson(record.detail));
+      const bool stops_run = reason == "connect_failed" || reason == "handshake_invalid";
+      if (stops_run || config.on_error == "stop") {
+        stop = true;
+        result.stopped = true;
+        result.stop_reason = stops_run ? reason +
+                                             " (the policy cannot be reached or refused "
+                                             "the protocol)"
+                                       : "--on-error stop";
+      }
+    }
+    progress.Update(
+        static_cast<std::size_t>(result.episodes_run),
+        std::to_string(successes) + " success, " + std::to_string(result.errors) + " errors");
+  };
+  try {
+    common::ParallelFor(todo.size(), config.jobs, run_episode, &stop);
+  } catch (...) {
+    progress.Finish();
+    throw;
+  }
   progress.Finish();
-  if (!harness_error.empty()) throw std::runtime_error(harness_error);
   if (result.stopped) {
     std::fprintf(stderr, "eval: stopped after %d episodes: %s\n", result.episodes_run,
                  result.stop_reason.c_str());

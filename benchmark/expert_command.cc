@@ -1,17 +1,17 @@
 // `wiser expert`: the privileged expert on the selected tasks, with the
 // per-split Grasp / Reach / Success table.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <map>
 #include <mutex>
-#include <thread>
 
 #include "benchmark/cli_flags.h"
 #include "benchmark/commands.h"
 #include "benchmark/progress.h"
 #include "benchmark/task_flags.h"
+#include "common/parallel_for.h"
+#include "common/stopwatch.h"
 #include "runs/counts.h"
 #include "scenes/simulation.h"
 #include "tasks/expert.h"
@@ -76,58 +76,45 @@ int ExpertCommand(const std::vector<std::string>& args) {
       by_scene[it->second].push_back(i);
     }
   }
-  std::mutex mutex;  // guards next_scene and the progress counter
-  size_t next_scene = 0, done = 0;
-  const auto start_time = std::chrono::steady_clock::now();
+  std::mutex mutex;  // guards the progress counter
+  size_t done = 0;
+  const common::Stopwatch wall;
   Progress progress("expert", work.size());
-  const auto worker = [&] {
-    for (;;) {
-      size_t s;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (next_scene >= by_scene.size()) return;
-        s = next_scene++;
-      }
-      const tasks::Task& first = *work[by_scene[s].front()].task;
-      const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
-      std::shared_ptr<const scenes::World> world;
-      std::string scene_error;
-      try {
-        world = scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
-      } catch (const std::exception& e) {
-        scene_error = e.what();
-      }
-      std::unique_ptr<scenes::Simulation> sim;
-      if (world) sim = std::make_unique<scenes::Simulation>(world);
-      for (const size_t i : by_scene[s]) {
-        const Job& job = work[i];
-        if (!scene_error.empty()) {
-          outcomes[i].error = scene_error;
-        } else {
-          try {
-            const scenes::JointVector q =
-                tasks::DemoStart(job.task->id, job.episode, static_cast<std::uint64_t>(seed));
-            outcomes[i].metrics = tasks::RunExpertEpisode(*sim, world, job.task->id.cube_slot(),
-                                                          job.task->id.picture_slot(), q)
-                                      .metrics;
-            outcomes[i].metrics.per_step.clear();
-          } catch (const std::exception& e) {
-            outcomes[i].error = e.what();
-          }
-        }
-        std::lock_guard<std::mutex> lock(mutex);
-        ++done;
-        progress.Update(done);
-      }
+  // One item per scene: its world is built once, by the worker running it.
+  common::ParallelFor(by_scene.size(), jobs, [&](int, size_t s) {
+    const tasks::Task& first = *work[by_scene[s].front()].task;
+    const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
+    std::shared_ptr<const scenes::World> world;
+    std::string scene_error;
+    try {
+      world = scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
+    } catch (const std::exception& e) {
+      scene_error = e.what();
     }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(by_scene.size())); ++j) {
-    threads.emplace_back(worker);
-  }
-  for (auto& t : threads) t.join();
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+    std::unique_ptr<scenes::Simulation> sim;
+    if (world) sim = std::make_unique<scenes::Simulation>(world);
+    for (const size_t i : by_scene[s]) {
+      const Job& job = work[i];
+      if (!scene_error.empty()) {
+        outcomes[i].error = scene_error;
+      } else {
+        try {
+          const scenes::JointVector q =
+              tasks::DemoStart(job.task->id, job.episode, static_cast<std::uint64_t>(seed));
+          outcomes[i].metrics = tasks::RunExpertEpisode(*sim, world, job.task->id.cube_slot(),
+                                                        job.task->id.picture_slot(), q)
+                                    .metrics;
+          outcomes[i].metrics.per_step.clear();
+        } catch (const std::exception& e) {
+          outcomes[i].error = e.what();
+        }
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      ++done;
+      progress.Update(done);
+    }
+  });
+  const double wall_s = wall.seconds();
   progress.Finish();
 
   std::map<std::string, runs::Counts> totals;

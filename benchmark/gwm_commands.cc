@@ -1,7 +1,6 @@
 // `wiser sweep` (the paper's GT-MPC planning-parameter grid) and
 // `wiser bench gwm` (where a replan's time goes).
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -18,6 +17,8 @@
 #include "benchmark/evaluation.h"
 #include "benchmark/task_flags.h"
 #include "common/file_io.h"
+#include "common/numeric.h"
+#include "common/stopwatch.h"
 #include "policies/gwm_mpc_policy.h"
 #include "runs/counts.h"
 #include "runs/run_folder.h"
@@ -30,18 +31,8 @@ namespace wiser::benchmark {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
 
-double MsSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
+using common::Median;
 
 // "10,15,20" -> {10, 15, 20}; throws UsageError naming the flag.
 std::vector<int> ParseIntList(const std::string& flag, const std::string& text) {
@@ -335,7 +326,7 @@ int BenchGwm(const std::vector<std::string>& args) {
     context.world = world;
     planner.BeginEpisode(context);  // records the library on its first call
     tasks::EpisodeMetricsAccumulator metrics(id.cube_slot(), id.picture_slot());
-    const auto t_episode = Clock::now();
+    const common::Stopwatch t_episode;
     scenes::ImageRgb8 first;
     std::vector<std::vector<double>> pending;
     Measured e;
@@ -363,7 +354,7 @@ int BenchGwm(const std::vector<std::string>& args) {
       pending.pop_back();
       metrics.Add(tasks::MetricInputFrom(sim));
     }
-    const double wall_ms = MsSince(t_episode);
+    const double wall_ms = t_episode.milliseconds();
     if (m == nullptr) return;
     const auto append = [](std::vector<double>& to, const std::vector<double>& from) {
       to.insert(to.end(), from.begin(), from.end());
@@ -381,12 +372,12 @@ int BenchGwm(const std::vector<std::string>& args) {
 
   std::fprintf(stderr, "bench gwm: %s, backend %s, task %s; recording the library...\n",
                policy.c_str(), builtin.backend.c_str(), id.ToString().c_str());
-  const auto t_library = Clock::now();
+  const common::Stopwatch t_library;
   {
     auto warmup = make_planner(0);
     episode(*warmup, 0, nullptr);  // records the library; warms the renderer
   }
-  const double library_s = MsSince(t_library) * 1e-3;
+  const double library_s = t_library.seconds();
   // off: every keyframe rendered afresh; cold: a fresh policy (empty cache)
   // per episode; warm: one policy whose cache already holds the episode's
   // keyframes.

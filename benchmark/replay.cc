@@ -5,12 +5,12 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <thread>
 
 #include "benchmark/episode_runner.h"
 #include "benchmark/evaluation.h"
 #include "benchmark/progress.h"
 #include "common/file_io.h"
+#include "common/parallel_for.h"
 #include "runs/json_fields.h"
 #include "runs/run_folder.h"
 #include "tasks/scene_setup.h"
@@ -42,70 +42,58 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
   std::vector<std::vector<const runs::EpisodeRecord*>> groups;
   for (auto& [key, list] : by_scene) groups.push_back(std::move(list));
 
-  std::mutex mutex;  // guards next, done and verdict
-  size_t next = 0, done = 0;
+  std::mutex mutex;  // guards done and verdict
+  size_t done = 0;
   Progress progress("replay", run.records.size());
-  const auto worker = [&] {
-    for (;;) {
-      size_t g;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (next >= groups.size()) return;
-        g = next++;
-      }
-      std::shared_ptr<const scenes::World> world;
-      std::unique_ptr<scenes::Simulation> sim;
-      for (const runs::EpisodeRecord* record : groups[g]) {
-        const std::string key = record->Key();
-        std::string mismatch;
-        bool unverifiable = false;
-        try {
-          const tasks::Task& task = catalog.Find(tasks::TaskId::Parse(record->task_id));
-          if (!record->start_joints) {
-            unverifiable = true;
-          } else {
-            if (!sim) {
-              const tasks::Scene& scene = catalog.Find(task.id.split, task.id.category);
-              world = scenes::World::Build(tasks::DescribeScene(scene, picture_cache));
-              sim = std::make_unique<scenes::Simulation>(world);
-            }
-            const ReplayedEpisode replayed = ReplayRecord(*sim, task, *record);
-            if (replayed.final_state_hash != record->final_state_hash) {
-              mismatch = "final_state_hash " + replayed.final_state_hash + " (replayed) vs " +
-                         runs::CanonicalJson(record->final_state_hash) + " (recorded)";
-            }
-            for (const auto& d : runs::JsonDifferences(replayed.metrics.ToJson(),
-                                                       record->metrics.ToJson(), "metrics")) {
-              mismatch += (mismatch.empty() ? "" : "; ") + d + " (replayed vs recorded)";
-            }
-          }
-        } catch (const std::exception& e) {
-          mismatch = std::string("cannot replay: ") + e.what();
-        }
-        std::lock_guard<std::mutex> lock(mutex);
-        if (unverifiable) {
-          ++verdict.unverifiable;
-        } else if (mismatch.empty()) {
-          ++verdict.verified;
+  // One item per scene: its world is built once, by the worker replaying it.
+  common::ParallelFor(groups.size(), jobs, [&](int, size_t g) {
+    std::shared_ptr<const scenes::World> world;
+    std::unique_ptr<scenes::Simulation> sim;
+    for (const runs::EpisodeRecord* record : groups[g]) {
+      const std::string key = record->Key();
+      std::string mismatch;
+      bool unverifiable = false;
+      try {
+        const tasks::Task& task = catalog.Find(tasks::TaskId::Parse(record->task_id));
+        if (!record->start_joints) {
+          unverifiable = true;
         } else {
-          verdict.mismatches.push_back(key + ": " + mismatch);
+          if (!sim) {
+            const tasks::Scene& scene = catalog.Find(task.id.split, task.id.category);
+            world = scenes::World::Build(tasks::DescribeScene(scene, picture_cache));
+            sim = std::make_unique<scenes::Simulation>(world);
+          }
+          const ReplayedEpisode replayed = ReplayRecord(*sim, task, *record);
+          if (replayed.final_state_hash != record->final_state_hash) {
+            mismatch = "final_state_hash " + replayed.final_state_hash + " (replayed) vs " +
+                       runs::CanonicalJson(record->final_state_hash) + " (recorded)";
+          }
+          for (const auto& d : runs::JsonDifferences(replayed.metrics.ToJson(),
+                                                     record->metrics.ToJson(), "metrics")) {
+            mismatch += (mismatch.empty() ? "" : "; ") + d + " (replayed vs recorded)";
+          }
         }
-        std::string detail = std::to_string(verdict.verified) + " verified";
-        if (!verdict.mismatches.empty()) {
-          detail += ", " + std::to_string(verdict.mismatches.size()) + " mismatched";
-        }
-        if (verdict.unverifiable > 0) {
-          detail += ", " + std::to_string(verdict.unverifiable) + " unverifiable";
-        }
-        progress.Update(++done, detail);
+      } catch (const std::exception& e) {
+        mismatch = std::string("cannot replay: ") + e.what();
       }
+      std::lock_guard<std::mutex> lock(mutex);
+      if (unverifiable) {
+        ++verdict.unverifiable;
+      } else if (mismatch.empty()) {
+        ++verdict.verified;
+      } else {
+        verdict.mismatches.push_back(key + ": " + mismatch);
+      }
+      std::string detail = std::to_string(verdict.verified) + " verified";
+      if (!verdict.mismatches.empty()) {
+        detail += ", " + std::to_string(verdict.mismatches.size()) + " mismatched";
+      }
+      if (verdict.unverifiable > 0) {
+        detail += ", " + std::to_string(verdict.unverifiable) + " unverifiable";
+      }
+      progress.Update(++done, detail);
     }
-  };
-  std::vector<std::thread> threads;
-  for (int j = 0; j < std::max(1, std::min<int>(jobs, static_cast<int>(groups.size()))); ++j) {
-    threads.emplace_back(worker);
-  }
-  for (auto& t : threads) t.join();
+  });
   progress.Finish();
   std::sort(verdict.mismatches.begin(), verdict.mismatches.end());
   nlohmann::json out = verdict.ToJson();

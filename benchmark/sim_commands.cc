@@ -1,6 +1,5 @@
 // `wiser render`, `wiser grasp-check` and `wiser bench sim`.
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +13,8 @@
 #include "benchmark/commands.h"
 #include "benchmark/task_flags.h"
 #include "common/file_io.h"
+#include "common/numeric.h"
+#include "common/stopwatch.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/grasp_check.h"
@@ -22,17 +23,8 @@
 namespace wiser::benchmark {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
-
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
+using common::Median;
+using common::Stopwatch;
 
 void WriteTextAtomically(const std::string& path, const std::string& text) {
   common::WriteFileAtomically(path, text);
@@ -208,9 +200,9 @@ int BenchCommand(const std::vector<std::string>& args) {
   std::vector<double> episode_s, steps_per_s, integrator_steps;
   for (int r = 0; r < repeats; ++r) {
     sim.Reset();
-    const auto start = Clock::now();
+    const Stopwatch start;
     for (const auto& step : plan) sim.Step(step.action);
-    const double s = Seconds(start);
+    const double s = start.seconds();
     episode_s.push_back(s);
     steps_per_s.push_back(scenes::kEpisodeSteps * (scenes::kPhysicsHz / scenes::kControlHz) / s);
     integrator_steps.push_back(static_cast<double>(sim.integrator_steps()));
@@ -233,9 +225,9 @@ int BenchCommand(const std::vector<std::string>& args) {
                                const scenes::RenderRequest& request) {
     std::vector<double> ms;
     for (int i = 0; i < frames + 3; ++i) {
-      const auto start = Clock::now();
+      const Stopwatch start;
       renderer.Render(camera, X_WC, poses, request);
-      if (i >= 3) ms.push_back(1000 * Seconds(start));
+      if (i >= 3) ms.push_back(start.milliseconds());
     }
     return Median(ms);
   };
@@ -252,14 +244,14 @@ int BenchCommand(const std::vector<std::string>& args) {
   std::vector<double> rendered_episode_s;
   for (int r = 0; r < repeats; ++r) {
     sim.Reset();
-    const auto start = Clock::now();
+    const Stopwatch start;
     for (const auto& step : plan) {
       sim.Step(step.action);
       const auto p = sim.VisualPoses();
       renderer.Render(world->main_camera(), world->X_WMainCamera(), p, rgb);
       renderer.Render(world->wrist_camera(), sim.WristCameraPose(), p, rgb);
     }
-    rendered_episode_s.push_back(Seconds(start));
+    rendered_episode_s.push_back(start.seconds());
   }
 
   std::printf("wiser bench sim  (%d repeats, %d frames per camera; renderer %s)\n", repeats, frames,

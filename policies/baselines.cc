@@ -1,18 +1,12 @@
 #include "policies/baselines.h"
+#include "common/stopwatch.h"
 
-#include <chrono>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 
 namespace wiser::policies {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 
 std::shared_ptr<const DemoLibrary> GetLibrary(const LibraryProvider& provider,
                                               const EpisodeContext& context, const char* who) {
@@ -157,7 +151,7 @@ void RandomSkillPolicy::BeginEpisode(const EpisodeContext& context) {
 int RandomSkillPolicy::motion() const { return library_->episodes()[episode_].motion(); }
 
 ActionChunk RandomSkillPolicy::Infer(const Observation& observation) {
-  const auto t0 = Clock::now();
+  const common::Stopwatch t0;
   const LibraryEpisode& e = library_->episodes()[episode_];
   if (observation.step >= e.frames()) {
     throw PolicyError(ErrorReason::kPolicyFailed, "random-skill: asked for step " +
@@ -167,7 +161,7 @@ ActionChunk RandomSkillPolicy::Infer(const Observation& observation) {
   ActionChunk chunk;
   chunk.actions.assign(e.actions.begin() + observation.step, e.actions.end());
   chunk.timing = {{"motion", e.motion()}};
-  chunk.latency_ms = MsSince(t0);
+  chunk.latency_ms = t0.milliseconds();
   return chunk;
 }
 
@@ -210,7 +204,7 @@ void InstructionRecallPolicy::BeginEpisode(const EpisodeContext& context) {
 }
 
 ActionChunk InstructionRecallPolicy::Infer(const Observation& observation) {
-  const auto t0 = Clock::now();
+  const common::Stopwatch t0;
   const LibraryEpisode& e = library_->episodes()[episode_];
   const LibraryMatch m = library_->NearestInEpisode(observation.joint_positions, episode_);
   ActionChunk chunk;
@@ -219,7 +213,7 @@ ActionChunk InstructionRecallPolicy::Infer(const Observation& observation) {
                   {"similarity", similarity_},
                   {"frame", m.frame},
                   {"distance", m.distance}};
-  chunk.latency_ms = MsSince(t0);
+  chunk.latency_ms = t0.milliseconds();
   return chunk;
 }
 

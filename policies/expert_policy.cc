@@ -1,6 +1,6 @@
 #include "policies/expert_policy.h"
 
-#include <chrono>
+#include "common/stopwatch.h"
 
 namespace wiser::policies {
 
@@ -28,7 +28,7 @@ void ExpertPolicy::BeginEpisode(const EpisodeContext& context) {
 }
 
 ActionChunk ExpertPolicy::Infer(const Observation& observation) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const common::Stopwatch t0;
   ActionChunk chunk;
   const size_t from = static_cast<size_t>(observation.step);
   if (from >= plan_.size()) {
@@ -37,8 +37,7 @@ ActionChunk ExpertPolicy::Infer(const Observation& observation) {
                                                       "-step plan");
   }
   chunk.actions.assign(plan_.begin() + from, plan_.end());
-  chunk.latency_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  chunk.latency_ms = t0.milliseconds();
   return chunk;
 }
 

@@ -1,7 +1,6 @@
 #include "policies/gwm_mpc_policy.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <deque>
 #include <map>
@@ -10,16 +9,11 @@
 #include <unordered_map>
 #include <utility>
 
+#include "common/stopwatch.h"
 #include "scenes/render/renderer.h"
 
 namespace wiser::policies {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 
 const char* PhaseName(Phase phase) { return phase == Phase::kPick ? "pick" : "place"; }
 
@@ -312,7 +306,7 @@ MpcPlan GwmMpcPolicy::Plan(const Observation& observation) {
   }
   const std::string who = MpcVariantName(variant_);
   MpcPlan plan;
-  auto t = Clock::now();
+  common::Stopwatch t;
   plan.matches = library_->Nearest(observation.joint_positions, options_.k, options_.max_distance);
   plan.phase = GatePhase(observation.joint_positions, options_.grasp_threshold_m);
   ScoringRequest& request = plan.request;
@@ -338,9 +332,9 @@ MpcPlan GwmMpcPolicy::Plan(const Observation& observation) {
     }
     request.candidates.push_back(std::move(c));
   }
-  plan.proposal_ms = MsSince(t);
+  plan.proposal_ms = t.milliseconds();
 
-  t = Clock::now();
+  t.Restart();
   if (options_.render_clips) {
     for (size_t i = 0; i < plan.matches.size(); ++i) {
       const LibraryMatch& m = plan.matches[i];
@@ -354,9 +348,9 @@ MpcPlan GwmMpcPolicy::Plan(const Observation& observation) {
       }
     }
   }
-  plan.render_ms = MsSince(t);
+  plan.render_ms = t.milliseconds();
 
-  t = Clock::now();
+  t.Restart();
   try {
     plan.result = backend_->Score(request);
   } catch (const PolicyError&) {
@@ -364,9 +358,9 @@ MpcPlan GwmMpcPolicy::Plan(const Observation& observation) {
   } catch (const std::exception& e) {
     throw PolicyError(ErrorReason::kPolicyFailed, who + ": scoring backend: " + e.what());
   }
-  plan.score_ms = MsSince(t);
+  plan.score_ms = t.milliseconds();
 
-  t = Clock::now();
+  t.Restart();
   if (plan.result.scores.size() != plan.matches.size()) {
     throw PolicyError(ErrorReason::kPolicyFailed,
                       who + ": the scoring backend answered " +
@@ -384,17 +378,17 @@ MpcPlan GwmMpcPolicy::Plan(const Observation& observation) {
       CandidateActions(library_->episodes()[chosen.episode], chosen.frame, options_.horizon);
   plan.actions.assign(std::make_move_iterator(actions.begin() + 1),
                       std::make_move_iterator(actions.end()));
-  plan.select_ms = MsSince(t);
+  plan.select_ms = t.milliseconds();
   return plan;
 }
 
 ActionChunk GwmMpcPolicy::Infer(const Observation& observation) {
-  const auto t0 = Clock::now();
+  const common::Stopwatch t0;
   MpcPlan plan = Plan(observation);
   const LibraryMatch& chosen = plan.matches[plan.chosen];
   ActionChunk chunk;
   chunk.actions = std::move(plan.actions);
-  chunk.latency_ms = MsSince(t0);
+  chunk.latency_ms = t0.milliseconds();
   chunk.timing = {{"proposal_ms", plan.proposal_ms},
                   {"render_ms", plan.render_ms},
                   {"score_ms", plan.score_ms},

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <thread>
 
+#include "common/stopwatch.h"
 #include "policies/openpi_messages.h"
 
 namespace wiser::policies {
@@ -12,10 +13,6 @@ using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 using transport::TransportError;
 using transport::Value;
-
-double MsSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 
 // Maps a transport failure during an exchange to the episode's error reason.
 PolicyError FromTransport(const TransportError& e, milliseconds step_timeout) {
@@ -155,11 +152,11 @@ PolicyInfo SocketPolicy::Start() {
 }
 
 Value SocketPolicy::Exchange(const Value& request, double* wait_ms) {
-  const auto t0 = Clock::now();
+  const common::Stopwatch t0;
   const std::string bytes = transport::Pack(request);
-  const double pack_ms = MsSince(t0);
+  const double pack_ms = t0.milliseconds();
   transport::Message reply;
-  const auto t1 = Clock::now();
+  const common::Stopwatch t1;
   try {
     socket_->Send(bytes, false, options_.step_timeout);
     reply = socket_->Receive(options_.step_timeout);
@@ -167,12 +164,12 @@ Value SocketPolicy::Exchange(const Value& request, double* wait_ms) {
     Drop(1001, "connection error");
     throw FromTransport(e, options_.step_timeout);
   }
-  *wait_ms = MsSince(t1);
+  *wait_ms = t1.milliseconds();
   if (reply.text) {
     Drop(1000, "server error");
     throw PolicyError(ErrorReason::kServerError, "policy server error: " + Limited(reply.payload));
   }
-  const auto t2 = Clock::now();
+  const common::Stopwatch t2;
   Value value;
   try {
     value = transport::Unpack(reply.payload);
@@ -181,7 +178,7 @@ Value SocketPolicy::Exchange(const Value& request, double* wait_ms) {
     throw PolicyError(ErrorReason::kReplyNotMsgpack,
                       std::string("reply is not a msgpack document: ") + e.what());
   }
-  last_codec_ms_ = pack_ms + MsSince(t2);
+  last_codec_ms_ = pack_ms + t2.milliseconds();
   return value;
 }
 
@@ -198,12 +195,12 @@ void SocketPolicy::BeginEpisode(const EpisodeContext& context) {
 
 ActionChunk SocketPolicy::Infer(const Observation& observation) {
   EnsureConnected();
-  const auto t0 = Clock::now();
+  const common::Stopwatch t0;
   const Value request = EncodeObservation(observation, *info_);
-  const double encode_ms = MsSince(t0);
+  const double encode_ms = t0.milliseconds();
   double wait_ms = 0;
   const Value reply = Exchange(request, &wait_ms);
-  const auto t1 = Clock::now();
+  const common::Stopwatch t1;
   ActionChunk chunk;
   try {
     chunk = DecodeActionReply(reply);
@@ -211,7 +208,7 @@ ActionChunk SocketPolicy::Infer(const Observation& observation) {
     Drop(1003, "bad reply");
     throw;
   }
-  last_codec_ms_ += encode_ms + MsSince(t1);
+  last_codec_ms_ += encode_ms + t1.milliseconds();
   chunk.latency_ms = wait_ms;
   return chunk;
 }

@@ -1,4 +1,5 @@
 #include "reports/report_formats.h"
+#include "common/text.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -29,11 +30,7 @@ Rate MetricRate(const Counts& c, int metric) {
   }
 }
 
-std::string Join(const std::vector<std::string>& items, const std::string& separator) {
-  std::string out;
-  for (const auto& item : items) out += (out.empty() ? "" : separator) + item;
-  return out;
-}
+using common::Join;
 
 // Markdown table cells may not hold '|' or newlines.
 std::string Md(const std::string& text) {

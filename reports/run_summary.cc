@@ -1,6 +1,7 @@
 #include "reports/run_summary.h"
 
 #include "common/numeric.h"
+#include "common/text.h"
 
 #include <algorithm>
 #include <set>
@@ -16,11 +17,7 @@ const char* const kProvenanceMetadataKeys[] = {"backend", "checkpoint", "model",
 
 std::string ScalarText(const nlohmann::json& v) {
   if (v.is_string()) return v.get<std::string>();
-  if (v.is_number_float()) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%g", v.get<double>());
-    return text;
-  }
+  if (v.is_number_float()) return common::ShortNumber(v.get<double>());
   return v.dump();
 }
 

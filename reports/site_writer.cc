@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "common/text.h"
 #include "reports/assets.h"
 #include "reports/file_output.h"
 #include "reports/report_formats.h"
@@ -90,11 +91,7 @@ std::string VerificationBadge(const RunSummary& run) {
          "\">" + text + "</span>";
 }
 
-std::string Join(const std::vector<std::string>& items, const std::string& separator) {
-  std::string out;
-  for (const auto& item : items) out += (out.empty() ? "" : separator) + item;
-  return out;
-}
+using common::Join;
 
 // Header rows of a Train / Test table; `lead` are the leading column titles.
 std::string SplitHeader(const std::vector<std::string>& lead, bool with_n,

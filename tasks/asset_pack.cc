@@ -1,4 +1,5 @@
 #include "tasks/asset_pack.h"
+#include "common/text.h"
 
 #include <algorithm>
 #include <array>
@@ -42,11 +43,7 @@ class Fnv1a64 {
     for (unsigned char c : bytes) Byte(c);
     Byte(0);
   }
-  std::string Hex() const {
-    char text[17];
-    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash_));
-    return text;
-  }
+  std::string Hex() const { return common::Hex64(hash_); }
 
  private:
   void Byte(unsigned char c) {

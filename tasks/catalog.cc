@@ -1,4 +1,5 @@
 #include "tasks/catalog.h"
+#include "common/text.h"
 
 #include <algorithm>
 #include <cctype>
@@ -31,11 +32,7 @@ constexpr double kRgbTolerance = 1e-6;
 constexpr std::array<Split, 2> kSplits = {Split::kTrain, Split::kTest};
 constexpr const char* kSourceKinds[] = {"emoji", "text", "shape", "flag", "file"};
 
-std::string Join(const std::vector<std::string>& items, const std::string& sep = ", ") {
-  std::string out;
-  for (size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
-  return out;
-}
+using common::Join;
 
 std::string WithThe(const std::string& phrase) {
   return phrase.starts_with("the ") ? phrase : "the " + phrase;

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "common/text.h"
 #include "tasks/expert.h"
 #include "tasks/metrics.h"
 #include "tasks/scene_setup.h"
@@ -89,9 +90,7 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
     t.success_flags.push_back(m.success);
   }
   t.success = metrics.result().success;
-  char hash[17];
-  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(sim.StateHash()));
-  t.final_state_hash = hash;
+  t.final_state_hash = common::Hex64(sim.StateHash());
 }
 
 }  // namespace wiser::tasks

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/file_io.h"
+#include "common/text.h"
 #include "tasks/picture_shapes.h"
 
 namespace wiser::tasks {
@@ -28,11 +29,7 @@ constexpr Rgb kDefaultInk{0x1A, 0x1A, 0x1A};
 // cached PNGs are not reused for the new look.
 constexpr const char* kRendererVersion = "wiser-pictures-1";
 
-std::string Join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const std::string& s : items) out += (out.empty() ? "" : ", ") + s;
-  return out;
-}
+using common::Join;
 
 std::string ValidKinds() { return Join({kKinds.begin(), kKinds.end()}); }
 
@@ -370,12 +367,6 @@ std::uint64_t Fnv1a64(const std::string& bytes) {
   return h;
 }
 
-std::string Hex16(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
-
 }  // namespace
 
 scenes::ImageRgb8 RenderPicture(const PictureSource& source, int size_px) {
@@ -400,7 +391,7 @@ std::string CachedPicture(const PictureSource& source, const std::string& cache_
   // dump() is canonical (keys sorted, no spaces), so equal sources share a file.
   const fs::path path =
       fs::path(cache_dir) /
-      (p.kind + "-" + Hex16(Fnv1a64(source.dump() + "\n" + kRendererVersion)) + ".png");
+      (p.kind + "-" + common::Hex64(Fnv1a64(source.dump() + "\n" + kRendererVersion)) + ".png");
   if (fs::is_regular_file(path)) return path.string();
   std::error_code ec;
   fs::create_directories(cache_dir, ec);
