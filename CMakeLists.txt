@@ -53,8 +53,10 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
-# Everything is found from the source root: #include "scenes/world.h".
-include_directories(${PROJECT_SOURCE_DIR})
+# Headers are found from the source root (#include "scenes/world.h"), but each
+# target sees only its own headers and those of the libraries it links
+# (cmake/wiser_headers.cmake): CMake enforces the dependency order.
+include(cmake/wiser_headers.cmake)
 
 execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse --short=12 HEAD
                 OUTPUT_VARIABLE WISER_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE

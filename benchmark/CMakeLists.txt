@@ -1,15 +1,29 @@
-# wiser_benchmark: episode runner and CLI. The `wiser` binary.
-add_library(wiser_benchmark cli_flags.cc sim_commands.cc task_flags.cc expert_command.cc
-  demos_command.cc episode_runner.cc evaluation.cc replay.cc eval_commands.cc
-  bench_socket.cc report_commands.cc builtin_policies.cc gwm_commands.cc progress.cc)
-target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_builtin_policies wiser_tasks
-  wiser_render wiser_runs wiser_reports
+# wiser_benchmark: the evaluation library: the episode runner, evaluation runs
+# (plan, workers, resume, the run folder), replay verification, the
+# demonstration recorder and the progress line.
+add_library(wiser_benchmark episode_runner.cc evaluation.cc replay.cc demo_recorder.cc progress.cc)
+target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_tasks wiser_render wiser_runs
   PRIVATE opencv::core opencv::imgproc opencv::imgcodecs opencv::videoio msgpackc-cxx Boost::boost
           Threads::Threads)
 target_compile_definitions(wiser_benchmark PUBLIC
   WISER_VERSION="${PROJECT_VERSION}" WISER_GIT_REVISION="${WISER_GIT_REVISION}"
   WISER_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+wiser_headers(wiser_benchmark)
 
-add_executable(wiser main.cc)
-target_link_libraries(wiser PRIVATE wiser_benchmark)
+# wiser_cli: the `wiser` command line, one file per command, and the flags the
+# commands share. The `wiser` binary.
+add_library(wiser_cli
+  cli/cli_flags.cc cli/task_flags.cc cli/eval_flags.cc cli/scene_flags.cc cli/report_flags.cc
+  cli/builtin_policy_flags.cc
+  cli/render_command.cc cli/grasp_check_command.cc cli/expert_command.cc cli/demos_command.cc
+  cli/eval_command.cc cli/serve_command.cc cli/replay_command.cc cli/merge_command.cc
+  cli/sweep_command.cc cli/report_command.cc cli/leaderboard_command.cc cli/web_command.cc
+  cli/bench_command.cc cli/bench_sim_command.cc cli/bench_demos_command.cc
+  cli/bench_socket_command.cc cli/bench_gwm_command.cc)
+target_link_libraries(wiser_cli PUBLIC wiser_benchmark wiser_builtin_policies wiser_reports
+  PRIVATE Threads::Threads)
+wiser_headers(wiser_cli HEADERS cli/commands.h)
+
+add_executable(wiser cli/main.cc)
+target_link_libraries(wiser PRIVATE wiser_cli)
 set_target_properties(wiser PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -4,3 +4,4 @@
 # private: the headers include none of them.
 add_library(wiser_common file_io.cc text.cc numeric.cc digest.cc parallel_for.cc)
 target_link_libraries(wiser_common PRIVATE Boost::boost Threads::Threads OpenSSL::Crypto)
+wiser_headers(wiser_common HEADERS stopwatch.h)

@@ -6,4 +6,5 @@ add_subdirectory(scoring)
 add_library(wiser_policies policy.cc openpi_messages.cc socket_policy.cc expert_policy.cc)
 target_link_libraries(wiser_policies PUBLIC wiser_tasks wiser_transport wiser_point_cloud
                       nlohmann_json::nlohmann_json)
+wiser_headers(wiser_policies)
 include(builtin_policies.cmake)

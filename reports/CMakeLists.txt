@@ -25,3 +25,4 @@ add_library(wiser_reports
   site_writer.cc
   ${WISER_REPORT_EMBEDDED})
 target_link_libraries(wiser_reports PUBLIC wiser_runs nlohmann_json::nlohmann_json)
+wiser_headers(wiser_reports HEADERS assets.h)

@@ -5,3 +5,4 @@
 add_library(wiser_runs json_fields.cc episode_record.cc run_header.cc run_folder.cc rates.cc
   counts.cc)
 target_link_libraries(wiser_runs PUBLIC wiser_common nlohmann_json::nlohmann_json)
+wiser_headers(wiser_runs)

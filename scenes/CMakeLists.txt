@@ -22,9 +22,11 @@ target_include_directories(wiser_scenes PRIVATE ${Simbody_INCLUDE_DIR})
 set_target_properties(wiser_scenes PROPERTIES CXX_STANDARD 17)
 target_compile_definitions(wiser_scenes PUBLIC
   WISER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+wiser_headers(wiser_scenes HEADERS layout.h world_impl.h)
 
 # wiser_render: the only target that links OSMesa / GL.
 add_library(wiser_render render/renderer.cc render/meshes.cc render/shaders.cc render/render_bench.cc)
 target_link_libraries(wiser_render PUBLIC wiser_scenes PRIVATE PkgConfig::OSMESA)
 target_compile_definitions(wiser_render PRIVATE GL_GLEXT_PROTOTYPES)
+wiser_headers(wiser_render)
 add_subdirectory(point_cloud)

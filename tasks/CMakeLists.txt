@@ -1,10 +1,11 @@
-# wiser_tasks: task catalog, pictures, metrics, the privileged expert,
-# demonstrations, and the scripted grasp check. Depends on wiser_scenes.
+# wiser_tasks: task catalog, pictures, metrics, the privileged expert, the
+# demonstration file format, and the scripted grasp check. Depends on
+# wiser_scenes; links no GL (demonstration recording, which renders, is in
+# benchmark/).
 add_library(wiser_tasks
   asset_pack.cc
   catalog.cc
   demo_file.cc
-  demo_recorder.cc
   expert.cc
   grasp_check.cc
   metrics.cc
@@ -15,5 +16,6 @@ add_library(wiser_tasks
   waypoint_planner.cc
 )
 target_link_libraries(wiser_tasks
-  PUBLIC wiser_scenes wiser_render nlohmann_json::nlohmann_json
+  PUBLIC wiser_scenes nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::HDF5 PkgConfig::DEFLATE yaml-cpp Freetype::Freetype opencv::core opencv::imgproc opencv::imgcodecs)
+wiser_headers(wiser_tasks)

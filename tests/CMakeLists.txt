@@ -1,6 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Tests include their own helpers from the source root ("tests/support/...");
+# the libraries' headers come with the libraries they link.
+set(WISER_TEST_INCLUDE ${PROJECT_BINARY_DIR}/include/wiser_tests)
+file(REMOVE_RECURSE ${WISER_TEST_INCLUDE})
+file(MAKE_DIRECTORY ${WISER_TEST_INCLUDE})
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${WISER_TEST_INCLUDE}/tests SYMBOLIC)
+include_directories(${WISER_TEST_INCLUDE})
+
 add_executable(runs_test
   common/numeric_test.cc
   runs/rates_test.cc
@@ -35,7 +43,7 @@ add_test(NAME demos_h5py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ta
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/demos_work)
 set_tests_properties(demos_h5py PROPERTIES TIMEOUT 300)
 
-add_executable(benchmark_test benchmark/progress_test.cc)
+add_executable(benchmark_test benchmark/progress_test.cc benchmark/demo_recorder_test.cc)
 target_link_libraries(benchmark_test PRIVATE wiser_benchmark GTest::gtest_main)
 gtest_discover_tests(benchmark_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 

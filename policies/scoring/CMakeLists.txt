@@ -1,9 +1,9 @@
 # wiser_scoring_http: the HTTP scoring backends of the GWM-MPC planner
 # (`embeddings`: an OpenAI-compatible /v1/embeddings server such as vLLM with
 # Qwen3-VL-Embedding; `gwm-server`: the paper's scoring service), their
-# Boost.Beast HTTP/1.1 client and PNG/base64 encoding. Its headers include only
-# the header-only parts of policies/policy.h, so it does not link
-# wiser_policies (which links it); Boost and OpenCV stay private.
+# Boost.Beast HTTP/1.1 client and PNG/base64 encoding. The scorer interface
+# (scoring_backend.h) uses the policy interface, so it links wiser_policies;
+# Boost and OpenCV stay private.
 add_library(wiser_scoring_http
   http_client.cc
   png_base64.cc
@@ -11,5 +11,6 @@ add_library(wiser_scoring_http
   gwm_server_backend.cc
 )
 target_link_libraries(wiser_scoring_http
-  PUBLIC wiser_scenes nlohmann_json::nlohmann_json
+  PUBLIC wiser_policies wiser_scenes nlohmann_json::nlohmann_json
   PRIVATE Boost::boost Threads::Threads opencv::core opencv::imgcodecs opencv::imgproc)
+wiser_headers(wiser_scoring_http HEADERS scoring_backend.h)

@@ -9,3 +9,4 @@ add_library(wiser_transport
   websocket_server.cc
 )
 target_link_libraries(wiser_transport PRIVATE msgpackc-cxx Boost::boost Threads::Threads)
+wiser_headers(wiser_transport HEADERS websocket_impl.h)

@@ -4,3 +4,4 @@ add_library(wiser_point_cloud point_cloud.cc)
 target_link_libraries(wiser_point_cloud
   PUBLIC wiser_scenes Eigen3::Eigen
   PRIVATE pcl::filters pcl::common)
+wiser_headers(wiser_point_cloud)

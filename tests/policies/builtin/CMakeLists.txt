@@ -4,7 +4,7 @@
 # demonstration libraries the binary records (about 5 s each), which
 # per-case processes would record again and again.
 add_executable(builtin_policies_test builtin_policies_test.cc)
-target_link_libraries(builtin_policies_test PRIVATE wiser_builtin_policies wiser_benchmark
+target_link_libraries(builtin_policies_test PRIVATE wiser_builtin_policies wiser_cli
                       GTest::gtest_main)
 add_test(NAME builtin_policies_test COMMAND builtin_policies_test)
 set_tests_properties(builtin_policies_test PROPERTIES TIMEOUT 900)

@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "benchmark/builtin_policies.h"
+#include "benchmark/cli/builtin_policy_flags.h"
 #include "benchmark/episode_runner.h"
 #include "policies/baselines.h"
 #include "policies/demo_library.h"
@@ -509,7 +509,7 @@ TEST(Baselines, InstructionRecallRetrievesTrainTasksAndNotTestTasks) {
 TEST(Baselines, CliFactoryValidatesNamesAndCategories) {
   benchmark::BuiltinPolicyFlags flags;
   EXPECT_THROW(flags.Factory("gwm", Catalog(), PictureCache()), benchmark::UsageError);
-  flags.library_category = "animls";
+  flags.options.library_category = "animls";
   try {
     flags.Factory("gwm-mpc", Catalog(), PictureCache());
     FAIL() << "no exception";
@@ -519,8 +519,8 @@ TEST(Baselines, CliFactoryValidatesNamesAndCategories) {
               std::string::npos)
         << e.what();
   }
-  flags.library_category.clear();
-  flags.mpc.horizon = 30;
+  flags.options.library_category.clear();
+  flags.options.mpc.horizon = 30;
   EXPECT_EQ(flags.DefaultLabel("gt-mpc"), "GT-MPC (oracle, horizon 30)");
   EXPECT_EQ(flags.DefaultLabel("random-skill"), "random-skill");
 }

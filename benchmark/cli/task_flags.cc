@@ -1,4 +1,4 @@
-#include "benchmark/task_flags.h"
+#include "benchmark/cli/task_flags.h"
 
 #include <sstream>
 

@@ -1,5 +1,5 @@
 // `wiser demos`: the demonstration dataset, one HDF5 file per (category,
-// split), resumable, with a JSON index. `wiser bench demos` times it.
+// split), resumable, with a JSON index.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -13,16 +13,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "benchmark/cli_flags.h"
-#include "benchmark/commands.h"
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
+#include "benchmark/cli/task_flags.h"
+#include "benchmark/demo_recorder.h"
 #include "benchmark/progress.h"
-#include "benchmark/task_flags.h"
 #include "common/file_io.h"
 #include "common/numeric.h"
 #include "common/parallel_for.h"
 #include "common/stopwatch.h"
 #include "scenes/render/renderer.h"
-#include "tasks/demo_recorder.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
@@ -120,7 +120,7 @@ int DemosCommand(const std::vector<std::string>& args) {
                 (scene.category + "_" + tasks::SplitName(scene.split) + ".h5"))
                    .string();
     for (const tasks::Task* t : job.tasks) {
-      for (int e = 0; e < tasks::DemosPerTask(t->id.split); ++e) {
+      for (int e = 0; e < DemosPerTask(t->id.split); ++e) {
         tasks::DemoTrajectory probe;
         probe.id = t->id;
         probe.episode = e;
@@ -173,9 +173,8 @@ int DemosCommand(const std::vector<std::string>& args) {
                                         SegmentsJson(*world)});
     }
     for (const tasks::Task* t : job.tasks) {
-      for (int e = 0; e < tasks::DemosPerTask(t->id.split); ++e) {
-        tasks::RecordDemo(sim, renderer, world, *t, e, static_cast<std::uint64_t>(seed),
-                          &trajectory);
+      for (int e = 0; e < DemosPerTask(t->id.split); ++e) {
+        RecordDemo(sim, renderer, world, *t, e, static_cast<std::uint64_t>(seed), &trajectory);
         // Compression needs no HDF5, so it runs here in parallel; the
         // lock covers only the writes of the finished chunks.
         const tasks::CompressedDemoImages images = tasks::CompressDemoImages(trajectory);
@@ -209,119 +208,6 @@ int DemosCommand(const std::vector<std::string>& args) {
       "kept); %d not successful\n",
       total, files.size(), out_dir.c_str(), done, wall_s, kept, failures);
   return failures == 0 ? 0 : 1;
-}
-
-}  // namespace wiser::benchmark
-
-namespace wiser::benchmark {
-
-int BenchDemos(const std::vector<std::string>& args) {
-  TaskFlags task_flags;
-  int count = 4;
-  int jobs = 2;
-  int repeats = 3;
-  FlagParser flags("bench demos",
-                   "Demonstration recording speed with all images (main RGB, segmentation,\n"
-                   "robot-only, wrist) written to HDF5: demos/s over `--jobs` workers, median\n"
-                   "of --repeats runs, and the time the full set (2016 trajectories) would take.");
-  flags.AddInt("count", &count, "demos per worker per run", 1, 1000);
-  flags.AddInt("jobs", &jobs, "worker threads", 1, 64);
-  flags.AddInt("repeats", &repeats, "runs", 1, 100);
-  task_flags.Register(flags, "train");
-  if (!flags.Parse(args)) {
-    std::cout << flags.Help();
-    return 0;
-  }
-  const tasks::Catalog catalog = task_flags.Load();
-  const auto selected = tasks::SelectTasks(catalog, task_flags.Selection());
-  if (selected.empty()) throw UsageError("no task matches the selection");
-  const std::string dir =
-      (std::filesystem::temp_directory_path() / ("wiser-bench-demos-" + std::to_string(getpid())))
-          .string();
-  std::filesystem::create_directories(dir);
-  std::mutex hdf5_mutex;  // guards every HDF5 call
-  // Per run: the fastest and the slowest worker's own demos/s; far apart, the
-  // cores are not equally fast (on a shared host one often is not).
-  std::vector<double> rates, record_s, compress_s, write_s, fastest_rates, slowest_rates;
-  for (int r = 0; r < repeats; ++r) {
-    std::vector<double> per_record(jobs, 0), per_compress(jobs, 0), per_write(jobs, 0);
-    const common::Stopwatch run_time;
-    // Exactly one worker per job, all at once: the figures are per worker.
-    common::OnEachWorker(jobs, [&](int j) {
-      const tasks::Task& first = *selected[j % selected.size()];
-      const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
-      const auto world =
-          scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
-      scenes::Simulation sim(world);
-      scenes::Renderer renderer(world->visuals());
-      const std::string path = dir + "/worker" + std::to_string(j) + ".h5";
-      std::unique_ptr<tasks::DemoFileWriter> writer;
-      {
-        std::lock_guard<std::mutex> lock(hdf5_mutex);
-        writer = std::make_unique<tasks::DemoFileWriter>(
-            path, tasks::DemoFileInfo{scene.category, scene.split, catalog.version, "[]"});
-      }
-      tasks::DemoTrajectory t;
-      for (int k = 0; k < count; ++k) {
-        const tasks::Task& task = scene.tasks[k % tasks::kTasksPerScene];
-        common::Stopwatch step;
-        tasks::RecordDemo(sim, renderer, world, task, k / tasks::kTasksPerScene, 0, &t);
-        per_record[j] += step.seconds();
-        step.Restart();
-        const tasks::CompressedDemoImages images = tasks::CompressDemoImages(t);
-        per_compress[j] += step.seconds();
-        step.Restart();
-        {
-          std::lock_guard<std::mutex> lock(hdf5_mutex);
-          writer->Add(t, images);
-        }
-        per_write[j] += step.seconds();
-      }
-      std::lock_guard<std::mutex> lock(hdf5_mutex);
-      writer->Commit();
-    });
-    const double wall = run_time.seconds();
-    rates.push_back(jobs * count / wall);
-    double rec = 0, comp = 0, wr = 0;
-    double fastest = 0, slowest = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < jobs; ++j) {
-      rec += per_record[j];
-      comp += per_compress[j];
-      wr += per_write[j];
-      const double worker_rate = count / (per_record[j] + per_compress[j] + per_write[j]);
-      fastest = std::max(fastest, worker_rate);
-      slowest = std::min(slowest, worker_rate);
-    }
-    fastest_rates.push_back(fastest);
-    slowest_rates.push_back(slowest);
-    record_s.push_back(rec / (jobs * count));
-    compress_s.push_back(comp / (jobs * count));
-    write_s.push_back(wr / (jobs * count));
-    std::fprintf(stderr, "  run %d/%d: %.2f demos/s\n", r + 1, repeats, rates.back());
-  }
-  std::uintmax_t bytes = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) bytes += entry.file_size();
-  std::filesystem::remove_all(dir);
-  const double rate = common::Median(rates);
-  std::printf("wiser bench demos  (%d workers x %d demos, %d runs)\n", jobs, count, repeats);
-  const auto row = [](const char* what, const char* format, double value) {
-    char cell[32];
-    std::snprintf(cell, sizeof cell, format, value);
-    std::printf("| %-50s | %10s |\n", what, cell);
-  };
-  std::printf("| %-50s | %-10s |\n", "measurement", "median");
-  std::printf("|%s|%s|\n", std::string(52, '-').c_str(), std::string(12, '-').c_str());
-  row("demos/s, all images, written to HDF5", "%.3f", rate);
-  if (jobs > 1) {
-    row("one worker's demos/s: the fastest", "%.3f", common::Median(fastest_rates));
-    row("one worker's demos/s: the slowest", "%.3f", common::Median(slowest_rates));
-  }
-  row("per demo: simulate + render (s, one worker)", "%.3f", common::Median(record_s));
-  row("per demo: compress images (s, one worker)", "%.3f", common::Median(compress_s));
-  row("per demo: HDF5 write, incl. lock wait (s)", "%.3f", common::Median(write_s));
-  row("file size per demo (MB)", "%.2f", bytes / 1e6 / (jobs * count));
-  row("full set, 2016 trajectories, at this rate (min)", "%.1f", 2016 / rate / 60);
-  return 0;
 }
 
 }  // namespace wiser::benchmark

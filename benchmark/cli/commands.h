@@ -1,6 +1,7 @@
-// The `wiser` subcommands. Each takes the arguments after its own name,
-// writes tables to stdout and progress to stderr, and returns the process exit
-// code (0 ran, 1 harness error or failed check); usage errors throw UsageError.
+// The `wiser` subcommands, one file each (benchmark/cli/<name>_command.cc).
+// Each takes the arguments after its own name, writes tables to stdout and
+// progress to stderr, and returns the process exit code (0 ran, 1 harness
+// error or failed check); usage errors throw UsageError.
 #pragma once
 
 #include <string>
@@ -10,7 +11,8 @@ namespace wiser::benchmark {
 
 int RenderCommand(const std::vector<std::string>& args);
 int GraspCheckCommand(const std::vector<std::string>& args);
-int BenchCommand(const std::vector<std::string>& args);
+int BenchCommand(const std::vector<std::string>& args);  // dispatches `wiser bench NAME`
+int BenchSim(const std::vector<std::string>& args);      // `wiser bench sim`
 int ExpertCommand(const std::vector<std::string>& args);
 int DemosCommand(const std::vector<std::string>& args);
 int BenchDemos(const std::vector<std::string>& args);  // `wiser bench demos`

@@ -1,4 +1,4 @@
-#include "benchmark/cli_flags.h"
+#include "benchmark/cli/cli_flags.h"
 
 #include <charconv>
 #include <cmath>

@@ -6,10 +6,10 @@
 #include <map>
 #include <mutex>
 
-#include "benchmark/cli_flags.h"
-#include "benchmark/commands.h"
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
+#include "benchmark/cli/task_flags.h"
 #include "benchmark/progress.h"
-#include "benchmark/task_flags.h"
 #include "common/parallel_for.h"
 #include "common/stopwatch.h"
 #include "runs/counts.h"

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "benchmark/cli_flags.h"
+#include "benchmark/cli/cli_flags.h"
 #include "tasks/catalog.h"
 #include "tasks/task_selection.h"
 

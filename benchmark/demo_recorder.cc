@@ -1,4 +1,4 @@
-#include "tasks/demo_recorder.h"
+#include "benchmark/demo_recorder.h"
 
 #include <cstdio>
 #include <utility>
@@ -8,7 +8,11 @@
 #include "tasks/metrics.h"
 #include "tasks/scene_setup.h"
 
-namespace wiser::tasks {
+namespace wiser::benchmark {
+
+using tasks::DemoTrajectory;
+using tasks::Split;
+using tasks::Task;
 
 int DemosPerTask(Split split) { return split == Split::kTrain ? 6 : 1; }
 
@@ -28,12 +32,12 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   t.episode = episode;
   t.seed = seed;
   t.instruction = task.instruction;
-  const scenes::JointVector start = DemoStart(task.id, episode, seed);
+  const scenes::JointVector start = tasks::DemoStart(task.id, episode, seed);
   t.start_joint_positions.assign(start.begin(), start.end());
   sim.Reset(start);
   const int cube = task.id.cube_slot(), picture = task.id.picture_slot();
   const std::vector<std::vector<double>> actions =
-      PlanExpert(world, cube, picture, start, sim.CubePoses()[cube].translation());
+      tasks::PlanExpert(world, cube, picture, start, sim.CubePoses()[cube].translation());
   const scenes::CameraSpec main = world->main_camera(), wrist = world->wrist_camera();
   const Eigen::Isometry3d X_WMain = world->X_WMainCamera();
   t.frames = static_cast<int>(actions.size());
@@ -57,7 +61,7 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   scenes::RenderRequest robot_request;
   robot_request.mode = scenes::RenderMode::kRobotOnly;
   const scenes::RenderRequest wrist_request;
-  EpisodeMetricsAccumulator metrics(cube, picture);
+  tasks::EpisodeMetricsAccumulator metrics(cube, picture);
   const auto append = [](auto& to, const auto& from) {
     to.insert(to.end(), from.begin(), from.end());
   };
@@ -83,8 +87,8 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
     append(t.actions, action);
 
     sim.Step(action);
-    metrics.Add(MetricInputFrom(sim));
-    const StepMetrics& m = metrics.result().per_step.back();
+    metrics.Add(tasks::MetricInputFrom(sim));
+    const tasks::StepMetrics& m = metrics.result().per_step.back();
     t.grasp.push_back(m.grasp);
     t.reach.push_back(m.reach);
     t.success_flags.push_back(m.success);
@@ -93,4 +97,4 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   t.final_state_hash = common::Hex64(sim.StateHash());
 }
 
-}  // namespace wiser::tasks
+}  // namespace wiser::benchmark

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "benchmark/cli_flags.h"
-#include "benchmark/commands.h"
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
 
 namespace {
 

@@ -12,9 +12,9 @@
 #include <iostream>
 #include <regex>
 
-#include "benchmark/cli_flags.h"
-#include "benchmark/commands.h"
-#include "benchmark/task_flags.h"
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
+#include "benchmark/cli/task_flags.h"
 #include "common/numeric.h"
 #include "common/stopwatch.h"
 #include "policies/socket_policy.h"

@@ -1,0 +1,32 @@
+// `wiser bench sim|demos|socket|gwm`: which benchmark to run.
+#include <iostream>
+
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
+
+namespace wiser::benchmark {
+
+int BenchCommand(const std::vector<std::string>& args) {
+  if (!args.empty() && args[0] == "demos") {
+    return BenchDemos(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
+  if (!args.empty() && args[0] == "gwm") {
+    return BenchGwm(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
+  if (!args.empty() && args[0] == "socket") {
+    return BenchSocket(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
+  if (!args.empty() && args[0] == "sim") {
+    return BenchSim(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
+  {
+    if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
+      std::cout << "usage: wiser bench sim|demos|socket|gwm [flags]   (wiser bench sim --help)\n";
+      return 0;
+    }
+    throw UsageError("unknown benchmark '" + (args.empty() ? std::string() : args[0]) +
+                     "'; valid: sim, demos, socket, gwm");
+  }
+}
+
+}  // namespace wiser::benchmark

@@ -1,0 +1,194 @@
+// `wiser bench gwm`: where a GWM-MPC replan's time goes (proposal, clip
+// rendering, scoring, selection) and the rollout speed.
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <memory>
+
+#include "benchmark/cli/builtin_policy_flags.h"
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
+#include "benchmark/cli/task_flags.h"
+#include "common/numeric.h"
+#include "common/stopwatch.h"
+#include "policies/gwm_mpc_policy.h"
+#include "scenes/render/renderer.h"
+#include "scenes/simulation.h"
+#include "tasks/metrics.h"
+#include "tasks/scene_setup.h"
+
+namespace wiser::benchmark {
+
+using common::Median;
+
+int BenchGwm(const std::vector<std::string>& args) {
+  TaskFlags tasks;
+  BuiltinPolicyFlags builtin;
+  std::string policy = "gwm-mpc", task_text;
+  int repeats = 5;
+  FlagParser flags("bench gwm",
+                   "Where a GWM-MPC replan's time goes on this machine (one thread): proposal\n"
+                   "(KNN and candidate assembly), clip rendering, scoring and selection, per\n"
+                   "replan, and the rollout speed (env steps/s of whole episodes: observation\n"
+                   "rendering, planning, physics). Medians over --repeats episodes of one task,\n"
+                   "first with every keyframe rendered afresh (no render cache), then with the\n"
+                   "policy's render cache warm (episodes after the first).");
+  flags.AddString("catalog", &tasks.catalog, "task catalog JSON (empty: the bundled one)");
+  flags.AddString("picture-cache", &tasks.picture_cache, "folder for generated pictures");
+  flags.AddChoice("policy", &policy, "the planner to time", PlannerNames());
+  flags.AddString("task", &task_text, "task id split/category/index (default: test/<first>/4)");
+  flags.AddInt("repeats", &repeats, "episodes per measurement", 1, 100);
+  builtin.Register(flags);
+  if (!flags.Parse(args)) {
+    std::cout << flags.Help();
+    return 0;
+  }
+  const tasks::Catalog catalog = tasks.Load();
+  tasks::TaskId id;
+  try {
+    id = task_text.empty() ? tasks::TaskId{tasks::Split::kTest, catalog.CategoryNames().at(0), 4}
+                           : tasks::TaskId::Parse(task_text);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--task: ") + e.what());
+  }
+  const tasks::Task& task = catalog.Find(id);
+  const tasks::Scene& scene = catalog.Find(id.split, id.category);
+  const auto world = scenes::World::Build(tasks::DescribeScene(scene, tasks.picture_cache));
+  scenes::Simulation sim(world);
+  scenes::Renderer renderer(world->visuals());
+  const scenes::CameraSpec main = world->main_camera();
+  const Eigen::Isometry3d X_WMain = world->X_WMainCamera();
+
+  const auto libraries = std::make_shared<policies::DemoLibraryCache>(catalog, tasks.picture_cache);
+  // Per replan (in episode order) of every measured episode.
+  struct Measured {
+    std::vector<double> proposal, render, score, select, overhead, fps;
+    std::map<int, std::vector<double>> overhead_by_step;
+    int successes = 0, episodes = 0;
+  };
+  const auto make_planner = [&](int cache_frames) {
+    BuiltinPolicyFlags b = builtin;
+    b.options.mpc.render_cache_frames = cache_frames;
+    std::unique_ptr<policies::Policy> made =
+        b.Factory(policy, catalog, tasks.picture_cache, libraries)();
+    made->Start();
+    return std::unique_ptr<policies::GwmMpcPolicy>(
+        dynamic_cast<policies::GwmMpcPolicy*>(made.release()));
+  };
+  // One episode of `planner` from the reset pose, as the runner runs it.
+  const auto episode = [&](policies::GwmMpcPolicy& planner, int round, Measured* m) {
+    sim.Reset(scenes::JointVector(scenes::kResetJoints));
+    policies::EpisodeContext context;
+    context.task = &task;
+    context.seed = tasks::MixSeed(0, id.ToString(), round);
+    context.sim = &sim;
+    context.world = world;
+    planner.BeginEpisode(context);  // records the library on its first call
+    tasks::EpisodeMetricsAccumulator metrics(id.cube_slot(), id.picture_slot());
+    const common::Stopwatch t_episode;
+    scenes::ImageRgb8 first;
+    std::vector<std::vector<double>> pending;
+    Measured e;
+    for (int step = 0; step < scenes::kEpisodeSteps; ++step) {
+      if (pending.empty()) {
+        policies::Observation obs;
+        obs.step = step;
+        obs.episode = &context;
+        obs.main_rgb = renderer.Render(main, X_WMain, sim.VisualPoses(), {}).rgb;
+        if (step == 0) first = obs.main_rgb;
+        obs.first_rgb = first;
+        obs.joint_positions = sim.Robot().q;
+        const policies::MpcPlan plan = planner.Plan(obs);
+        const double overhead = plan.proposal_ms + plan.render_ms + plan.select_ms;
+        e.proposal.push_back(plan.proposal_ms);
+        e.render.push_back(plan.render_ms);
+        e.score.push_back(plan.score_ms);
+        e.select.push_back(plan.select_ms);
+        e.overhead.push_back(overhead);
+        e.overhead_by_step[step].push_back(overhead);
+        const size_t n = std::min<size_t>(planner.options().replan_steps, plan.actions.size());
+        pending.assign(plan.actions.rbegin() + (plan.actions.size() - n), plan.actions.rend());
+      }
+      sim.Step(pending.back());
+      pending.pop_back();
+      metrics.Add(tasks::MetricInputFrom(sim));
+    }
+    const double wall_ms = t_episode.milliseconds();
+    if (m == nullptr) return;
+    const auto append = [](std::vector<double>& to, const std::vector<double>& from) {
+      to.insert(to.end(), from.begin(), from.end());
+    };
+    append(m->proposal, e.proposal);
+    append(m->render, e.render);
+    append(m->score, e.score);
+    append(m->select, e.select);
+    append(m->overhead, e.overhead);
+    for (const auto& [step, v] : e.overhead_by_step) append(m->overhead_by_step[step], v);
+    m->fps.push_back(scenes::kEpisodeSteps / (wall_ms * 1e-3));
+    m->successes += metrics.result().success;
+    ++m->episodes;
+  };
+
+  std::fprintf(stderr, "bench gwm: %s, backend %s, task %s; recording the library...\n",
+               policy.c_str(), builtin.options.backend.c_str(), id.ToString().c_str());
+  const common::Stopwatch t_library;
+  {
+    auto warmup = make_planner(0);
+    episode(*warmup, 0, nullptr);  // records the library; warms the renderer
+  }
+  const double library_s = t_library.seconds();
+  // off: every keyframe rendered afresh; cold: a fresh policy (empty cache)
+  // per episode; warm: one policy whose cache already holds the episode's
+  // keyframes.
+  Measured off, cold, warm;
+  {
+    auto planner = make_planner(0);
+    for (int r = 0; r < repeats; ++r) episode(*planner, r, &off);
+  }
+  for (int r = 0; r < repeats; ++r) {
+    auto planner = make_planner(builtin.options.mpc.render_cache_frames);
+    episode(*planner, r, &cold);
+  }
+  {
+    auto planner = make_planner(builtin.options.mpc.render_cache_frames);
+    episode(*planner, 0, nullptr);
+    for (int r = 0; r < repeats; ++r) episode(*planner, r, &warm);
+  }
+  const std::vector<std::pair<const char*, const Measured*>> rows = {
+      {"off", &off}, {"cold", &cold}, {"warm", &warm}};
+  std::printf("wiser bench gwm  %s (%s), task %s, %d episodes per row, one thread\n",
+              policy.c_str(), builtin.options.backend.c_str(), id.ToString().c_str(), repeats);
+  std::printf(
+      "| render cache | proposal ms | render ms | score ms | select ms | overhead ms "
+      "(no scorer) | rollout env steps/s | success |\n");
+  std::printf(
+      "|--------------|-------------|-----------|----------|-----------|"
+      "-------------------------|---------------------|---------|\n");
+  for (const auto& [name, m] : rows) {
+    std::printf("| %-12s | %11.2f | %9.2f | %8.2f | %9.3f | %23.2f | %19.1f | %3d/%-3d |\n", name,
+                Median(m->proposal), Median(m->render), Median(m->score), Median(m->select),
+                Median(m->overhead), Median(m->fps), m->successes, m->episodes);
+  }
+  std::printf("\noverhead ms (no scorer) by replan step, median over the episodes:\n");
+  std::printf("| render cache |");
+  for (const auto& [step, v] : off.overhead_by_step) std::printf(" step %3d |", step);
+  std::printf("\n|--------------|");
+  for (size_t i = 0; i < off.overhead_by_step.size(); ++i) std::printf("----------|");
+  std::printf("\n");
+  for (const auto& [name, m] : rows) {
+    std::printf("| %-12s |", name);
+    for (const auto& [step, v] : off.overhead_by_step) {
+      const auto it = m->overhead_by_step.find(step);
+      std::printf(" %8.2f |", it == m->overhead_by_step.end() ? 0.0 : Median(it->second));
+    }
+    std::printf("\n");
+  }
+  std::printf(
+      "(overhead = proposal + clip rendering + selection per replan; off: every keyframe "
+      "rendered afresh; cold: empty render cache at the episode start; warm: cache filled by an "
+      "earlier episode. Recording the library and the first episode: %.1f s)\n",
+      library_s);
+  return 0;
+}
+
+}  // namespace wiser::benchmark

@@ -1,0 +1,71 @@
+// `wiser eval`: a built-in policy, or a policy server wiser dials, into a run folder.
+#include <cstdio>
+#include <iostream>
+
+#include "benchmark/cli/builtin_policy_flags.h"
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
+#include "benchmark/cli/eval_flags.h"
+#include "benchmark/evaluation.h"
+#include "policies/socket_policy.h"
+
+namespace wiser::benchmark {
+
+int EvalCommand(const std::vector<std::string>& args) {
+  EvalFlags f;
+  std::string policy;
+  bool dry_run = false;
+  FlagParser flags("eval",
+                   "Evaluate a policy on the selected tasks (default: every test task once),\n"
+                   "writing a run folder (run.json, episodes.jsonl). --policy expert runs the\n"
+                   "built-in privileged expert; --policy ws://HOST:PORT dials an openpi-style\n"
+                   "policy server (docs/policies.md). Exit 0 if every episode ran without an\n"
+                   "error outcome, 1 otherwise.");
+  flags.AddString("policy", &policy, BuiltinPolicyHelp());
+  flags.AddBool("dry-run", &dry_run, "list the planned episodes and exit");
+  f.Register(flags);
+  BuiltinPolicyFlags builtin;
+  builtin.Register(flags);
+  if (!flags.Parse(args)) {
+    std::cout << flags.Help();
+    return 0;
+  }
+  if (policy.empty()) {
+    throw UsageError("--policy is required: a built-in policy or ws://HOST:PORT");
+  }
+  const tasks::Catalog catalog = f.Finish(CommandLine("eval", args));
+  EvaluationConfig& c = f.config;
+  policies::PolicyFactory factory;
+  if (policies::FindBuiltinPolicy(policy) != nullptr) {
+    c.policy = policy;
+    if (c.replan_steps > 0) builtin.options.mpc.replan_steps = c.replan_steps;
+    factory = builtin.Factory(policy, catalog, c.picture_cache);
+    if (c.label.empty()) c.label = builtin.DefaultLabel(policy);
+  } else if (policy.rfind("ws://", 0) == 0 || policy.rfind("wss://", 0) == 0) {
+    try {
+      transport::ParseWsUrl(policy);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--policy: ") + e.what());
+    }
+    c.policy = "socket";
+    c.endpoint = policy;
+    const policies::SocketOptions options = f.Socket();
+    factory = [policy, options] {
+      return std::make_unique<policies::SocketPolicy>(policy, options);
+    };
+  } else {
+    throw UsageError("--policy '" + policy + "' is not valid; valid: " +
+                     policies::BuiltinPolicyNames() + ", ws://HOST:PORT");
+  }
+  if (c.label.empty()) c.label = c.policy == "socket" ? "socket policy" : c.policy;
+  if (dry_run) {
+    for (const EpisodeJob& job : PlanEpisodes(catalog, c)) {
+      std::printf("%d %s episode %d\n", job.plan_index, job.task->id.ToString().c_str(),
+                  job.episode);
+    }
+    return 0;
+  }
+  return ExitCode(RunEvaluation(catalog, c, factory));
+}
+
+}  // namespace wiser::benchmark

@@ -1,0 +1,82 @@
+#include "benchmark/cli/eval_flags.h"
+
+#include <chrono>
+#include <cstdio>
+
+namespace wiser::benchmark {
+
+void EvalFlags::Register(FlagParser& flags) {
+  tasks.Register(flags, "test");
+  flags.AddString("run-dir", &config.run_dir,
+                  "run folder to write (re-running the same command resumes it)");
+  flags.AddString("label", &config.label, "name of the run in tables (default: the policy)");
+  flags.AddInt("rounds", &config.rounds, "episodes per task", 1, 1000);
+  flags.AddInt("seed", &seed, "run seed (episode seeds derive from it, the task and the round)", 0,
+               1 << 30);
+  flags.AddInt("replan-steps", &config.replan_steps,
+               "actions executed per chunk before the next query (0: the policy's "
+               "replan_steps metadata, else 20)",
+               0, scenes::kEpisodeSteps);
+  flags.AddInt("wrist-size", &config.wrist_size, "wrist camera width and height in pixels", 16,
+               1024);
+  flags.AddString("shard", &shard,
+                  "evaluate slice i/n of the plan (default: SLURM_ARRAY_TASK_ID / "
+                  "SLURM_ARRAY_TASK_COUNT if set, else 0/1)");
+  flags.AddInt("jobs", &config.jobs, "parallel workers (each with its own simulator and policy)", 1,
+               64);
+  flags.AddDouble("step-timeout", &config.step_timeout_s, "seconds to wait for each policy reply",
+                  0.05, 86400);
+  flags.AddDouble("connect-timeout", &config.connect_timeout_s,
+                  "seconds to keep retrying the connection (or waiting for a client)", 0.1, 86400);
+  flags.AddInt("max-message-mb", &config.max_message_mb,
+               "largest WebSocket message accepted from the policy (MiB)", 1, 4096);
+  flags.AddChoice("on-error", &config.on_error,
+                  "after an episode ends in error: continue with the next, or stop the run",
+                  {"continue", "stop"});
+  flags.AddBool("videos", &config.videos, "write the main-camera MP4 of every episode");
+  flags.AddBool("frames", &config.frames,
+                "write the first and last main-camera frame of every episode (JPEG)");
+}
+
+tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line) {
+  if (config.run_dir.empty()) throw UsageError("--run-dir is required");
+  try {
+    config.shard = shard.empty() ? ShardFromEnvironment() : ParseShard(shard);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--shard: ") + e.what());
+  }
+  config.seed = static_cast<std::uint64_t>(seed);
+  config.selection = tasks.Selection();
+  config.split_text = tasks.split;
+  config.categories_text = tasks.categories;
+  config.filter_text = tasks.filter;
+  config.picture_cache = tasks.picture_cache;
+  config.command_line = command_line;
+  tasks::Catalog catalog = tasks.Load();
+  try {
+    tasks::SelectTasks(catalog, config.selection);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  return catalog;
+}
+
+policies::SocketOptions EvalFlags::Socket() const {
+  policies::SocketOptions o;
+  o.step_timeout = std::chrono::milliseconds(static_cast<long long>(config.step_timeout_s * 1e3));
+  o.connect_timeout =
+      std::chrono::milliseconds(static_cast<long long>(config.connect_timeout_s * 1e3));
+  o.max_message_bytes = static_cast<std::size_t>(config.max_message_mb) << 20;
+  o.log = [](const std::string& line) { std::fprintf(stderr, "\neval: %s\n", line.c_str()); };
+  return o;
+}
+
+std::vector<std::string> CommandLine(const char* name, const std::vector<std::string>& args) {
+  std::vector<std::string> line{"wiser", name};
+  line.insert(line.end(), args.begin(), args.end());
+  return line;
+}
+
+int ExitCode(const EvaluationResult& r) { return r.errors == 0 && !r.stopped ? 0 : 1; }
+
+}  // namespace wiser::benchmark

@@ -1,0 +1,72 @@
+// `wiser report`: tables and breakdowns of run folders, in Markdown, CSV, JSON or LaTeX.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "benchmark/cli/cli_flags.h"
+#include "benchmark/cli/commands.h"
+#include "benchmark/cli/report_flags.h"
+#include "benchmark/cli/task_flags.h"
+#include "reports/file_output.h"
+#include "reports/report_formats.h"
+#include "reports/run_data.h"
+#include "reports/run_summary.h"
+
+namespace wiser::benchmark {
+
+namespace fs = std::filesystem;
+
+int ReportCommand(const std::vector<std::string>& args) {
+  TaskFlags tasks;
+  std::string format = "markdown";
+  std::string out;
+  FlagParser flags("report",
+                   "Grasp / Reach / Success of run folders, laid out like the paper's Table 1\n"
+                   "(each rate with n and a Wilson 95% interval), with rollout speed, policy\n"
+                   "latency and breakdowns: per category, by cube and picture phrasing, and\n"
+                   "failure modes (docs/reports.md). Prints Markdown to stdout; --out DIR also\n"
+                   "writes the chosen format's files (csv: runs, rates, failure_modes,\n"
+                   "episodes; json: report.json; tex: table.tex, categories.tex; markdown:\n"
+                   "report.md). The same runs give byte-identical files.\n"
+                   "usage: wiser report RUN... [flags]");
+  flags.AddChoice("format", &format, "file format written with --out",
+                  {"markdown", "csv", "json", "tex"});
+  flags.AddString("out", &out, "folder for the report files (created if missing)");
+  AddCatalogFlags(flags, &tasks);
+  std::vector<std::string> rest;
+  const std::vector<std::string> dirs = SplitPositionals(args, &rest);
+  if (!flags.Parse(rest)) {
+    std::cout << flags.Help();
+    return 0;
+  }
+  if (dirs.empty()) throw UsageError("give one or more run folders: wiser report RUN...");
+  if (format != "markdown" && out.empty()) {
+    throw UsageError("--format " + format + " writes files: give --out DIR");
+  }
+  const reports::ReportOptions options = ReportOptionsFor(tasks.Load());
+  std::vector<reports::RunSummary> runs;
+  for (const auto& dir : dirs) {
+    runs.push_back(reports::Summarize(reports::LoadRun(dir), options));
+    NoteExclusions("report", runs.back());
+  }
+  const std::string markdown = reports::MarkdownReport(runs);
+  std::cout << markdown;
+  if (!out.empty()) {
+    if (format == "markdown") {
+      reports::WriteTextFile((fs::path(out) / "report.md").string(), markdown);
+    } else if (format == "csv") {
+      reports::WriteFiles(out, reports::CsvReport(runs));
+    } else if (format == "json") {
+      reports::WriteTextFile((fs::path(out) / "report.json").string(),
+                             reports::JsonText(reports::ReportJson(runs)));
+    } else {
+      reports::WriteFiles(out, reports::TexReport(runs));
+    }
+    std::fprintf(stderr, "wiser report: wrote %s files to %s\n", format.c_str(), out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace wiser::benchmark
