@@ -1,10 +1,18 @@
 // One evaluation run: the plan (tasks x rounds, sharded), the workers that
 // run it through EpisodeRunner, the run folder, resume and the summary.
 // Used by `wiser eval` (built-in or dialed socket policies), `wiser serve`
-// (policies that dial in) and the benches.
+// (policies that dial in), `wiser sweep` and the benches.
+//
+// Resume: a run folder that already holds the run is continued. Episodes
+// without a record run; so do episodes whose latest attempt ended in error
+// (unless retry_errors is false), as their next attempt, the earlier attempts
+// staying in the folder. Every policy connection is checked against the
+// identity the run pinned (runs::PolicyIdentity): another policy is refused
+// unless allow_policy_change, which records the change.
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,9 +39,10 @@ Shard ParseShard(const std::string& text);
 Shard ShardFromEnvironment();
 
 struct EvaluationConfig {
-  std::string policy;    // "expert", "socket" (dial) or "dial-in"
-  std::string label;     // shown in reports
-  std::string endpoint;  // ws://... for socket policies (operational)
+  std::string command = "eval";  // names the progress and the summary: eval, serve, sweep
+  std::string policy;            // "expert", "socket" (dial) or "dial-in"
+  std::string label;             // shown in reports
+  std::string endpoint;          // ws://... for socket policies (operational)
   tasks::TaskSelection selection;
   std::string split_text = "test";
   std::string categories_text, filter_text;
@@ -48,6 +57,9 @@ struct EvaluationConfig {
   double connect_timeout_s = 60;
   int max_message_mb = 64;
   std::string on_error = "continue";  // or "stop"
+  bool retry_errors = true;           // run error episodes of a resumed run again
+  int fail_fast = 3;  // stop if this many first episodes share a protocol error; 0 off
+  bool allow_policy_change = false;  // resume with another policy identity (recorded)
   bool videos = false;
   bool frames = true;
   std::string picture_cache = "wiser-cache/pictures";
@@ -56,12 +68,31 @@ struct EvaluationConfig {
 };
 
 struct EvaluationResult {
-  int episodes_run = 0;   // this invocation
-  int episodes_kept = 0;  // already in the folder (resume)
-  int errors = 0;         // outcome error, this invocation
-  bool stopped = false;   // --on-error stop, or a run-stopping policy error
+  int planned = 0;           // episodes of the plan (this shard)
+  int episodes_run = 0;      // this invocation
+  int episodes_kept = 0;     // results already in the folder, kept
+  int episodes_retried = 0;  // errors already in the folder, run again
+  int errors = 0;            // outcome error, this invocation
+  bool stopped = false;      // --on-error stop, fail-fast, or a run-stopping policy error
   std::string stop_reason;
+  // The folder as it stands at the end.
+  int folder_errors = 0;   // planned episodes whose latest attempt is an error
+  int folder_missing = 0;  // planned episodes without a record
+  // 0 if every planned episode has a result and none is an error, else 1.
+  int ExitCode() const { return !stopped && folder_errors == 0 && folder_missing == 0 ? 0 : 1; }
 };
+
+// Thrown by RunEvaluation when a policy's identity differs from the one the
+// run pinned and allow_policy_change is false; the message lists the
+// differing keys.
+class PolicyChanged : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The identity of `info` as the policy `kind` (config.policy): name,
+// protocol, metadata, parameters and weights, sealed with its digest.
+runs::PolicyIdentity IdentityOf(const std::string& kind, const policies::PolicyInfo& info);
 
 // The plan of a run: every selected task once per round, round-major, in
 // catalog order; then the shard's slice (plan_index % n == i).
@@ -71,7 +102,7 @@ std::vector<EpisodeJob> PlanEpisodes(const tasks::Catalog& catalog, const Evalua
 // policy per worker. Prints progress to stderr and the Grasp / Reach /
 // Success summary of the whole run folder to stdout. Throws
 // std::runtime_error for harness failures (unwritable folder, config
-// mismatch on resume).
+// mismatch on resume) and PolicyChanged.
 EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
                                const policies::PolicyFactory& factory);
 

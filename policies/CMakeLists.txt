@@ -3,7 +3,8 @@
 # wiser_tasks; no renderer, no episode loop (that is benchmark/).
 add_subdirectory(transport)
 add_subdirectory(scoring)
-add_library(wiser_policies policy.cc openpi_messages.cc socket_policy.cc expert_policy.cc)
+add_library(wiser_policies policy.cc metadata_rules.cc openpi_messages.cc socket_policy.cc
+  expert_policy.cc)
 target_link_libraries(wiser_policies PUBLIC wiser_tasks wiser_transport wiser_point_cloud
                       nlohmann_json::nlohmann_json)
 wiser_headers(wiser_policies)

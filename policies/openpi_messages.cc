@@ -3,6 +3,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "policies/metadata_rules.h"
 #include "policies/transport/ndarray.h"
 #include "scenes/layout.h"
 
@@ -40,62 +41,31 @@ PolicyInfo ParseMetadata(const Value& metadata) {
     throw PolicyError(ErrorReason::kHandshakeInvalid,
                       "handshake: metadata must be a msgpack map, got " + metadata.TypeName());
   }
+  if (const auto problem = MetadataProblem(metadata)) {
+    throw PolicyError(ErrorReason::kHandshakeInvalid, "handshake: metadata " + *problem);
+  }
+  // Valid from here on (metadata_rules.cc).
   PolicyInfo info;
   info.name = "socket";
   info.protocol = kOpenpiProtocol;
   info.metadata = ValueToJson(metadata);
   if (const Value* v = metadata.Find("replan_steps")) {
-    if (v->type() != Value::Type::kInt || v->as_int() < 1 || v->as_int() > scenes::kEpisodeSteps) {
-      throw PolicyError(ErrorReason::kHandshakeInvalid,
-                        "handshake: metadata replan_steps must be an integer in [1, " +
-                            std::to_string(scenes::kEpisodeSteps) + "], got " +
-                            ValueToJson(*v).dump());
-    }
     info.replan_steps = static_cast<int>(v->as_int());
   }
   if (const Value* v = metadata.Find("needs_wrist_camera")) {
-    if (v->type() != Value::Type::kBool) {
-      throw PolicyError(
-          ErrorReason::kHandshakeInvalid,
-          "handshake: metadata needs_wrist_camera must be a bool, got " + v->TypeName());
-    }
     info.observations.wrist_image = v->as_bool();
   }
-  if (const Value* v = metadata.Find("wiser/episode_events")) {
-    if (v->type() != Value::Type::kBool) {
-      throw PolicyError(
-          ErrorReason::kHandshakeInvalid,
-          "handshake: metadata wiser/episode_events must be a bool, got " + v->TypeName());
-    }
-    info.episode_events = v->as_bool();
-  }
+  if (const Value* v = metadata.Find("wiser/episode_events")) info.episode_events = v->as_bool();
   if (const Value* v = metadata.Find("wiser/observations")) {
-    if (v->type() != Value::Type::kArray) {
-      throw PolicyError(
-          ErrorReason::kHandshakeInvalid,
-          "handshake: metadata wiser/observations must be a list of names, got " + v->TypeName());
-    }
     ObservationRequest& r = info.observations;
     for (const Value& name : v->as_array()) {
-      const std::string n = name.type() == Value::Type::kStr ? name.as_str() : "";
-      if (n == "first_image")
-        r.first_image = true;
-      else if (n == "depth")
-        r.depth = true;
-      else if (n == "segmentation")
-        r.segmentation = true;
-      else if (n == "point_cloud")
-        r.point_cloud = true;
-      else if (n == "tcp_pose")
-        r.tcp_pose = true;
-      else if (n == "wrist_image")
-        r.wrist_image = true;
-      else {
-        throw PolicyError(ErrorReason::kHandshakeInvalid,
-                          "handshake: unknown observation " + ValueToJson(name).dump() +
-                              " in wiser/observations; valid: first_image, depth, segmentation, "
-                              "point_cloud, tcp_pose, wrist_image");
-      }
+      const std::string& n = name.as_str();
+      r.first_image |= n == "first_image";
+      r.depth |= n == "depth";
+      r.segmentation |= n == "segmentation";
+      r.point_cloud |= n == "point_cloud";
+      r.tcp_pose |= n == "tcp_pose";
+      r.wrist_image |= n == "wrist_image";
     }
   }
   return info;

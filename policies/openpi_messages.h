@@ -14,9 +14,10 @@ namespace wiser::policies {
 inline constexpr const char* kOpenpiProtocol = "openpi-websocket/1";
 
 // Reads a handshake metadata map: `replan_steps`, `needs_wrist_camera`,
-// `wiser/observations`, `wiser/episode_events`; other keys are kept in
-// `metadata` and otherwise ignored. Throws PolicyError(kHandshakeInvalid)
-// naming the key for a value of the wrong type or an unknown observation name.
+// `wiser/observations`, `wiser/episode_events`, validated by the rules of
+// metadata_rules.h; other keys are kept in `metadata` and otherwise ignored.
+// Throws PolicyError(kHandshakeInvalid) "handshake: metadata <the rule's
+// problem>" naming the key, the value and what is valid.
 PolicyInfo ParseMetadata(const transport::Value& metadata);
 
 // The observation map for one query (see docs/policies.md).

@@ -41,6 +41,16 @@ ErrorReason ParseErrorReason(const std::string& name) {
   throw std::invalid_argument("unknown error reason '" + name + "'; valid: " + valid);
 }
 
+bool IsProtocolError(const std::string& reason) {
+  for (const ErrorReason r :
+       {ErrorReason::kHandshakeInvalid, ErrorReason::kReplyNotMsgpack,
+        ErrorReason::kMessageTooLarge, ErrorReason::kMissingActions, ErrorReason::kBadDtype,
+        ErrorReason::kBadShape, ErrorReason::kEmptyChunk}) {
+    if (reason == ErrorReasonName(r)) return true;
+  }
+  return false;
+}
+
 std::vector<std::string> ObservationRequest::Names() const {
   std::vector<std::string> names;
   if (wrist_image) names.push_back("wrist_image");

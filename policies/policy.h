@@ -48,6 +48,12 @@ const char* ErrorReasonName(ErrorReason reason);
 // Parses a name written by ErrorReasonName; throws std::invalid_argument
 // listing the valid names.
 ErrorReason ParseErrorReason(const std::string& name);
+// Whether `reason` (a name of ErrorReasonName) says that the policy does not
+// follow the protocol: its handshake or replies are malformed
+// (handshake_invalid, reply_not_msgpack, message_too_large, missing_actions,
+// bad_dtype, bad_shape, empty_chunk), rather than that one episode went wrong
+// (a timeout, a disconnect, a NaN action, a crash of the model).
+bool IsProtocolError(const std::string& reason);
 
 // A policy failure that ends the episode with outcome `error`.
 class PolicyError : public std::runtime_error {
@@ -92,6 +98,10 @@ struct PolicyInfo {
   bool episode_events = false;
   // Built-in policies: their parameters, for provenance.
   nlohmann::json parameters = nlohmann::json::object();
+  // Learned weights the policy loaded: file name -> common::FileSha256Digest.
+  // With the name, metadata and parameters, the policy's identity, which a
+  // resumed run must keep (runs::PolicyIdentity).
+  nlohmann::json weights = nlohmann::json::object();
 };
 
 // The episode about to start. `sim` and `world` are simulator truth: only

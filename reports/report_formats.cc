@@ -111,6 +111,18 @@ void MdStatus(const RunSummary& run, std::ostringstream& out) {
   if (!run.exclusions.empty()) {
     out << "- **Not comparable**: " << Md(Join(run.exclusions, "; ")) << "\n";
   }
+  if (run.earlier_attempts > 0) {
+    out << "- Retried: " << run.earlier_attempts
+        << " earlier attempts of episodes that ended in error are kept in episodes.jsonl; the "
+           "tables count each episode's latest attempt\n";
+  }
+  if (!run.identity_digest.empty()) {
+    out << "- Policy identity: `" << Md(run.identity_digest) << "`"
+        << (run.identity_changes > 0
+                ? " (changed " + std::to_string(run.identity_changes) + " times during the run)"
+                : std::string())
+        << "\n";
+  }
   for (const auto& w : run.warnings) out << "- Warning: " << Md(w) << "\n";
   const std::string revision = run.context.value("git_revision", "");
   const std::string date = run.context.value("date", "");
@@ -476,6 +488,8 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
   j["episodes"] = run.episodes();
   j["planned_episodes"] = run.planned_episodes;
   j["errors"] = run.errors();
+  j["earlier_attempts"] = run.earlier_attempts;
+  j["identity"] = {{"digest", run.identity_digest}, {"changes", run.identity_changes}};
   nlohmann::json results = nlohmann::json::object();
   for (const char* split : kSplits) {
     if (run.Split(split).n > 0) results[split] = CountsJson(run.Split(split));

@@ -171,6 +171,11 @@ void AssessProtocol(const RunData& run, const ReportOptions& options, RunSummary
     s->deviations.push_back("wrist camera " + wrist.dump() +
                             " (standard: " + wrist_standard.dump() + ")");
   }
+  if (!run.header.identity_changes.empty()) {
+    s->deviations.push_back(
+        "the policy changed during the run (" + std::to_string(run.header.identity_changes.size()) +
+        " change(s) accepted with --allow-policy-change; run.json identity_changes)");
+  }
   const std::string shard = config.value("shard", "0/1");
   if (shard != "0/1") s->deviations.push_back("shard " + shard + " (standard: 0/1; merge shards)");
   if (s->episodes() != kStandardEpisodes) {
@@ -265,6 +270,9 @@ RunSummary Summarize(const RunData& run, const ReportOptions& options) {
   s.planned_episodes = run.planned_episodes;
   s.records = run.records;
   s.warnings = run.problems;
+  if (run.header.identity) s.identity_digest = run.header.identity->digest;
+  s.identity_changes = static_cast<int>(run.header.identity_changes.size());
+  s.earlier_attempts = run.earlier_attempts;
   s.provenance = MakeProvenance(run);
   s.categories = CategoryOrder(s.records, options.category_order);
 

@@ -88,6 +88,14 @@ struct RunSummary {
   bool comparable() const { return readable() && exclusions.empty(); }
   bool standard() const { return comparable() && deviations.empty(); }
 
+  // The policy's pinned identity (digest; empty for schema 1 runs) and how
+  // often a resume accepted another (--allow-policy-change).
+  std::string identity_digest;
+  int identity_changes = 0;
+  // Attempts of episodes that ended in error and were run again; they stay
+  // in the folder and count nowhere.
+  int earlier_attempts = 0;
+
   nlohmann::json config = nlohmann::json::object();   // copied from run.json
   nlohmann::json context = nlohmann::json::object();  // copied from run.json
   int planned_episodes = -1;

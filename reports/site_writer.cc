@@ -418,6 +418,16 @@ std::string RunBody(const RunSummary& run, const std::string& page_dir,
   fact("GL renderer", run.context.value("gl_renderer", ""));
   if (run.context.contains("replan_steps"))
     fact("Replan steps", run.context["replan_steps"].dump());
+  fact("Policy identity", run.identity_digest);
+  if (run.identity_changes > 0) {
+    fact("Policy changes", std::to_string(run.identity_changes) +
+                               " accepted with --allow-policy-change (run.json identity_changes)");
+  }
+  if (run.earlier_attempts > 0) {
+    fact("Retried",
+         std::to_string(run.earlier_attempts) +
+             " earlier attempts of error episodes, kept in episodes.jsonl, counted nowhere");
+  }
   for (const auto& w : run.warnings) fact("Warning", w);
   b << "</dl>\n";
 

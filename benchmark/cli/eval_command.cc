@@ -65,7 +65,7 @@ int EvalCommand(const std::vector<std::string>& args) {
     }
     return 0;
   }
-  return ExitCode(RunEvaluation(catalog, c, factory));
+  return RunEvaluation(catalog, c, factory).ExitCode();
 }
 
 }  // namespace wiser::benchmark

@@ -33,6 +33,17 @@ void EvalFlags::Register(FlagParser& flags) {
   flags.AddChoice("on-error", &config.on_error,
                   "after an episode ends in error: continue with the next, or stop the run",
                   {"continue", "stop"});
+  flags.AddBool("retry-errors", &config.retry_errors,
+                "when resuming, run the episodes whose latest attempt ended in error again (the "
+                "earlier attempts stay in episodes.jsonl); false keeps them as they are");
+  flags.AddInt("fail-fast", &config.fail_fast,
+               "stop when the first N episodes all end in the same protocol error (bad_shape, "
+               "handshake_invalid, ...); 0 never stops",
+               0, 1000000);
+  flags.AddBool("allow-policy-change", &config.allow_policy_change,
+                "resume even if the policy's identity (metadata, or a built-in policy's "
+                "parameters and weights) differs from the run's; the change is recorded in "
+                "run.json");
   flags.AddBool("videos", &config.videos, "write the main-camera MP4 of every episode");
   flags.AddBool("frames", &config.frames,
                 "write the first and last main-camera frame of every episode (JPEG)");
@@ -76,7 +87,5 @@ std::vector<std::string> CommandLine(const char* name, const std::vector<std::st
   line.insert(line.end(), args.begin(), args.end());
   return line;
 }
-
-int ExitCode(const EvaluationResult& r) { return r.errors == 0 && !r.stopped ? 0 : 1; }
 
 }  // namespace wiser::benchmark

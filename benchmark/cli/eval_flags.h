@@ -32,7 +32,4 @@ struct EvalFlags {
 // {"wiser", name, args...}: the command line recorded in the run's context.
 std::vector<std::string> CommandLine(const char* name, const std::vector<std::string>& args);
 
-// 0 if the evaluation ran every episode without an error outcome, else 1.
-int ExitCode(const EvaluationResult& result);
-
 }  // namespace wiser::benchmark

@@ -7,6 +7,7 @@
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
 #include "benchmark/evaluation.h"
+#include "common/text.h"
 #include "runs/json_fields.h"
 #include "runs/run_folder.h"
 
@@ -57,6 +58,15 @@ int MergeCommand(const std::vector<std::string>& args) {
     if (!seen.emplace(shard.index, r.dir).second) {
       throw std::runtime_error("merge: shard " + shard.ToString() + " given twice: '" +
                                seen[shard.index] + "' and '" + r.dir + "'");
+    }
+    // The same policy made every shard.
+    if (r.header.identity && first.header.identity &&
+        r.header.identity->digest != first.header.identity->digest) {
+      const auto differences = runs::JsonDifferences(first.header.identity->Content(),
+                                                     r.header.identity->Content(), "identity");
+      throw std::runtime_error("merge: '" + r.dir + "' was made by another policy than '" +
+                               first.dir + "' ('" + first.dir + "' vs '" + r.dir + "'):\n  " +
+                               common::Join(differences, "\n  "));
     }
     const int planned = r.header.context.planned_episodes;
     if (planned >= 0 && static_cast<int>(r.records.size()) != planned) {

@@ -35,13 +35,14 @@ int ServeCommand(const std::vector<std::string>& args) {
                                     transport::ConnectionOptions{options.max_message_bytes});
   std::fprintf(stderr, "wiser serve: listening on ws://%s:%d\n", host.c_str(), server.port());
   std::fflush(stderr);
+  c.command = "serve";
   c.policy = "dial-in";
   c.endpoint = "ws://" + host + ":" + std::to_string(server.port());
   if (c.label.empty()) c.label = "dial-in policy";
   const policies::PolicyFactory factory = [&server, options] {
     return std::make_unique<policies::SocketPolicy>(&server, options);
   };
-  return ExitCode(RunEvaluation(catalog, c, factory));
+  return RunEvaluation(catalog, c, factory).ExitCode();
 }
 
 }  // namespace wiser::benchmark

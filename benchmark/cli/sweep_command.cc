@@ -186,6 +186,7 @@ int SweepCommand(const std::vector<std::string>& args) {
     c.frames = frames;
     c.picture_cache = tasks.picture_cache;
     c.run_dir = (fs::path(out) / p.Name()).string();
+    c.command = "sweep";
     c.command_line = command_line;
     try {
       tasks::SelectTasks(catalog, c.selection);
@@ -196,7 +197,7 @@ int SweepCommand(const std::vector<std::string>& args) {
                  p.Name().c_str(), c.label.c_str());
     const EvaluationResult r =
         RunEvaluation(catalog, c, b.Factory(policy, catalog, c.picture_cache, libraries));
-    errors += r.errors;
+    errors += r.ExitCode() != 0;
     if (r.stopped) {
       std::fprintf(stderr, "sweep: stopped at %s: %s\n", p.Name().c_str(), r.stop_reason.c_str());
       return 1;

@@ -11,18 +11,27 @@ chunk out). A text frame is an error report; the sender closes with code 1011 af
 - `serve(policy, port=8000)`: the policy is the server; run `wiser eval --policy ws://HOST:PORT`.
 - `dial_in(policy, "ws://HOST:PORT")`: the policy dials in to `wiser serve --port PORT`.
 - `PolicyClient(url)`: the environment side (what wiser does), for tests and for checking a server:
-  `python3 wiser_policy.py check ws://HOST:PORT` sends one synthetic observation and checks the reply.
+  `python3 wiser_policy.py check ws://HOST:PORT` validates the metadata, sends one synthetic
+  observation and checks the reply, with the rules wiser applies (`METADATA_RULES`, `check_reply`).
 - `packb` / `unpackb`: the msgpack codec with numpy arrays.
 
-Threading: `serve` and `dial_in` run an asyncio loop in the calling thread and call the policy's
-`infer`/`reset` from one worker thread, one call at a time (also across connections), so the loop keeps
-answering health checks while the model runs. Keep-alive pings are off: wiser's `--step-timeout`
-bounds every exchange instead.
+One policy state per episode stream: `serve` and `dial_in` give every connection its own policy
+instance. Pass a factory (a class, or any callable returning a policy, e.g. `lambda: MyPolicy(model)`
+to share loaded weights) and it is called once per connection; pass an instance and each connection
+gets a `copy.deepcopy` of it. wiser runs one episode at a time on a connection (`wiser eval --jobs N`
+opens N connections), so `reset` and `infer` of one instance always belong to one episode.
+
+Threading: `serve` and `dial_in` run an asyncio loop in the calling thread and call the policies'
+`infer`/`reset` from one worker thread, one call at a time (also across connections, so one GPU model
+shared by the instances is never called concurrently), and the loop keeps answering health checks while
+the model runs. Keep-alive pings are off: wiser's `--step-timeout` bounds every exchange instead.
 """
 import argparse
 import asyncio
 import concurrent.futures
+import copy
 import http
+import json
 import logging
 import signal
 import sys
@@ -35,8 +44,9 @@ import numpy as np
 import websockets
 
 __all__ = [
-    "BasePolicy", "PolicyClient", "PolicyServer", "ProtocolError", "ReplyError", "ServerError",
-    "check_reply", "dial_in", "example_observation", "packb", "serve", "unpackb",
+    "METADATA_RULES", "BasePolicy", "MetadataError", "PolicyClient", "PolicyServer", "ProtocolError",
+    "ReplyError", "ServerError", "check_metadata", "check_reply", "dial_in", "example_observation",
+    "metadata_problem", "packb", "serve", "unpackb",
 ]
 
 log = logging.getLogger("wiser_policy")
@@ -50,6 +60,18 @@ EPISODE_STEPS = 120
 # The reset ("retract") configuration: 7 arm joints (rad), 2 fingers (m).
 RESET_STATE = (0.0, np.pi / 8, 0.0, -5 * np.pi / 8, 0.0, 3 * np.pi / 4, np.pi / 4, 0.04, 0.04)
 OPTIONAL_OBSERVATIONS = ("first_image", "depth", "segmentation", "point_cloud", "tcp_pose")
+
+# The metadata keys wiser reads and what it accepts, in the order it checks them: the same table as
+# wiser's handshake (policies/metadata_rules.cc; a test compares the two and their verdicts). "type":
+# "int" (an integer in [min, max]), "bool", or "names" (a list of names from "names"). A key that is
+# absent takes its default; keys not listed are ignored.
+METADATA_RULES = (
+    {"key": "replan_steps", "type": "int", "min": 1, "max": EPISODE_STEPS, "default": 20},
+    {"key": "needs_wrist_camera", "type": "bool", "default": True},
+    {"key": "wiser/episode_events", "type": "bool", "default": False},
+    {"key": "wiser/observations", "type": "names", "default": [],
+     "names": list(OPTIONAL_OBSERVATIONS) + ["wrist_image"]},
+)
 
 _CLOSE_NORMAL = 1000
 _CLOSE_INTERNAL_ERROR = 1011
@@ -153,6 +175,88 @@ class ProtocolError(Exception):
     """A peer sent something the protocol does not allow (wrong frame type, not a map, ...)."""
 
 
+class MetadataError(ProtocolError):
+    """Metadata wiser would refuse at the handshake (its error `handshake_invalid`)."""
+
+
+def _json_text(value):
+    """A value as wiser prints it in messages: compact JSON, keys sorted, arrays and bins summarised."""
+    def plain(v):
+        if isinstance(v, np.ndarray):
+            return {"ndarray": v.dtype.str, "shape": list(v.shape)}
+        if isinstance(v, np.generic):  # as it travels: a map with __npgeneric__
+            return {"__npgeneric__": True, "data": v.item(), "dtype": v.dtype.str}
+        if isinstance(v, (bytes, bytearray)):
+            return {"bin_bytes": len(v)}
+        if isinstance(v, dict):
+            return {str(k.decode() if isinstance(k, bytes) else k): plain(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        return v
+    return json.dumps(plain(value), separators=(",", ":"), sort_keys=True, ensure_ascii=False)
+
+
+def _type_name(value):
+    """The msgpack type of a decoded value, as wiser names it."""
+    if value is None:
+        return "nil"
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, int):
+        return "int"
+    if isinstance(value, float):
+        return "float"
+    if isinstance(value, str):
+        return "str"
+    if isinstance(value, (bytes, bytearray)):
+        return "bin"
+    if isinstance(value, (list, tuple)):
+        return "array"
+    return "map"
+
+
+def _rule_problem(rule, value):
+    """Why `value` breaks `rule`, in wiser's words, or None."""
+    key = rule["key"]
+    if rule["type"] == "int":
+        if not isinstance(value, int) or isinstance(value, bool) or not (
+                rule["min"] <= value <= rule["max"]):
+            return (f"{key} must be an integer in [{rule['min']}, {rule['max']}], got "
+                    f"{_json_text(value)}")
+    elif rule["type"] == "bool":
+        if not isinstance(value, bool):
+            return f"{key} must be true or false, got {_json_text(value)}"
+    elif rule["type"] == "names":
+        if not isinstance(value, (list, tuple)):
+            return f"{key} must be a list of names, got {_json_text(value)}"
+        for name in value:
+            if not isinstance(name, str) or name not in rule["names"]:
+                return (f"{key}: unknown name {_json_text(name)}; valid: "
+                        + ", ".join(rule["names"]))
+    return None
+
+
+def metadata_problem(metadata):
+    """The first reason wiser would refuse `metadata` at the handshake, or None if it accepts it."""
+    if not isinstance(metadata, dict):
+        return f"metadata must be a map, got {_type_name(metadata)}"
+    for rule in METADATA_RULES:
+        if rule["key"] in metadata:
+            problem = _rule_problem(rule, metadata[rule["key"]])
+            if problem:
+                return problem
+    return None
+
+
+def check_metadata(metadata) -> dict:
+    """Check `metadata` as wiser's handshake does and return it; raises MetadataError naming the key,
+    the value and what is valid."""
+    problem = metadata_problem(metadata)
+    if problem:
+        raise MetadataError(problem)
+    return metadata
+
+
 def _respond(policy, frame) -> bytes:
     """Decode one request frame, dispatch it to the policy, encode the reply. Runs in the worker."""
     if isinstance(frame, str):
@@ -184,6 +288,25 @@ def _metadata_frame(policy) -> bytes:
     return packb(metadata)
 
 
+def _instances(policy):
+    """A callable making the policy instance of one connection: `policy` itself when it is a factory
+    (a class or a function), else a deep copy of the instance per connection. Checks now that an
+    instance can be copied, so that a policy that cannot fails at start, not at the first connection.
+    """
+    if hasattr(policy, "infer"):
+        try:
+            copy.deepcopy(policy)
+        except Exception as error:
+            raise TypeError(
+                f"wiser_policy: cannot copy {type(policy).__name__} for each connection ({error}); "
+                "pass a factory instead, e.g. serve(lambda: MyPolicy(shared_model))") from error
+        return lambda: copy.deepcopy(policy)
+    if callable(policy):
+        return policy
+    raise TypeError(f"wiser_policy: expected a policy (with infer) or a factory of policies, got "
+                    f"{type(policy).__name__}")
+
+
 async def _send_error(ws, text: str) -> None:
     """Report an error the openpi way: a text frame with the traceback, then close 1011."""
     try:
@@ -193,6 +316,21 @@ async def _send_error(ws, text: str) -> None:
         pass
 
 
+_FAILED = object()  # what _in_worker returns when the call raised
+
+
+async def _in_worker(executor, ws, what, fn, *args):
+    """`fn(*args)` in the policy's worker thread. If it raises, logs `what` with the traceback, sends
+    the traceback to the peer (then close 1011) and returns _FAILED."""
+    try:
+        return await asyncio.get_running_loop().run_in_executor(executor, fn, *args)
+    except Exception:
+        text = traceback.format_exc()
+        log.error("%s:\n%s", what, text)
+        await _send_error(ws, text)
+        return _FAILED
+
+
 # ---------------------------------------------------------------------------------------------------
 # Transport 1: the policy is the server (`wiser eval --policy ws://HOST:PORT`)
 # ---------------------------------------------------------------------------------------------------
@@ -200,20 +338,20 @@ async def _send_error(ws, text: str) -> None:
 class PolicyServer:
     """An openpi-style WebSocket server for one policy.
 
-    Each connection gets the metadata map, then lock-step requests and replies. An exception in the
-    policy sends its traceback as a text frame and closes that connection with 1011; the server keeps
-    serving. `GET /healthz` answers 200. `run()` blocks until `stop()` (callable from any thread) or,
-    when run in the main thread, SIGINT/SIGTERM.
+    Each connection gets its own policy instance (see the module notes: `policy` is a factory or an
+    instance copied per connection), its metadata map, then lock-step requests and replies. An
+    exception in the policy sends its traceback as a text frame and closes that connection with 1011;
+    the server keeps serving. `GET /healthz` answers 200. `run()` blocks until `stop()` (callable from
+    any thread) or, when run in the main thread, SIGINT/SIGTERM.
     """
 
     def __init__(self, policy, host="0.0.0.0", port=8000, *, max_message_bytes=None):
         """`port` 0 picks a free port (read `self.port` once running). `max_message_bytes` limits
         incoming frames (None: no limit, as openpi)."""
-        self.policy = policy
+        self._make_policy = _instances(policy)
         self.host = host
         self.port = port
         self.max_message_bytes = max_message_bytes
-        self._metadata = _metadata_frame(policy)
         self._loop = None
         self._stopped = None
 
@@ -256,20 +394,27 @@ class PolicyServer:
             return http.HTTPStatus.OK, [("Content-Type", "text/plain")], b"ok\n"
         return None
 
+    def _connection_policy(self):
+        """A new connection's policy instance and its metadata frame (in the worker thread)."""
+        policy = self._make_policy()
+        return policy, _metadata_frame(policy)
+
     async def _handle(self, ws):
         peer = ws.remote_address
         log.info("connection from %s", peer)
-        loop = asyncio.get_running_loop()
         try:
-            await ws.send(self._metadata)
+            made = await _in_worker(self._executor, ws, f"cannot make the policy for {peer}",
+                                    self._connection_policy)
+            if made is _FAILED:
+                return
+            policy, metadata = made
+            await ws.send(metadata)
             while True:
                 frame = await ws.recv()
-                try:
-                    reply = await loop.run_in_executor(self._executor, _respond, self.policy, frame)
-                except Exception:
-                    text = traceback.format_exc()
-                    log.error("policy error, closing the connection from %s:\n%s", peer, text)
-                    await _send_error(ws, text)
+                reply = await _in_worker(self._executor, ws,
+                                         f"policy error, closing the connection from {peer}",
+                                         _respond, policy, frame)
+                if reply is _FAILED:
                     return
                 await ws.send(reply)
         except websockets.ConnectionClosed:
@@ -279,8 +424,9 @@ class PolicyServer:
 
 
 def serve(policy, host="0.0.0.0", port=8000, *, max_message_bytes=None) -> None:
-    """Serve `policy` until SIGINT/SIGTERM; see `PolicyServer`. Port 0 picks a free port; the bound
-    port is printed on stderr as `wiser_policy: serving on ws://HOST:PORT`."""
+    """Serve `policy` (an instance, copied per connection, or a factory called per connection) until
+    SIGINT/SIGTERM; see `PolicyServer`. Port 0 picks a free port; the bound port is printed on stderr
+    as `wiser_policy: serving on ws://HOST:PORT`."""
     PolicyServer(policy, host, port, max_message_bytes=max_message_bytes).run()
 
 
@@ -307,7 +453,8 @@ async def _connect(url, timeout_s, max_size):
 
 def dial_in(policy, url="ws://127.0.0.1:8000", *, connect_timeout=60.0, max_reconnects=10,
             max_message_bytes=None) -> None:
-    """Serve `policy` to a `wiser serve` at `url` (the policy is the WebSocket client).
+    """Serve `policy` to a `wiser serve` at `url` (the policy is the WebSocket client). As with
+    `serve`, each connection gets its own instance (a factory's, or a copy of an instance).
 
     Connects (retrying for up to `connect_timeout` s while nothing listens), sends the metadata map,
     then answers observations in lock-step. Returns when wiser closes with code 1000 (the evaluation
@@ -319,24 +466,24 @@ def dial_in(policy, url="ws://127.0.0.1:8000", *, connect_timeout=60.0, max_reco
 
 
 async def _dial_in(policy, url, connect_timeout, max_reconnects, max_size):
-    metadata = _metadata_frame(policy)
+    make_policy = _instances(policy)
     executor = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="wiser-policy")
     loop = asyncio.get_running_loop()
     reconnects = 0
     try:
         while True:
+            policy = await loop.run_in_executor(executor, make_policy)
+            metadata = _metadata_frame(policy)
             ws = await _connect(url, connect_timeout, max_size)
             log.info("connected to %s", url)
             try:
                 await ws.send(metadata)
                 while True:
                     frame = await ws.recv()
-                    try:
-                        reply = await loop.run_in_executor(executor, _respond, policy, frame)
-                    except Exception:
-                        text = traceback.format_exc()
-                        log.error("policy error, closing the connection to %s:\n%s", url, text)
-                        await _send_error(ws, text)
+                    reply = await _in_worker(executor, ws,
+                                             f"policy error, closing the connection to {url}",
+                                             _respond, policy, frame)
+                    if reply is _FAILED:
                         why = "the policy raised"
                         break
                     await ws.send(reply)
@@ -524,25 +671,54 @@ def check_reply(reply) -> np.ndarray:
 def _check_main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="wiser_policy.py",
-        description="Check an openpi-style policy server the way wiser talks to it: read its metadata, "
-                    "send one synthetic observation (and a reset event if it asks for them), check "
-                    "the reply.")
+        description="Check an openpi-style policy server the way wiser talks to it: validate its "
+                    "metadata with wiser's rules, send one synthetic observation (and a reset event if "
+                    "it asks for them), check the reply.")
     sub = parser.add_subparsers(dest="command", required=True)
     check = sub.add_parser("check", help="check a policy server")
     check.add_argument("url", help="e.g. ws://127.0.0.1:8000")
-    check.add_argument("--timeout", type=float, default=60.0, help="seconds per reply (default 60)")
+    check.add_argument("--timeout", type=float, default=60.0,
+                       help="seconds to wait for each reply (default 60)")
+    check.add_argument("--connect-timeout", type=float, default=10.0,
+                       help="seconds to keep retrying the connection (default 10)")
     args = parser.parse_args(argv)
+
+    def failed(what, detail):
+        print(f"FAILED: {what}: {detail}", file=sys.stderr)
+        return 1
+
+    if not args.url.startswith("ws://"):
+        return failed("url", f"{args.url!r} is not a WebSocket URL wiser can dial; give "
+                             "ws://HOST:PORT (wiser speaks plain ws://, not http:// or wss://)")
+    step = "connect"
     try:
-        with PolicyClient(args.url, timeout=args.timeout) as client:
+        with PolicyClient(args.url, connect_timeout=args.connect_timeout,
+                          timeout=args.timeout) as client:
             print(f"metadata: {client.metadata!r}")
+            step = "metadata"
+            check_metadata(client.metadata)
             if client.metadata.get("wiser/episode_events"):
+                step = "reset"
                 client.reset({"prompt": "check", "wiser/task_id": "test/animal/4", "wiser/episode": 0})
                 print("reset: ok")
+            step = "infer"
             reply = client.infer(example_observation(client.metadata))
+            step = "reply"
             actions = check_reply(reply)
-    except (ConnectionError, ServerError, ProtocolError, ReplyError, asyncio.TimeoutError) as error:
-        print(f"FAILED: {type(error).__name__}: {error}", file=sys.stderr)
-        return 1
+    except asyncio.TimeoutError:
+        return failed(step, f"no reply within {args.timeout:g} s (--timeout); wiser would record "
+                            "step_timeout")
+    except MetadataError as error:
+        return failed("metadata", f"{error}; wiser would refuse the handshake (handshake_invalid)")
+    except ReplyError as error:
+        return failed("reply", str(error))
+    except ServerError as error:
+        return failed(step, f"the server sent an error report (close code {error.close_code}):\n"
+                            f"{error.text}")
+    except websockets.ConnectionClosed as error:
+        return failed(step, f"the server closed the connection (code {error.code})")
+    except (ConnectionError, ProtocolError, ValueError, OSError) as error:
+        return failed(step, f"{type(error).__name__}: {error}")
     print(f"actions: shape {actions.shape}, dtype {actions.dtype}; first row {actions[0].tolist()}")
     for key in ("policy_timing", "server_timing"):
         if key in reply:

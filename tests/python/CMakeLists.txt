@@ -23,5 +23,21 @@ add_test(NAME python_robustness
                  $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/robustness_work)
 set_tests_properties(python_robustness PROPERTIES TIMEOUT 900)
 
-set_tests_properties(python_codec python_roundtrip python_e2e python_robustness PROPERTIES
+# Resume, retries, the pinned policy identity, one policy state per episode stream, counting,
+# `wiser_policy.py check`, fail-fast (tests/python/run_integrity_test.py).
+add_test(NAME python_run_integrity
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/run_integrity_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/run_integrity_work)
+set_tests_properties(python_run_integrity PROPERTIES TIMEOUT 900)
+
+# The handshake's metadata rules: one table on both sides, the same verdicts.
+add_executable(metadata_rules_tool ${PROJECT_SOURCE_DIR}/tests/policies/rules/metadata_rules_tool.cc)
+target_link_libraries(metadata_rules_tool PRIVATE wiser_policies)
+add_test(NAME python_metadata_rules
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/metadata_rules_test.py
+                 $<TARGET_FILE:metadata_rules_tool> ${CMAKE_CURRENT_BINARY_DIR}/metadata_rules_work)
+set_tests_properties(python_metadata_rules PROPERTIES TIMEOUT 60)
+
+set_tests_properties(python_codec python_roundtrip python_e2e python_robustness
+                     python_run_integrity python_metadata_rules PROPERTIES
                      LABELS python ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

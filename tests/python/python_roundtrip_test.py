@@ -45,6 +45,23 @@ class RecordingPolicy(wiser_policy.BasePolicy):
         self.resets.append(info)
 
 
+class Made:
+    """A factory of RecordingPolicy that keeps every instance it made (one per connection)."""
+
+    def __init__(self, metadata):
+        self.metadata = metadata
+        self.instances = []
+
+    def __call__(self):
+        policy = RecordingPolicy(self.metadata)
+        self.instances.append(policy)
+        return policy
+
+    @property
+    def last(self):
+        return self.instances[-1]
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -56,8 +73,8 @@ class ServeTest(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.policy = RecordingPolicy({"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
-        cls.server = wiser_policy.PolicyServer(cls.policy, "127.0.0.1", 0)
+        cls.made = Made({"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
+        cls.server = wiser_policy.PolicyServer(cls.made, "127.0.0.1", 0)
         ready = threading.Event()
         cls.thread = threading.Thread(target=cls.server.run, args=(ready.set,), daemon=True)
         cls.thread.start()
@@ -82,11 +99,11 @@ class ServeTest(unittest.TestCase):
                              {"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
             info = {"prompt": "Pick up the cat.", "wiser/task_id": "test/animal/4", "wiser/episode": 0}
             self.assertEqual(client.reset(info), {})
-            self.assertEqual(self.policy.resets[-1], info)  # "endpoint" is not passed on
+            self.assertEqual(self.made.last.resets[-1], info)  # "endpoint" is not passed on
             obs = wiser_policy.example_observation(client.metadata, step=20)
             obs["observation/state"][:7] = np.arange(7) * 0.1
             reply = client.infer(obs)
-            seen = self.policy.observations[-1]
+            seen = self.made.last.observations[-1]
             self.assertNotIn("endpoint", seen)
             self.assertEqual(seen["wiser/step"], 20)
             np.testing.assert_array_equal(seen["observation/image"], obs["observation/image"])
@@ -117,6 +134,18 @@ class ServeTest(unittest.TestCase):
         with self.client() as again:
             self.assertEqual(again.infer(wiser_policy.example_observation())["actions"].shape, (5, 8))
 
+    def test_every_connection_gets_its_own_instance(self):
+        before = len(self.made.instances)
+        with self.client() as a, self.client() as b:
+            a.reset({"prompt": "a", "wiser/task_id": "test/animal/0", "wiser/episode": 0})
+            b.reset({"prompt": "b", "wiser/task_id": "test/animal/1", "wiser/episode": 0})
+            a.infer(wiser_policy.example_observation(a.metadata, prompt="a"))
+            b.infer(wiser_policy.example_observation(b.metadata, prompt="b"))
+        made = self.made.instances[before:]
+        self.assertEqual(len(made), 2)
+        self.assertEqual([[r["prompt"] for r in p.resets] for p in made], [["a"], ["b"]])
+        self.assertEqual([[o["prompt"] for o in p.observations] for p in made], [["a"], ["b"]])
+
     def test_text_frame_from_the_client_is_an_error(self):
         async def talk():
             async with websockets.connect(self.url, compression=None) as ws:
@@ -140,6 +169,34 @@ class ServeTest(unittest.TestCase):
             self.assertEqual(r.status, 200)
         with self.assertRaises(urllib.error.HTTPError):  # any other plain GET is not a WebSocket
             urllib.request.urlopen(f"http://127.0.0.1:{self.server.port}/", timeout=JOIN_S)
+
+
+class InstanceTest(unittest.TestCase):
+    """serve() given an instance: a deep copy per connection; one that cannot be copied fails early."""
+
+    def test_an_instance_is_copied_for_each_connection(self):
+        template = RecordingPolicy({"replan_steps": 5})
+        server = wiser_policy.PolicyServer(template, "127.0.0.1", 0)
+        ready = threading.Event()
+        thread = threading.Thread(target=server.run, args=(ready.set,), daemon=True)
+        thread.start()
+        try:
+            self.assertTrue(ready.wait(JOIN_S))
+            url = f"ws://127.0.0.1:{server.port}"
+            for _ in range(2):
+                with wiser_policy.PolicyClient(url, timeout=JOIN_S) as client:
+                    self.assertEqual(client.metadata, {"replan_steps": 5})
+                    client.infer(wiser_policy.example_observation(client.metadata))
+            self.assertEqual(template.observations, [])  # the copies saw the queries
+        finally:
+            server.stop()
+            thread.join(JOIN_S)
+
+    def test_an_instance_that_cannot_be_copied_is_refused_at_start(self):
+        policy = RecordingPolicy({})
+        policy.lock = threading.Lock()
+        with self.assertRaisesRegex(TypeError, "pass a factory instead"):
+            wiser_policy.PolicyServer(policy, "127.0.0.1", 0)
 
 
 class FakeWiserServe:
@@ -200,7 +257,7 @@ class DialInTest(unittest.TestCase):
     """dial_in() as wiser serve sees it."""
 
     def setUp(self):
-        self.policy = RecordingPolicy({"needs_wrist_camera": False, "wiser/episode_events": True})
+        self.policy = Made({"needs_wrist_camera": False, "wiser/episode_events": True})
         self.port = free_port()
         self.url = f"ws://127.0.0.1:{self.port}"
 
@@ -230,8 +287,8 @@ class DialInTest(unittest.TestCase):
         self.assertEqual(fake.connections, 1)
         self.assertEqual(seen["metadata"], {"needs_wrist_camera": False, "wiser/episode_events": True})
         self.assertEqual(seen["reset_reply"], {})
-        self.assertEqual(self.policy.resets[0]["wiser/task_id"], "test/animal/4")
-        self.assertEqual([o["wiser/step"] for o in self.policy.observations], [0, 20])
+        self.assertEqual(self.policy.last.resets[0]["wiser/task_id"], "test/animal/4")
+        self.assertEqual([o["wiser/step"] for o in self.policy.last.observations], [0, 20])
         self.assertEqual(seen[20]["actions"].shape, (5, 8))
 
     def test_reconnects_after_a_drop(self):
@@ -249,6 +306,7 @@ class DialInTest(unittest.TestCase):
         self.finish(fake, thread)
         self.assertNotIn("error", result)
         self.assertEqual(fake.connections, 2)
+        self.assertEqual(len(self.policy.instances), 2)  # a fresh instance for the new connection
 
     def test_policy_exception_sends_text_closes_1011_and_dials_again(self):
         seen = {}

@@ -3,13 +3,15 @@
 
 usage: replay_server.py --episodes RUN/episodes.jsonl (--port P [--host H] | --dial URL)
                         [--observations first_image,depth,...] [--no-wrist] [--episode-events]
-                        [--log FILE]
+                        [--log FILE] [--fail-at TASK_ID@STEP]
 
 Each query (task id, episode, step) is answered with the logged actions [step : step + 20] as a
 float64 array, so a replay through wiser is exact. Metadata declares replan_steps 20 and whatever the
 flags ask for. An observation that breaks the spec (missing key, wrong shape/dtype, an unrequested
 optional key, a prompt other than the logged instruction) raises: wiser then records server_error with
 the message as detail. --log appends one JSON line per request: endpoint, task id, episode, step, keys.
+--fail-at answers the query of that task at that step with NaN actions (wiser: non_finite_action), so
+the episode ends in error with the metrics it had reached by then.
 """
 import argparse
 import json
@@ -47,7 +49,7 @@ def expect_array(obs, key, dtype, shape):
 
 
 class ReplayPolicy(wiser_policy.BasePolicy):
-    def __init__(self, episodes, observations, wrist, events):
+    def __init__(self, episodes, observations, wrist, events, fail_at=None):
         metadata = {"replan_steps": REPLAN_STEPS}
         if observations:
             metadata["wiser/observations"] = list(observations)
@@ -58,6 +60,7 @@ class ReplayPolicy(wiser_policy.BasePolicy):
         metadata["wiser-test/unknown-key"] = "wiser must ignore this"
         super().__init__(metadata)
         self.episodes, self.observations, self.wrist = episodes, set(observations), wrist
+        self.fail_at = fail_at  # (task id, step) answered with NaN actions, or None
 
     def episode(self, request):
         key = (request.get("wiser/task_id"), request.get("wiser/episode"))
@@ -114,8 +117,10 @@ class ReplayPolicy(wiser_policy.BasePolicy):
         step = obs["wiser/step"]
         rows = record["actions"][step:step + REPLAN_STEPS]
         expect(0 <= step and rows, f"query at step {step}: nothing logged there")
-        return {"actions": np.array(rows, dtype=np.float64),
-                "policy_timing": {"replay_ms": 0.0}}
+        actions = np.array(rows, dtype=np.float64)
+        if self.fail_at == (obs["wiser/task_id"], step):
+            actions[:] = np.nan
+        return {"actions": actions, "policy_timing": {"replay_ms": 0.0}}
 
 
 def install_request_log(path):
@@ -148,7 +153,12 @@ def main():
     parser.add_argument("--no-wrist", action="store_true", help="declare needs_wrist_camera false")
     parser.add_argument("--episode-events", action="store_true", help="ask for reset events")
     parser.add_argument("--log", help="append a JSON line per request here")
+    parser.add_argument("--fail-at", help="TASK_ID@STEP: answer that query with NaN actions")
     args = parser.parse_args()
+    fail_at = None
+    if args.fail_at:
+        task_id, step = args.fail_at.rsplit("@", 1)
+        fail_at = (task_id, int(step))
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     episodes = {}
     with open(args.episodes) as f:
@@ -156,7 +166,7 @@ def main():
             record = json.loads(line)
             episodes[(record["task_id"], record["episode"])] = record
     observations = [o for o in args.observations.split(",") if o]
-    policy = ReplayPolicy(episodes, observations, not args.no_wrist, args.episode_events)
+    policy = ReplayPolicy(episodes, observations, not args.no_wrist, args.episode_events, fail_at)
     if args.log:
         install_request_log(args.log)
     if args.dial:

@@ -14,6 +14,7 @@ namespace {
 using testing::FreshDir;
 using testing::Header;
 using testing::Record;
+using testing::StandardRecords;
 using testing::WriteJson;
 using testing::WriteRun;
 
@@ -172,6 +173,38 @@ TEST(SummarizeTest, ErrorsCountAsFailuresInEveryRate) {
   // Timing: 3 x 120 steps in 3 x 2 s; latencies 10, 11, 12 and 30 ms x 3.
   EXPECT_DOUBLE_EQ(s.env_steps_per_s, 60.0);
   EXPECT_DOUBLE_EQ(s.median_latency_ms, (12.0 + 30.0) / 2);
+}
+
+TEST(SummarizeTest, RetriedEpisodesCountByTheirLatestAttemptAndAPolicyChangeIsNotStandard) {
+  const std::string dir = FreshDir("retried");
+  std::vector<nlohmann::json> records = StandardRecords([](auto&&...) { return true; });
+  nlohmann::json first = records[5];  // attempt 1 ended in error; attempt 2 succeeded
+  first["outcome"] = "error";
+  first["reason"] = "connect_failed";
+  records[5]["attempt"] = 2;
+  records.insert(records.begin(), first);
+  nlohmann::json header = Header("retried");
+  header["schema_version"] = 2;
+  WriteRun(dir, header, records);
+  RunSummary s = Summarize(LoadRun(dir), Options());
+  EXPECT_EQ(s.episodes(), 576);
+  EXPECT_EQ(s.errors(), 0);
+  EXPECT_EQ(s.earlier_attempts, 1);
+  EXPECT_TRUE(s.standard()) << (s.deviations.empty() ? "" : s.deviations[0]);
+
+  header["identity"] = {{"kind", "socket"}, {"digest", "sha256:b"}};
+  header["identity_changes"] = {{{"date", "d"},
+                                 {"from_digest", "sha256:a"},
+                                 {"to_digest", "sha256:b"},
+                                 {"differences", {"identity.metadata.model: \"a\" vs \"b\""}},
+                                 {"episodes_before", 100}}};
+  WriteRun(dir, header, records);
+  s = Summarize(LoadRun(dir), Options());
+  EXPECT_FALSE(s.standard());  // two policies made it: listed, not ranked
+  EXPECT_EQ(s.identity_digest, "sha256:b");
+  EXPECT_EQ(s.identity_changes, 1);
+  ASSERT_EQ(s.deviations.size(), 1u);
+  EXPECT_NE(s.deviations[0].find("the policy changed during the run"), std::string::npos);
 }
 
 TEST(SummarizeTest, ProvenanceAndPrivilege) {

@@ -1,0 +1,105 @@
+#include "policies/metadata_rules.h"
+
+#include <algorithm>
+
+#include "common/text.h"
+#include "policies/openpi_messages.h"
+#include "scenes/layout.h"
+
+namespace wiser::policies {
+namespace {
+
+using transport::Value;
+
+std::string JsonText(const Value& value) {
+  return ValueToJson(value).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+}  // namespace
+
+const std::vector<MetadataRule>& MetadataRules() {
+  static const std::vector<MetadataRule> rules = {
+      {"replan_steps", MetadataRule::Type::kInt, 1, scenes::kEpisodeSteps, {}, 20},
+      {"needs_wrist_camera", MetadataRule::Type::kBool, 0, 0, {}, true},
+      {"wiser/episode_events", MetadataRule::Type::kBool, 0, 0, {}, false},
+      {"wiser/observations",
+       MetadataRule::Type::kNames,
+       0,
+       0,
+       {"first_image", "depth", "segmentation", "point_cloud", "tcp_pose", "wrist_image"},
+       nlohmann::json::array()},
+  };
+  return rules;
+}
+
+std::optional<std::string> MetadataRule::Problem(const Value& value) const {
+  switch (type) {
+    case Type::kInt: {
+      bool in_range = false;
+      if (value.type() == Value::Type::kInt) {
+        try {
+          in_range = value.as_int() >= min && value.as_int() <= max;
+        } catch (const transport::DecodeError&) {
+          in_range = false;  // beyond int64
+        }
+      }
+      if (!in_range) {
+        return key + " must be an integer in [" + std::to_string(min) + ", " + std::to_string(max) +
+               "], got " + JsonText(value);
+      }
+      return std::nullopt;
+    }
+    case Type::kBool:
+      if (value.type() != Value::Type::kBool) {
+        return key + " must be true or false, got " + JsonText(value);
+      }
+      return std::nullopt;
+    case Type::kNames:
+      if (value.type() != Value::Type::kArray) {
+        return key + " must be a list of names, got " + JsonText(value);
+      }
+      for (const Value& name : value.as_array()) {
+        const bool known = name.type() == Value::Type::kStr &&
+                           std::find(names.begin(), names.end(), name.as_str()) != names.end();
+        if (!known) {
+          return key + ": unknown name " + JsonText(name) + "; valid: " + common::Join(names);
+        }
+      }
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+nlohmann::json MetadataRulesJson() {
+  nlohmann::json rules = nlohmann::json::array();
+  for (const MetadataRule& r : MetadataRules()) {
+    nlohmann::json j = {{"key", r.key}, {"default", r.default_value}};
+    switch (r.type) {
+      case MetadataRule::Type::kInt:
+        j["type"] = "int";
+        j["min"] = r.min;
+        j["max"] = r.max;
+        break;
+      case MetadataRule::Type::kBool:
+        j["type"] = "bool";
+        break;
+      case MetadataRule::Type::kNames:
+        j["type"] = "names";
+        j["names"] = r.names;
+        break;
+    }
+    rules.push_back(std::move(j));
+  }
+  return rules;
+}
+
+std::optional<std::string> MetadataProblem(const Value& metadata) {
+  for (const MetadataRule& rule : MetadataRules()) {
+    if (const Value* v = metadata.Find(rule.key)) {
+      if (auto problem = rule.Problem(*v)) return problem;
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace wiser::policies
