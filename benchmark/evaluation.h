@@ -44,7 +44,7 @@ struct EvaluationConfig {
   std::string label;             // shown in reports
   std::string endpoint;          // ws://... for socket policies (operational)
   tasks::TaskSelection selection;
-  std::string split_text = "test";
+  std::string split_text = "both";
   std::string categories_text, filter_text;
   int rounds = 1;
   std::uint64_t seed = 0;

@@ -352,11 +352,13 @@ std::string MarkdownLeaderboard(const Leaderboard& board, const PaperReference& 
     out << "\n## Not ranked: complete runs off the standard protocol\n\n";
     std::vector<std::string> t = {"Run", "Policy", "Verified", "Departs from the protocol"};
     for (const auto& s : SplitTitles(true)) t.push_back(s);
+    t.push_back("Errors");
     out << MdHeader(t, 4);
     for (const RunSummary& run : board.unranked) {
       std::vector<std::string> cells = {Md(DisplayLabel(run)), Md(run.provenance.Text()),
                                         Md(run.verification_text), Md(Join(run.deviations, "; "))};
       for (auto& c : SplitCells(run, true)) cells.push_back(std::move(c));
+      cells.push_back(std::to_string(run.errors()));
       out << MdRow(cells);
     }
   }
@@ -434,20 +436,27 @@ std::map<std::string, std::string> CsvReport(const std::vector<RunSummary>& runs
     for (const char* split : kSplits) {
       const Counts& c = run.Split(split);
       if (c.n == 0) continue;
+      // One row per mode, "none" for the successes, the error mode one row per
+      // reason (a single row of 0 when there is none): a split's counts sum to
+      // its n.
       const auto found = run.failure_modes.find(split);
+      const auto reasons = run.error_reasons.find(split);
+      modes += CsvRow({run.name, run.label, split, FailureModeName(FailureMode::kNone), "",
+                       std::to_string(c.success), std::to_string(c.n)});
       for (const FailureMode mode : kFailureModes) {
+        if (mode == FailureMode::kError && reasons != run.error_reasons.end()) {
+          for (const auto& [reason, count] : reasons->second) {
+            modes += CsvRow({run.name, run.label, split, FailureModeName(mode), reason,
+                             std::to_string(count), std::to_string(c.n)});
+          }
+          continue;
+        }
         int count = 0;
         if (found != run.failure_modes.end() && found->second.count(mode)) {
           count = found->second.at(mode);
         }
         modes += CsvRow({run.name, run.label, split, FailureModeName(mode), "",
                          std::to_string(count), std::to_string(c.n)});
-      }
-      const auto reasons = run.error_reasons.find(split);
-      if (reasons == run.error_reasons.end()) continue;
-      for (const auto& [reason, count] : reasons->second) {
-        modes += CsvRow({run.name, run.label, split, "error", reason, std::to_string(count),
-                         std::to_string(c.n)});
       }
     }
     for (const EpisodeRecord& r : run.records) {

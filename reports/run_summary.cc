@@ -48,6 +48,7 @@ Provenance MakeProvenance(const RunData& run) {
     for (const char* key : kProvenanceMetadataKeys) {
       if (metadata.contains(key) && metadata[key].is_primitive() && !metadata[key].is_null()) {
         p.details.push_back(std::string(key) + "=" + ScalarText(metadata[key]));
+        p.model_details.push_back(p.details.back());
       }
     }
   }
@@ -222,6 +223,17 @@ const char* VerificationName(Verification v) {
       return "live";
   }
   return "?";
+}
+
+std::string Provenance::ShortText() const {
+  std::string text = name.empty() ? policy : name;
+  if (!model_details.empty()) text += " (" + common::Join(model_details) + ")";
+  if (text.size() > kShortTextChars) {
+    size_t cut = kShortTextChars - 3;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;  // UTF-8
+    text = text.substr(0, cut) + "...";
+  }
+  return text;
 }
 
 std::string Provenance::Text() const {

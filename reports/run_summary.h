@@ -48,6 +48,8 @@ enum class Verification { kVerified, kMismatch, kStale, kNotReplayed, kLive };
 const char* VerificationName(Verification v);  // "verified", "mismatch", "stale", "not_replayed"
 
 // Who produced the run: from config.policy and context.policy.
+inline constexpr size_t kShortTextChars = 48;
+
 struct Provenance {
   std::string policy;    // config.policy: "expert", "socket", "dial-in", ...
   std::string name;      // context.policy.name
@@ -59,6 +61,12 @@ struct Provenance {
   std::vector<std::string> details;
   // "expert (builtin; above_m=0.05, ...)"
   std::string Text() const;
+  // The name and what model it runs, for tables that must stay narrow:
+  // "socket (model=tiny-vla)", "gwm-mpc"; at most kShortTextChars characters.
+  std::string ShortText() const;
+  // The metadata details that name a model (checkpoint=..., model=...), kept
+  // apart for ShortText.
+  std::vector<std::string> model_details;
 };
 
 // One cell of the per-task grid: the episodes of one task.

@@ -147,8 +147,11 @@ std::string RunLink(const RunSummary& run, const std::map<const RunSummary*, std
   return "<td class=\"run\" data-v=\"" + E(run.label) + "\">" + name + Badges(run) + "</td>";
 }
 
+// The short form (name and model), the whole provenance in the tooltip and
+// on the run's page: a table row stays one screen wide.
 std::string PolicyCell(const RunSummary& run) {
-  return "<td class=\"policy\">" + E(run.provenance.Text()) + "</td>";
+  return "<td class=\"policy\" title=\"" + E(run.provenance.Text()) + "\">" +
+         E(run.provenance.ShortText()) + "</td>";
 }
 
 std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
@@ -186,12 +189,13 @@ std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
          "protocol</h2>\n<p>These runs are complete but use a subset of the tasks or other "
          "settings, so they are not comparable with the ranking.</p>\n"
       << "<div class=\"scroll\"><table class=\"sortable\">\n"
-      << SplitHeader({"Run", "Policy", "Verified", "Departs from the protocol"}, true, {})
+      << SplitHeader({"Run", "Policy", "Verified", "Departs from the protocol"}, true, {"Errors"})
       << "<tbody>\n";
     for (const RunSummary& run : board.unranked) {
-      b << "<tr>" << RunLink(run, slugs, "") << PolicyCell(run) << "<td>" << VerificationBadge(run)
-        << "</td><td class=\"why\">" << E(Join(run.deviations, "; ")) << "</td>"
-        << SplitCells(run, true) << "</tr>\n";
+      b << "<tr class=\"unranked-run\">" << RunLink(run, slugs, "") << PolicyCell(run) << "<td>"
+        << VerificationBadge(run) << "</td><td class=\"why\">" << E(Join(run.deviations, "; "))
+        << "</td>" << SplitCells(run, true) << NumCell(std::to_string(run.errors()), run.errors())
+        << "</tr>\n";
     }
     b << "</tbody></table></div>\n</section>\n";
   }
@@ -238,7 +242,9 @@ std::string CategoryChart(const RunSummary& run) {
   const int n = static_cast<int>(run.categories.size());
   if (n == 0) return "";
   const double left = 44, top = 28, plot_h = 160, bottom = 84, group_w = 36, bar_w = 13;
-  const double width = left + n * group_w + 12;
+  // At least as wide as the legend (two swatches and their words), so that one
+  // category does not clip it.
+  const double width = std::max(left + n * group_w + 12, left + 124);
   const double height = top + plot_h + bottom;
   std::ostringstream s;
   s << "<figure class=\"chart\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\""

@@ -40,8 +40,7 @@ int BenchDemos(const std::vector<std::string>& args) {
     return 0;
   }
   const tasks::Catalog catalog = task_flags.Load();
-  const auto selected = tasks::SelectTasks(catalog, task_flags.Selection());
-  if (selected.empty()) throw UsageError("no task matches the selection");
+  const auto selected = task_flags.SelectOrExplain(catalog);
   const std::string dir =
       (std::filesystem::temp_directory_path() / ("wiser-bench-demos-" + std::to_string(getpid())))
           .string();

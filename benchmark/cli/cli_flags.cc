@@ -1,13 +1,48 @@
 #include "benchmark/cli/cli_flags.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <iostream>
 #include <sstream>
 
 namespace wiser::benchmark {
 
-FlagParser::FlagParser(std::string command, std::string summary)
-    : command_(std::move(command)), summary_(std::move(summary)) {}
+namespace {
+
+// Levenshtein distance, for the "did you mean" of an unknown flag.
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::string NearestName(const std::string& name, const std::vector<std::string>& candidates) {
+  std::string nearest;
+  size_t best = std::max<size_t>(2, name.size() / 3) + 1;
+  for (const std::string& c : candidates) {
+    const size_t d = EditDistance(name, c);
+    if (d < best) {
+      best = d;
+      nearest = c;
+    }
+  }
+  return nearest;
+}
+
+FlagParser::FlagParser(std::string command, std::string summary, std::string usage)
+    : command_(std::move(command)), summary_(std::move(summary)), usage_(std::move(usage)) {}
 
 void FlagParser::Add(Flag flag) {
   for (const auto& f : flags_) {
@@ -88,7 +123,8 @@ bool FlagParser::Parse(const std::vector<std::string>& args) {
     const std::string& arg = args[i];
     if (arg == "--help" || arg == "-h") return false;
     if (arg.rfind("--", 0) != 0) {
-      throw UsageError(command_ + ": unexpected argument '" + arg + "'; see --help");
+      throw UsageError("unexpected argument '" + arg + "'; usage: wiser " + command_ + " " +
+                       usage_ + " (see --help)");
     }
     std::string name = arg.substr(2), value;
     bool has_value = false;
@@ -103,9 +139,15 @@ bool FlagParser::Parse(const std::vector<std::string>& args) {
     }
     if (flag == nullptr) {
       std::string valid;
-      for (const auto& f : flags_) valid += (valid.empty() ? "--" : ", --") + f.name;
-      throw UsageError(command_ + ": unknown flag '--" + name +
-                       "'; valid: " + (valid.empty() ? "none" : valid));
+      std::vector<std::string> names;
+      for (const auto& f : flags_) {
+        valid += (valid.empty() ? "--" : ", --") + f.name;
+        names.push_back(f.name);
+      }
+      const std::string nearest = NearestName(name, names);
+      throw UsageError("unknown flag '--" + name + "'" +
+                       (nearest.empty() ? "" : "; did you mean '--" + nearest + "'?") +
+                       " valid: " + (valid.empty() ? "none" : valid));
     }
     if (!has_value) {
       if (flag->is_bool && (i + 1 >= args.size() || args[i + 1].rfind("--", 0) == 0)) {
@@ -121,9 +163,18 @@ bool FlagParser::Parse(const std::vector<std::string>& args) {
   return true;
 }
 
+bool FlagParser::ParseWithPositionals(const std::vector<std::string>& args,
+                                      std::vector<std::string>* positionals) {
+  std::vector<std::string> flags;
+  *positionals = SplitPositionals(args, &flags);
+  if (Parse(flags)) return true;
+  std::cout << Help();
+  return false;
+}
+
 std::string FlagParser::Help() const {
   std::ostringstream out;
-  out << "usage: wiser " << command_ << " [flags]\n" << summary_ << "\n";
+  out << "usage: wiser " << command_ << " " << usage_ << "\n" << summary_ << "\n";
   if (!flags_.empty()) out << "\nflags:\n";
   for (const auto& f : flags_) {
     out << "  --" << f.name << "\n      " << f.help

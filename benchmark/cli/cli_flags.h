@@ -1,9 +1,10 @@
 // Strict command-line flags for the `wiser` subcommands.
 //
 // Each flag is --kebab-case with help text, a default and its valid values;
-// `--name value` and `--name=value` are accepted; unknown flags, missing
-// values and out-of-range values throw UsageError (exit code 2) with a message
-// that names the flag and what is valid.
+// `--name value` and `--name=value` are accepted; unknown flags (with the
+// nearest valid one suggested), missing values and out-of-range values throw
+// UsageError (exit code 2) with a message that names the flag and what is
+// valid. Messages do not repeat the command: main() prefixes "wiser CMD: ".
 #pragma once
 
 #include <functional>
@@ -20,7 +21,8 @@ class UsageError : public std::runtime_error {
 
 class FlagParser {
  public:
-  FlagParser(std::string command, std::string summary);
+  // `usage` follows "usage: wiser COMMAND " in Help(), e.g. "RUN... [flags]".
+  FlagParser(std::string command, std::string summary, std::string usage = "[flags]");
 
   void AddString(const std::string& name, std::string* value, const std::string& help);
   void AddInt(const std::string& name, int* value, const std::string& help, int min, int max);
@@ -34,6 +36,11 @@ class FlagParser {
   // Parses `args` (without the command words). Returns false if --help was
   // given (the caller prints Help() and exits 0).
   bool Parse(const std::vector<std::string>& args);
+  // For commands that take folders as positional arguments: splits them from
+  // the flags (SplitPositionals) into `positionals` and parses the flags.
+  // Returns false after printing Help() to stdout if --help was given.
+  bool ParseWithPositionals(const std::vector<std::string>& args,
+                            std::vector<std::string>* positionals);
   std::string Help() const;
 
  private:
@@ -49,8 +56,13 @@ class FlagParser {
 
   std::string command_;
   std::string summary_;
+  std::string usage_;
   std::vector<Flag> flags_;
 };
+
+// The name in `candidates` nearest to `name` by edit distance, if it is close
+// enough to be a typo (at most max(2, |name| / 3) edits), else "".
+std::string NearestName(const std::string& name, const std::vector<std::string>& candidates);
 
 // Separates positional arguments (run folders) from flags: an argument that
 // does not start with "--" (or is not "-h") and does not follow a "--flag"

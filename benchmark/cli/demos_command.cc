@@ -104,8 +104,7 @@ int DemosCommand(const std::vector<std::string>& args) {
   }
   if (out_dir.empty()) throw UsageError("--out is required");
   const tasks::Catalog catalog = task_flags.Load();
-  const auto selected = tasks::SelectTasks(catalog, task_flags.Selection());
-  if (selected.empty()) throw UsageError("no task matches the selection");
+  const auto selected = task_flags.SelectOrExplain(catalog);
   std::filesystem::create_directories(out_dir);
 
   std::vector<FileJob> files;

@@ -16,11 +16,14 @@ int EvalCommand(const std::vector<std::string>& args) {
   std::string policy;
   bool dry_run = false;
   FlagParser flags("eval",
-                   "Evaluate a policy on the selected tasks (default: every test task once),\n"
-                   "writing a run folder (run.json, episodes.jsonl). --policy expert runs the\n"
-                   "built-in privileged expert; --policy ws://HOST:PORT dials an openpi-style\n"
-                   "policy server (docs/policies.md). Exit 0 if every episode ran without an\n"
-                   "error outcome, 1 otherwise.");
+                   "Evaluate a policy on the selected tasks (default: every task of both splits\n"
+                   "once, the standard protocol), writing a run folder (run.json,\n"
+                   "episodes.jsonl). --policy expert runs the built-in privileged expert;\n"
+                   "--policy ws://HOST:PORT dials an openpi-style policy server\n"
+                   "(docs/policies.md). Re-running the same command resumes the\n"
+                   "run: episodes that ended in error run again (--retry-errors). Exit 0 if\n"
+                   "every planned episode of the folder has a result and none is an error, 1\n"
+                   "otherwise.");
   flags.AddString("policy", &policy, BuiltinPolicyHelp());
   flags.AddBool("dry-run", &dry_run, "list the planned episodes and exit");
   f.Register(flags);

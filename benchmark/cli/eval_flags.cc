@@ -6,7 +6,7 @@
 namespace wiser::benchmark {
 
 void EvalFlags::Register(FlagParser& flags) {
-  tasks.Register(flags, "test");
+  tasks.Register(flags, "both");
   flags.AddString("run-dir", &config.run_dir,
                   "run folder to write (re-running the same command resumes it)");
   flags.AddString("label", &config.label, "name of the run in tables (default: the policy)");
@@ -64,11 +64,7 @@ tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line) {
   config.picture_cache = tasks.picture_cache;
   config.command_line = command_line;
   tasks::Catalog catalog = tasks.Load();
-  try {
-    tasks::SelectTasks(catalog, config.selection);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
+  tasks.SelectOrExplain(catalog);
   return catalog;
 }
 

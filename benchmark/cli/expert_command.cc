@@ -53,9 +53,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
     return 0;
   }
   const tasks::Catalog catalog = task_flags.Load();
-  const std::vector<const tasks::Task*> selected =
-      tasks::SelectTasks(catalog, task_flags.Selection());
-  if (selected.empty()) throw UsageError("no task matches the selection");
+  const std::vector<const tasks::Task*> selected = task_flags.SelectOrExplain(catalog);
 
   std::vector<Job> work;
   for (const tasks::Task* task : selected) {

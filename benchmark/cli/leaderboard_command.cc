@@ -32,8 +32,8 @@ int LeaderboardCommand(const std::vector<std::string>& args) {
                    "success). Complete runs off the protocol are listed unranked; incomplete\n"
                    "runs, other schema or catalog versions are listed as not included. The seed\n"
                    "paper's Table 1 is shown apart as a reference (another simulator). Prints\n"
-                   "Markdown to stdout; --out SITE also writes the static HTML site.\n"
-                   "usage: wiser leaderboard DIR [flags]");
+                   "Markdown to stdout; --out SITE also writes the static HTML site.",
+                   "DIR [flags]");
   flags.AddString("out", &out, "folder for the HTML site (index.html, run pages, protocol.html)");
   flags.AddChoice("replay", &replay,
                   "auto: replay runs without a replay.json from this build, except runs this build "
@@ -43,12 +43,8 @@ int LeaderboardCommand(const std::vector<std::string>& args) {
   flags.AddInt("jobs", &jobs, "parallel replay workers", 1, 64);
   AddCatalogFlags(flags, &tasks);
   flags.AddString("picture-cache", &tasks.picture_cache, "folder for generated pictures (replay)");
-  std::vector<std::string> rest;
-  const std::vector<std::string> positionals = SplitPositionals(args, &rest);
-  if (!flags.Parse(rest)) {
-    std::cout << flags.Help();
-    return 0;
-  }
+  std::vector<std::string> positionals;
+  if (!flags.ParseWithPositionals(args, &positionals)) return 0;
   if (positionals.size() != 1) {
     throw UsageError("give one folder of run folders: wiser leaderboard DIR");
   }

@@ -85,7 +85,14 @@ int main(int argc, char** argv) {
     }
   }
   std::string valid;
-  for (const auto& c : kCommands) valid += std::string(valid.empty() ? "" : ", ") + c.name;
-  std::cerr << "wiser: unknown command '" << args[0] << "'; valid: " << valid << ", version\n";
+  std::vector<std::string> names = {"version"};
+  for (const auto& c : kCommands) {
+    valid += std::string(valid.empty() ? "" : ", ") + c.name;
+    names.push_back(c.name);
+  }
+  const std::string nearest = wiser::benchmark::NearestName(args[0], names);
+  std::cerr << "wiser: unknown command '" << args[0] << "'"
+            << (nearest.empty() ? "" : "; did you mean '" + nearest + "'?") << " valid: " << valid
+            << ", version\n";
   return 2;
 }

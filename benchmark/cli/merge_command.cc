@@ -17,19 +17,14 @@ namespace fs = std::filesystem;
 
 int MergeCommand(const std::vector<std::string>& args) {
   std::string out;
-  FlagParser flags("merge",
-                   "Join shard run folders (wiser eval --shard i/n) into one run.\n"
-                   "usage: wiser merge --out DIR SHARD_DIR...");
+  FlagParser flags("merge", "Join shard run folders (wiser eval --shard i/n) into one run.",
+                   "--out DIR SHARD_DIR... [flags]");
   flags.AddString("out", &out, "the merged run folder to create (must not exist)");
-  std::vector<std::string> rest;
-  const std::vector<std::string> shards = SplitPositionals(args, &rest);
-  if (!flags.Parse(rest)) {
-    std::cout << flags.Help();
-    return 0;
-  }
-  if (out.empty()) throw UsageError("merge: --out DIR is required");
-  if (shards.empty()) throw UsageError("merge: give the shard folders to join");
-  if (fs::exists(out)) throw UsageError("merge: --out '" + out + "' exists; give a new folder");
+  std::vector<std::string> shards;
+  if (!flags.ParseWithPositionals(args, &shards)) return 0;
+  if (out.empty()) throw UsageError("--out DIR is required");
+  if (shards.empty()) throw UsageError("give the shard folders to join");
+  if (fs::exists(out)) throw UsageError("--out '" + out + "' exists; give a new folder");
 
   std::vector<runs::RunFolder> shard_runs;
   for (const auto& dir : shards) shard_runs.push_back(runs::ReadRunFolder(dir));

@@ -14,21 +14,16 @@ int ReplayCommand(const std::vector<std::string>& args) {
   FlagParser flags("replay",
                    "Re-simulate every episode of a run folder from its recorded actions and\n"
                    "check the final metrics and state hash. Prints verified / mismatched\n"
-                   "episodes, writes RUN/replay.json. Exit 0 if all verify, 1 otherwise.\n"
-                   "usage: wiser replay RUN [flags]");
+                   "episodes, writes RUN/replay.json. Exit 0 if all verify, 1 otherwise.",
+                   "RUN [flags]");
   flags.AddString("catalog", &tasks.catalog, "task catalog JSON (empty: the bundled one)");
   flags.AddString("assets", &tasks.assets, "original WISER asset pack instead of the catalog");
   flags.AddString("picture-cache", &tasks.picture_cache, "folder for generated pictures");
   flags.AddInt("jobs", &jobs, "parallel workers", 1, 64);
-  std::vector<std::string> rest;
-  const std::vector<std::string> positionals = SplitPositionals(args, &rest);
-  if (positionals.size() > 1) throw UsageError("replay: give one run folder");
-  const std::string run_dir = positionals.empty() ? "" : positionals[0];
-  if (!flags.Parse(rest)) {
-    std::cout << flags.Help();
-    return 0;
-  }
-  if (run_dir.empty()) throw UsageError("replay: give the run folder: wiser replay RUN");
+  std::vector<std::string> positionals;
+  if (!flags.ParseWithPositionals(args, &positionals)) return 0;
+  if (positionals.size() != 1) throw UsageError("give one run folder: wiser replay RUN");
+  const std::string& run_dir = positionals[0];
   const tasks::Catalog catalog = tasks.Load();
   const ReplayVerdict verdict = ReplayRun(catalog, run_dir, tasks.picture_cache, jobs);
   PrintReplayVerdict(verdict);

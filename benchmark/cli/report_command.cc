@@ -29,28 +29,20 @@ int ReportCommand(const std::vector<std::string>& args) {
                    "failure modes (docs/reports.md). Prints Markdown to stdout; --out DIR also\n"
                    "writes the chosen format's files (csv: runs, rates, failure_modes,\n"
                    "episodes; json: report.json; tex: table.tex, categories.tex; markdown:\n"
-                   "report.md). The same runs give byte-identical files.\n"
-                   "usage: wiser report RUN... [flags]");
+                   "report.md). The same runs give byte-identical files.",
+                   "RUN... [flags]");
   flags.AddChoice("format", &format, "file format written with --out",
                   {"markdown", "csv", "json", "tex"});
   flags.AddString("out", &out, "folder for the report files (created if missing)");
   AddCatalogFlags(flags, &tasks);
-  std::vector<std::string> rest;
-  const std::vector<std::string> dirs = SplitPositionals(args, &rest);
-  if (!flags.Parse(rest)) {
-    std::cout << flags.Help();
-    return 0;
-  }
+  std::vector<std::string> dirs;
+  if (!flags.ParseWithPositionals(args, &dirs)) return 0;
   if (dirs.empty()) throw UsageError("give one or more run folders: wiser report RUN...");
   if (format != "markdown" && out.empty()) {
     throw UsageError("--format " + format + " writes files: give --out DIR");
   }
-  const reports::ReportOptions options = ReportOptionsFor(tasks.Load());
-  std::vector<reports::RunSummary> runs;
-  for (const auto& dir : dirs) {
-    runs.push_back(reports::Summarize(reports::LoadRun(dir), options));
-    NoteExclusions("report", runs.back());
-  }
+  const std::vector<reports::RunSummary> runs =
+      SummarizeRuns("report", dirs, ReportOptionsFor(tasks.Load()));
   const std::string markdown = reports::MarkdownReport(runs);
   std::cout << markdown;
   if (!out.empty()) {

@@ -4,6 +4,8 @@
 
 #include <cstdio>
 
+#include "reports/run_data.h"
+
 namespace wiser::benchmark {
 
 void AddCatalogFlags(FlagParser& flags, TaskFlags* tasks) {
@@ -31,6 +33,17 @@ void NoteExclusions(const char* command, const reports::RunSummary& run) {
   for (const auto& w : run.warnings) {
     std::fprintf(stderr, "wiser %s: warning: run '%s': %s\n", command, run.dir.c_str(), w.c_str());
   }
+}
+
+std::vector<reports::RunSummary> SummarizeRuns(const char* command,
+                                               const std::vector<std::string>& dirs,
+                                               const reports::ReportOptions& options) {
+  std::vector<reports::RunSummary> runs;
+  for (const auto& dir : dirs) {
+    runs.push_back(reports::Summarize(reports::LoadRun(dir), options));
+    NoteExclusions(command, runs.back());
+  }
+  return runs;
 }
 
 }  // namespace wiser::benchmark

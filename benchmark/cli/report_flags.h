@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/task_flags.h"
@@ -24,5 +25,11 @@ std::string Generator();
 
 // The run's exclusions and warnings on stderr, prefixed "wiser COMMAND: ".
 void NoteExclusions(const char* command, const reports::RunSummary& run);
+
+// Loads and summarises each run folder, noting its exclusions and warnings.
+// Throws std::runtime_error for a folder that cannot be read.
+std::vector<reports::RunSummary> SummarizeRuns(const char* command,
+                                               const std::vector<std::string>& dirs,
+                                               const reports::ReportOptions& options);
 
 }  // namespace wiser::benchmark

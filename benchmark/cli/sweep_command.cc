@@ -114,27 +114,21 @@ int SweepCommand(const std::vector<std::string>& args) {
   const auto add = [&](SweepPoint p) {
     if (seen.insert(p.Name()).second) points.push_back(p);
   };
-  if (factor_set.count("replan")) {
-    for (int v : ParseIntList("replan-values", replan_values)) {
+  // Each factor's values, the others at the centre.
+  const struct {
+    const char* factor;
+    const char* flag;
+    const std::string& values;
+    int SweepPoint::*field;
+  } kFactors[] = {{"replan", "replan-values", replan_values, &SweepPoint::replan},
+                  {"horizon", "horizon-values", horizon_values, &SweepPoint::horizon},
+                  {"keyframes", "keyframe-values", keyframe_values, &SweepPoint::keyframes}};
+  for (const auto& f : kFactors) {
+    if (!factor_set.count(f.factor)) continue;
+    for (const int v : ParseIntList(f.flag, f.values)) {
       SweepPoint p = centre;
-      p.factor = "replan";
-      p.replan = v;
-      add(p);
-    }
-  }
-  if (factor_set.count("horizon")) {
-    for (int v : ParseIntList("horizon-values", horizon_values)) {
-      SweepPoint p = centre;
-      p.factor = "horizon";
-      p.horizon = v;
-      add(p);
-    }
-  }
-  if (factor_set.count("keyframes")) {
-    for (int v : ParseIntList("keyframe-values", keyframe_values)) {
-      SweepPoint p = centre;
-      p.factor = "keyframes";
-      p.keyframes = v;
+      p.factor = f.factor;
+      p.*(f.field) = v;
       add(p);
     }
   }

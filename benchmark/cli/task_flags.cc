@@ -27,6 +27,31 @@ tasks::Catalog TaskFlags::Load() const {
   return tasks::LoadCatalog(catalog.empty() ? tasks::BundledCatalogPath() : catalog);
 }
 
+std::vector<const tasks::Task*> TaskFlags::SelectOrExplain(const tasks::Catalog& catalog) const {
+  const tasks::TaskSelection selection = Selection();
+  std::vector<const tasks::Task*> selected;
+  try {
+    selected = tasks::SelectTasks(catalog, selection);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  if (!selected.empty()) return selected;
+  std::string what = "--split " + split + ", " +
+                     (categories.empty() ? "every category" : "--categories " + categories) + ", " +
+                     (filter.empty() ? "no filter" : "--filter '" + filter + "'");
+  std::string hint;
+  if (selection.split) {
+    tasks::TaskSelection both = selection;
+    both.split.reset();
+    const size_t n = tasks::SelectTasks(catalog, both).size();
+    if (n > 0) {
+      hint = "; with --split both it matches " + std::to_string(n) + (n == 1 ? " task" : " tasks");
+    }
+  }
+  throw UsageError("no task matches the selection (" + what + "; the filter is searched in ids " +
+                   "such as test/animal/4, split/category/index)" + hint);
+}
+
 tasks::TaskSelection TaskFlags::Selection() const {
   tasks::TaskSelection selection;
   try {

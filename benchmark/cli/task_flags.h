@@ -24,6 +24,10 @@ struct TaskFlags {
   // selections and std::runtime_error for catalogs that fail validation.
   tasks::Catalog Load() const;
   tasks::TaskSelection Selection() const;
+  // The tasks of the selection; throws UsageError if none matches, naming the
+  // split, categories and filter (and how many tasks the filter matches with
+  // --split both, when that would find some).
+  std::vector<const tasks::Task*> SelectOrExplain(const tasks::Catalog& catalog) const;
 };
 
 }  // namespace wiser::benchmark

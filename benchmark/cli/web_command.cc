@@ -27,25 +27,17 @@ int WebCommand(const std::vector<std::string>& args) {
                    "leaderboard and the seed paper's reference table), a page per run (per-\n"
                    "category chart, breakdowns, per-task grid linking frames and videos, which\n"
                    "are copied into the site) and protocol.html. Works from file:// with no\n"
-                   "network. Does not replay: uses each run's replay.json as it is.\n"
-                   "usage: wiser web RUN... --out DIR [flags]");
+                   "network. Does not replay: uses each run's replay.json as it is.",
+                   "RUN... --out DIR [flags]");
   flags.AddString("out", &out, "folder for the site (created if missing)");
   flags.AddString("title", &title, "title of the index page");
   AddCatalogFlags(flags, &tasks);
-  std::vector<std::string> rest;
-  const std::vector<std::string> dirs = SplitPositionals(args, &rest);
-  if (!flags.Parse(rest)) {
-    std::cout << flags.Help();
-    return 0;
-  }
+  std::vector<std::string> dirs;
+  if (!flags.ParseWithPositionals(args, &dirs)) return 0;
   if (dirs.empty()) throw UsageError("give one or more run folders: wiser web RUN... --out DIR");
   if (out.empty()) throw UsageError("--out DIR is required");
-  const reports::ReportOptions options = ReportOptionsFor(tasks.Load());
-  std::vector<reports::RunSummary> runs;
-  for (const auto& dir : dirs) {
-    runs.push_back(reports::Summarize(reports::LoadRun(dir), options));
-    NoteExclusions("web", runs.back());
-  }
+  std::vector<reports::RunSummary> runs =
+      SummarizeRuns("web", dirs, ReportOptionsFor(tasks.Load()));
   const reports::Leaderboard board = reports::BuildLeaderboard(std::move(runs));
   reports::SiteOptions site;
   site.out_dir = out;

@@ -23,8 +23,27 @@ check() {  # name, expected exit code, expected stderr/stdout substring, command
   fi
 }
 check "no command is a usage error" 2 "usage: wiser <command>" "$wiser"
-check "unknown command" 2 "unknown command 'rendr'; valid: render" "$wiser" rendr
-check "unknown flag" 2 "unknown flag '--outt'; valid: --out" "$wiser" render --outt x
+check "unknown command" 2 "unknown command 'rendr'; did you mean 'render'? valid: render" \
+  "$wiser" rendr
+check "unknown flag" 2 "unknown flag '--outt'; did you mean '--out'? valid: --out" \
+  "$wiser" render --outt x
+check "an error names the command once" 2 "wiser eval: unknown flag '--polcy'; did you mean '--policy'?" \
+  "$wiser" eval --polcy expert
+help_usages=$("$wiser" report --help | grep -c "^usage:")
+checks=$((checks + 1))
+if [ "$help_usages" -ne 1 ]; then
+  echo "FAIL report --help prints 'usage:' $help_usages times (wanted once)"
+  failures=$((failures + 1))
+else
+  echo "ok   report --help prints one usage line"
+fi
+check "eval runs the standard protocol by default" 0 "575 test/food_extra/11 episode 0" \
+  "$wiser" eval --policy expert --dry-run --run-dir "$work/dry"
+check "an empty selection names the split and what --split both would match" 2 \
+  "no task matches the selection (--split test, every category, --filter '^train/animal/0\$'" \
+  "$wiser" eval --policy expert --split test --filter '^train/animal/0$' --run-dir "$work/empty"
+check "an empty selection says what --split both matches" 2 "with --split both it matches 1 task" \
+  "$wiser" eval --policy expert --split test --filter '^train/animal/0$' --run-dir "$work/empty"
 check "bad int" 2 "--wrist-size: 'big' is invalid; valid: an integer in [16, 2048]" \
   "$wiser" render --wrist-size big
 check "missing value" 2 "--out: missing value" "$wiser" render --out

@@ -11,6 +11,7 @@ episodes share a policy state, that the end-of-run table and `wiser report` coun
   5. the end-of-run table and `wiser report` agree on a run with an error that had partial metrics
   6. `check` refuses metadata wiser refuses, names a timeout, and refuses an http:// URL cleanly
   7. the first N episodes in the same protocol error stop the run (--fail-fast)
+  8. what the user reads: a policy's traceback on stderr as it was sent, serve's summary names serve
 
 usage: run_integrity_test.py WISER_BINARY WORK_DIR
 """
@@ -297,5 +298,40 @@ if check(port is not None, "7: the bad-shape server listens", bad.stderr()):
     check(code == 1 and len(all_lines(os.path.join(work, "no_fail_fast"))) == 6,
           "7: --fail-fast 0 runs every episode", f"exit {code}; {tail(err)}")
 bad.stop()
+
+# ---- 8: what the user reads ------------------------------------------------------------------------
+boom = Background([PYTHON, "-B", os.path.join(HERE, "misbehaving_server.py"), "--mode", "server-error",
+                   "--port", "0"], "exploding server")
+port = boom.port()
+if check(port is not None, "8: the exploding server listens", boom.stderr()):
+    code, out, err = run_out(eval_cmd(port, os.path.join(work, "traceback"),
+                                      tasks=(r"^test/animal/0$",)))
+    check(code == 1 and "Traceback (most recent call last):\n" in err and
+          "\n        raise RuntimeError" in err and "\\nTraceback" not in err,
+          "8: the policy's traceback is printed line by line, indented, not as one escaped line",
+          tail(err))
+boom.stop()
+serve_dir = os.path.join(work, "serve")
+serve = subprocess.Popen([wiser, "serve", "--port", "0", "--split", "test", "--filter",
+                          "^test/animal/0$", "--picture-cache", cache, "--frames=false",
+                          "--run-dir", serve_dir], stdin=subprocess.DEVNULL,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+port = None
+for line in serve.stderr:
+    if "listening on ws://" in line:
+        port = int(line.rsplit(":", 1)[1])
+        break
+if check(port is not None, "8: wiser serve listens"):
+    client = Background([PYTHON, "-B", os.path.join(ROOT, "policies", "python", "examples",
+                                                   "dial_in_client.py"), "--url",
+                         f"ws://127.0.0.1:{port}"], "dial-in client")
+    client.wait(RUN_S)
+try:
+    out, _ = serve.communicate(timeout=RUN_S)
+except subprocess.TimeoutExpired:
+    serve.kill()
+    out, _ = serve.communicate()
+check("wiser serve  dial-in policy" in out and "wiser eval" not in out,
+      "8: wiser serve's end-of-run table is titled wiser serve", tail(out))
 
 check.finish()

@@ -155,6 +155,19 @@ TEST(ReportFormatsTest, CsvIsTidyAndQuoted) {
             std::string::npos);
   const std::string& modes = files.at("failure_modes.csv");
   EXPECT_NE(modes.find("a,a,train,error,step_timeout,1,2\n"), std::string::npos);
+  // Errors are counted once, by reason: a split's counts sum to its n.
+  EXPECT_EQ(modes.find("a,a,train,error,,"), std::string::npos);
+  int train_sum = 0, train_n = 0;
+  std::istringstream lines(modes);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("a,a,train,", 0) != 0) continue;
+    const size_t n_at = line.rfind(',');
+    const size_t count_at = line.rfind(',', n_at - 1);
+    train_sum += std::stoi(line.substr(count_at + 1, n_at - count_at - 1));
+    train_n = std::stoi(line.substr(n_at + 1));
+  }
+  EXPECT_EQ(train_n, 2);
+  EXPECT_EQ(train_sum, train_n);
 }
 
 TEST(ReportFormatsTest, LeaderboardMarkdownKeepsTheReferenceApart) {

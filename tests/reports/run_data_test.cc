@@ -77,18 +77,21 @@ TEST(LoadRunTest, InvalidJsonAndBadRecordsAreNamed) {
                                 "metrics.success true");
 }
 
-TEST(LoadRunTest, TornLinesAndRepeatsAreProblemsNotErrors) {
+// The reader's problems (tests/runs/run_folder_test.cc) reach the reports as
+// warnings, beside an unreadable replay.json.
+TEST(LoadRunTest, TornLinesRepeatsAndABadReplayAreWarnings) {
   const std::string dir = FreshDir("torn");
   WriteRun(dir, Header("torn", 3),
            {Record("test", "animal", 0, "success"), Record("test", "animal", 0, "failure")});
   std::ofstream(dir + "/episodes.jsonl", std::ios::app) << "{\"task_id\": \"test/anim";
-  const RunData run = LoadRun(dir);
-  ASSERT_EQ(run.records.size(), 1u);
-  EXPECT_EQ(run.records[0].outcome, Outcome::kSuccess);  // the first is kept
-  ASSERT_EQ(run.problems.size(), 2u);
-  EXPECT_EQ(run.problems[0],
-            "episodes.jsonl line 2 repeats episode test/animal/0#0; the first record is kept");
-  EXPECT_EQ(run.problems[1], "episodes.jsonl line 3 is torn (no newline); dropped");
+  std::ofstream(dir + "/replay.json") << "[1, 2]";
+  const RunSummary s = Summarize(LoadRun(dir), Options());
+  EXPECT_EQ(s.episodes(), 1);
+  EXPECT_EQ(s.warnings,
+            (std::vector<std::string>{
+                "episodes.jsonl line 2 repeats episode test/animal/0#0; the first record is kept",
+                "episodes.jsonl line 3 is torn (no newline); dropped",
+                "replay.json is not a JSON object; treated as not replayed"}));
 }
 
 TEST(LoadRunTest, UnstartedErrorRecordsParse) {

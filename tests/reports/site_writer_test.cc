@@ -105,6 +105,52 @@ TEST(SiteWriterTest, WritesPagesWhoseLinksResolve) {
   EXPECT_NE(page.find("id=\"grid-test\""), std::string::npos);
 }
 
+// One category of the test split with an error: listed unranked with its
+// errors, and its chart still shows the whole legend.
+TEST(SiteWriterTest, UnrankedRunShowsErrorsAndAOneCategoryChartKeepsItsLegend) {
+  const std::string root = FreshDir("runs");
+  const std::string dir = root + "/subset";
+  nlohmann::json header = Header("subset", 12);
+  header["config"]["selection"]["split"] = "test";
+  header["context"]["policy"]["metadata"]["checkpoint"] =
+      "a-very-long-checkpoint-name-that-would-widen-the-table-a-lot";
+  std::vector<nlohmann::json> records;
+  for (int i = 0; i < 12; ++i) {
+    records.push_back(testing::Record("test", "animal", i, i == 3 ? "error" : "success", i));
+  }
+  WriteRun(dir, header, records);
+  ReportOptions o;
+  o.catalog_version = "wiser-catalog-1";
+  std::vector<RunSummary> runs = {Summarize(LoadRun(dir), o)};
+  ASSERT_FALSE(runs[0].standard());
+  SiteOptions options;
+  options.out_dir = FreshDir("site");
+  WriteSite(BuildLeaderboard(std::move(runs)), BundledPaperReference(), options);
+  const std::string index = ReadAll(fs::path(options.out_dir) / "index.html");
+  const size_t unranked = index.find("<section id=\"unranked\">");
+  ASSERT_NE(unranked, std::string::npos);
+  const std::string section = index.substr(unranked, index.find("</section>", unranked) - unranked);
+  EXPECT_NE(section.find("<th class=\"num\">Errors</th>"), std::string::npos) << section;
+  EXPECT_NE(section.find("<td class=\"num\" data-v=\"1.0000\">1</td></tr>"), std::string::npos)
+      << section;
+  // The Policy cell: the short form, the whole provenance in the tooltip.
+  const std::smatch cell = [&] {
+    std::smatch m;
+    std::regex_search(section, m,
+                      std::regex("<td class=\"policy\" title=\"([^\"]*)\">([^<]*)</td>"));
+    return m;
+  }();
+  ASSERT_FALSE(cell.empty()) << section;
+  EXPECT_LE(cell[2].str().size(), kShortTextChars);
+  EXPECT_NE(cell[1].str().find("a-very-long-checkpoint-name-that-would-widen-the-table-a-lot"),
+            std::string::npos);
+  // The chart of one category is as wide as its legend (which ends near x = 150).
+  const std::string page = ReadAll(fs::path(options.out_dir) / "runs/subset/index.html");
+  std::smatch width;
+  ASSERT_TRUE(std::regex_search(page, width, std::regex("<svg [^>]*width=\"(\\d+)\"")));
+  EXPECT_GE(std::stoi(width[1]), 168);
+}
+
 TEST(SiteWriterTest, SameRunsGiveTheSameBytes) {
   const std::string root = FreshDir("runs");
   std::vector<std::string> texts;
