@@ -18,11 +18,28 @@ add_library(wiser_cli
   cli/render_command.cc cli/grasp_check_command.cc cli/expert_command.cc cli/demos_command.cc
   cli/eval_command.cc cli/serve_command.cc cli/replay_command.cc cli/merge_command.cc
   cli/sweep_command.cc cli/report_command.cc cli/leaderboard_command.cc cli/web_command.cc
-  cli/bench_command.cc cli/bench_sim_command.cc cli/bench_demos_command.cc
+  cli/bench_command.cc cli/bench_sim_command.cc cli/mujoco_peer.cc cli/bench_demos_command.cc
   cli/bench_socket_command.cc cli/bench_gwm_command.cc)
 target_link_libraries(wiser_cli PUBLIC wiser_benchmark wiser_builtin_policies wiser_reports
   PRIVATE Threads::Threads)
 wiser_headers(wiser_cli HEADERS cli/commands.h)
+
+# The MuJoCo yardstick of `wiser bench sim --peer mujoco` is compiled when
+# MuJoCo's headers are found and loads libmujoco.so at run time: wiser itself
+# never links or needs MuJoCo.
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+if(MUJOCO_INCLUDE_DIR)
+  set_source_files_properties(cli/mujoco_peer.cc PROPERTIES
+    COMPILE_DEFINITIONS WISER_HAVE_MUJOCO_HEADERS)
+  if(NOT MUJOCO_INCLUDE_DIR IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
+    set_property(SOURCE cli/mujoco_peer.cc APPEND PROPERTY INCLUDE_DIRECTORIES
+                 ${MUJOCO_INCLUDE_DIR})
+  endif()
+  target_link_libraries(wiser_cli PRIVATE ${CMAKE_DL_LIBS})
+  message(STATUS "MuJoCo headers in ${MUJOCO_INCLUDE_DIR}: wiser bench sim --peer mujoco is built")
+else()
+  message(STATUS "MuJoCo headers not found: wiser bench sim --peer mujoco is not built")
+endif()
 
 add_executable(wiser cli/main.cc)
 target_link_libraries(wiser PRIVATE wiser_cli)

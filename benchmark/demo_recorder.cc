@@ -95,6 +95,7 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   }
   t.success = metrics.result().success;
   t.final_state_hash = common::Hex64(sim.StateHash());
+  t.physics_version = world->description().physics.version;
 }
 
 }  // namespace wiser::benchmark

@@ -158,6 +158,7 @@ void EpisodeRunner::UseScene(const tasks::Task& task) {
   impl_->world.reset();
   scenes::SceneDescription description = tasks::DescribeScene(scene, impl_->options.picture_cache);
   description.wrist_width = description.wrist_height = impl_->options.wrist_size;
+  description.physics = scenes::PhysicsOptions::ForVersion(impl_->options.physics_version);
   impl_->world = scenes::World::Build(description);
   impl_->sim = std::make_unique<scenes::Simulation>(impl_->world);
   impl_->renderer = std::make_unique<scenes::Renderer>(impl_->world->visuals());

@@ -32,6 +32,7 @@ struct RunnerOptions {
   int replan_steps = 20;  // resolved (flag, else policy, else 20)
   int episode_steps = scenes::kEpisodeSteps;
   int wrist_size = 128;  // wrist camera width = height (px)
+  int physics_version = scenes::kLatestPhysicsVersion;
   std::string picture_cache = "wiser-cache/pictures";
   std::string video_dir;   // if set: write split_category_index_epN.mp4 here
   std::string frames_dir;  // if set: write the first and last main-camera frames (JPEG)

@@ -54,6 +54,7 @@ runs::RunConfig RunConfigOf(const tasks::Catalog& catalog, const EvaluationConfi
   r.episode_steps = scenes::kEpisodeSteps;
   r.main_camera = {scenes::kMainCameraWidth, scenes::kMainCameraHeight};
   r.wrist_camera = {c.wrist_size, c.wrist_size};
+  r.physics_version = c.physics_version;
   r.shard = c.shard.ToString();
   return r;
 }
@@ -290,6 +291,7 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
                            : w.info.replan_steps   ? *w.info.replan_steps
                                                    : 20;
     options.wrist_size = config.wrist_size;
+    options.physics_version = config.physics_version;
     options.picture_cache = config.picture_cache;
     if (config.videos) options.video_dir = runs::VideosDir(config.run_dir);
     if (config.frames) options.frames_dir = runs::FramesDir(config.run_dir);

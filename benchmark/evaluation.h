@@ -50,6 +50,7 @@ struct EvaluationConfig {
   std::uint64_t seed = 0;
   int replan_steps = 0;  // 0: the policy's declaration, else 20
   int wrist_size = 128;
+  int physics_version = scenes::kLatestPhysicsVersion;
   Shard shard;
   // Operational: how, not what.
   int jobs = 1;

@@ -21,7 +21,7 @@ nlohmann::json ReplayVerdict::ToJson() const {
   return {{"schema_version", 1},          {"verdict", ok() ? "verified" : "mismatch"},
           {"episodes", episodes},         {"verified", verified},
           {"unverifiable", unverifiable}, {"mismatches", mismatches},
-          {"problems", problems}};
+          {"problems", problems},         {"physics_version", physics_version}};
 }
 
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
@@ -35,6 +35,16 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
     verdict.problems.push_back("the run used catalog version '" + version + "', this catalog is '" +
                                catalog.version + "'");
   }
+  const int physics_version = run.header.config.physics_version;
+  if (physics_version < scenes::kOldestPhysicsVersion ||
+      physics_version > scenes::kLatestPhysicsVersion) {
+    throw std::runtime_error("run '" + run_dir + "': config.physics_version " +
+                             std::to_string(physics_version) +
+                             " is not supported; this wiser simulates versions " +
+                             std::to_string(scenes::kOldestPhysicsVersion) + ".." +
+                             std::to_string(scenes::kLatestPhysicsVersion));
+  }
+  verdict.physics_version = physics_version;
   verdict.episodes = static_cast<int>(run.records.size());
   // Group records by scene so each worker builds a world once per scene.
   std::map<std::pair<std::string, std::string>, std::vector<const runs::EpisodeRecord*>> by_scene;
@@ -60,7 +70,9 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
         } else {
           if (!sim) {
             const tasks::Scene& scene = catalog.Find(task.id.split, task.id.category);
-            world = scenes::World::Build(tasks::DescribeScene(scene, picture_cache));
+            scenes::SceneDescription description = tasks::DescribeScene(scene, picture_cache);
+            description.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+            world = scenes::World::Build(description);
             sim = std::make_unique<scenes::Simulation>(world);
           }
           const ReplayedEpisode replayed = ReplayRecord(*sim, task, *record);
@@ -103,9 +115,11 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
 }
 
 void PrintReplayVerdict(const ReplayVerdict& v) {
-  std::printf("wiser replay  %s: %d episodes, %d verified, %zu mismatched, %d unverifiable -> %s\n",
-              v.run_dir.c_str(), v.episodes, v.verified, v.mismatches.size(), v.unverifiable,
-              v.ok() ? "VERIFIED" : "NOT VERIFIED");
+  std::printf(
+      "wiser replay  %s: %d episodes, %d verified, %zu mismatched, %d unverifiable (physics "
+      "v%d) -> %s\n",
+      v.run_dir.c_str(), v.episodes, v.verified, v.mismatches.size(), v.unverifiable,
+      v.physics_version, v.ok() ? "VERIFIED" : "NOT VERIFIED");
   for (const auto& p : v.problems) std::printf("  problem: %s\n", p.c_str());
   for (const auto& m : v.mismatches) std::printf("  mismatch: %s\n", m.c_str());
 }

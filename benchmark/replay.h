@@ -17,15 +17,18 @@ struct ReplayVerdict {
   std::string run_dir;
   int episodes = 0;
   int verified = 0;
-  int unverifiable = 0;  // records with nothing to simulate (the policy never started)
+  int unverifiable = 0;     // records with nothing to simulate (the policy never started)
+  int physics_version = 0;  // the version the run was made with, and replayed with
   std::vector<std::string> mismatches;  // "test/animal/4#0: final_state_hash a vs b"
   std::vector<std::string> problems;    // run-level: catalog version, torn lines
   bool ok() const { return mismatches.empty() && problems.empty() && episodes > 0; }
   nlohmann::json ToJson() const;
 };
 
-// Replays `run_dir` with `jobs` threads and writes RUN/replay.json. Throws
-// std::runtime_error if the folder is not a readable run.
+// Replays `run_dir` with `jobs` threads, with the physics version the run
+// was made with (config.physics_version; 1 for runs that predate the field),
+// and writes RUN/replay.json. Throws std::runtime_error if the folder is not
+// a readable run or names a physics version this build does not have.
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
                         const std::string& picture_cache, int jobs);
 

@@ -2,6 +2,8 @@
 // wall time, policy latency, bench figures). Header-only; one per thread.
 #pragma once
 
+#include <time.h>
+
 #include <chrono>
 
 namespace wiser::common {
@@ -19,5 +21,13 @@ class Stopwatch {
  private:
   Clock::time_point start_;
 };
+
+// CPU time the calling thread has used, in seconds: beside wall time in
+// benches, since it moves less when other processes share the cores.
+inline double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 }  // namespace wiser::common

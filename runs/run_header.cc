@@ -29,6 +29,7 @@ nlohmann::json RunConfig::ToJson() const {
                       {"replan_steps_flag", replan_steps_flag},
                       {"episode_steps", episode_steps},
                       {"cameras", {{"main", main_camera}, {"wrist", wrist_camera}}},
+                      {"physics_version", physics_version},
                       {"shard", shard}};
   AddRest(extra, &j);
   return j;
@@ -55,9 +56,11 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json, const std::string& whe
     c.main_camera = Camera(cameras, "main", c.main_camera);
     c.wrist_camera = Camera(cameras, "wrist", c.wrist_camera);
   }
+  // Runs made before the physics version was recorded used version 1.
+  c.physics_version = f.Optional<int>("physics_version", 1);
   c.shard = f.Optional<std::string>("shard", "0/1");
   c.extra = f.Rest({"policy", "label", "catalog_version", "selection", "rounds", "seed",
-                    "replan_steps_flag", "episode_steps", "cameras", "shard"});
+                    "replan_steps_flag", "episode_steps", "cameras", "physics_version", "shard"});
   return c;
 }
 

@@ -50,6 +50,9 @@ struct RunConfig {
   int episode_steps = 120;
   std::array<int, 2> main_camera{448, 224};  // width, height
   std::array<int, 2> wrist_camera{128, 128};
+  // The simulator's physics version (scenes/world.h); replay re-simulates
+  // with it. Runs made before it was recorded: 1.
+  int physics_version = 1;
   std::string shard = "0/1";
   nlohmann::json extra = nlohmann::json::object();
 

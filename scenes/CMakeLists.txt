@@ -9,6 +9,7 @@ add_library(wiser_scenes
   world.cc
   test_cards.cc
   simulation.cc
+  implicit_euler.cc
   inverse_kinematics.cc
 )
 target_link_libraries(wiser_scenes

@@ -15,6 +15,11 @@
 // variable of the State, refreshed after every accepted integrator step, which
 // gives true stiction with smooth, non-stiff equations. Why this model and
 // these numbers: docs/simulation.md.
+//
+// For the implicit integrator (physics version 2) each evaluation also
+// records the derivatives of the contact forces with respect to the bodies'
+// velocities and displacements (ContactJacobian), and contacts between two
+// things that cannot move (the table, sleeping cubes) are skipped.
 #pragma once
 
 #include <string>
@@ -55,6 +60,16 @@ struct ContactScene {
   std::vector<SimTK::Vec3> pad_closing_B;
 };
 
+// Derivatives of the spatial contact force on body `row` (at its origin, in
+// G) with respect to the spatial velocity (dF_dV) and a small spatial
+// displacement (dF_dX: rotation, then translation, in G) of body `col`, summed
+// over every contact point between them. Rows and columns are Simbody's
+// SpatialVec order (angular, linear).
+struct ContactJacobianBlock {
+  SimTK::MobilizedBodyIndex row, col;
+  SimTK::SpatialMat dF_dV, dF_dX;
+};
+
 class PenaltyContact : public SimTK::Force::Custom::Implementation {
  public:
   PenaltyContact(const SimTK::SimbodyMatterSubsystem& matter,
@@ -76,6 +91,17 @@ class PenaltyContact : public SimTK::Force::Custom::Implementation {
   // Appends the exact bytes of the anchors (for state hashes).
   void AppendAnchorBytes(const SimTK::State& state, std::string* bytes) const;
 
+  // The force derivatives of the last evaluation at `state` (realized to
+  // Dynamics); empty unless the options' integrator is "implicit-euler".
+  const std::vector<ContactJacobianBlock>& Jacobian(const SimTK::State& state) const;
+
+  // Bit c set: cube c has a robot collision box, or a cube whose bit is set
+  // in `from_cubes`, within `margin` of its bounding sphere, after widening
+  // the gap by twice the distance each of the two covers in `dt` at its
+  // current speed (`state` realized to Velocity).
+  unsigned CubesNear(const SimTK::State& state, double margin, double dt,
+                     unsigned from_cubes) const;
+
   struct Anchor {
     SimTK::Vec3 p_T{0};  // anchor in the target body's frame
     bool active = false;
@@ -95,7 +121,8 @@ class PenaltyContact : public SimTK::Force::Custom::Implementation {
   };
 
   void Evaluate(const SimTK::State& state, std::vector<Anchor>* next_anchors,
-                SimTK::Vector_<SimTK::SpatialVec>* body_forces, ContactReport* report) const;
+                SimTK::Vector_<SimTK::SpatialVec>* body_forces, ContactReport* report,
+                std::vector<ContactJacobianBlock>* jacobian) const;
 
   const SimTK::SimbodyMatterSubsystem& matter_;
   const SimTK::GeneralForceSubsystem& forces_;
@@ -111,7 +138,10 @@ class PenaltyContact : public SimTK::Force::Custom::Implementation {
   std::vector<SimTK::Vec3> pad_closing_B_;
   std::vector<int> pad_body_;
   int num_slots_ = 0;
+  bool linearize_ = false;    // record ContactJacobian (implicit-euler)
+  bool skip_static_ = false;  // skip pairs of locked bodies and the table (sleeping)
   mutable SimTK::DiscreteVariableIndex anchors_index_;
+  mutable SimTK::CacheEntryIndex jacobian_index_;
 };
 
 }  // namespace internal

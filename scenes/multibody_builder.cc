@@ -147,6 +147,8 @@ BuiltRobot AddUrdfRobot(const UrdfModel& model, SimTK::SimbodyMatterSubsystem& m
     if (joint.HasLimits()) {
       coordinate.lower = joint.lower;
       coordinate.upper = joint.upper;
+      coordinate.stop_stiffness = options.stop_stiffness;
+      coordinate.stop_dissipation = options.stop_dissipation;
       SimTK::Force::MobilityLinearStop(forces, matter.getMobilizedBody(index),
                                        SimTK::MobilizerQIndex(0), options.stop_stiffness,
                                        options.stop_dissipation, joint.lower, joint.upper);

@@ -56,6 +56,9 @@ struct BuiltCoordinate {
   double lower = 0, upper = 0;  // -inf/inf for continuous joints
   double effort = 0, velocity = 0;
   int mimic_of = -1;  // index into coordinates, or -1
+  // The MobilityLinearStop at the limits (stiffness 0: none): force
+  // -k x (1 + d qdot) beyond a limit, x the overshoot, pushing back only.
+  double stop_stiffness = 0, stop_dissipation = 0;
 };
 
 struct BuiltRobot {

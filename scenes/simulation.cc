@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "scenes/implicit_euler.h"
 #include "scenes/world_impl.h"
 
 namespace wiser::scenes {
@@ -51,20 +52,30 @@ JointVector ActionToJointTargets(const World& world, const std::vector<double>& 
   return world.ClampToLimits(targets);
 }
 
+// Version 1 integrates with one of Simbody's error-controlled integrators,
+// which owns the State; version 2 with ImplicitEulerStepper on a State owned
+// here.
 struct Simulation::Impl {
   std::shared_ptr<const World> world;
   std::unique_ptr<SimTK::Integrator> integrator;
+  std::unique_ptr<internal::ImplicitEulerStepper> stepper;
+  SimTK::State stepper_state;
   int steps = 0;
+  // The integrator's counters at Reset (some of Simbody's run on across
+  // initialize()).
+  long long steps_at_reset = 0, attempts_at_reset = 0, realizations_at_reset = 0;
 
   const internal::WorldImpl& w() const { return world->impl(); }
-  const SimTK::State& state() const { return integrator->getState(); }
+  const SimTK::State& state() const { return stepper ? stepper_state : integrator->getState(); }
 };
 
 Simulation::Simulation(std::shared_ptr<const World> world) : impl_(std::make_unique<Impl>()) {
   impl_->world = std::move(world);
   const auto& w = impl_->w();
   const PhysicsOptions& p = w.description.physics;
-  if (p.integrator == "rk3") {
+  if (p.integrator == "implicit-euler") {
+    impl_->stepper = std::make_unique<internal::ImplicitEulerStepper>(w);
+  } else if (p.integrator == "rk3") {
     impl_->integrator = std::make_unique<SimTK::RungeKutta3Integrator>(w.system);
   } else if (p.integrator == "rk2") {
     impl_->integrator = std::make_unique<SimTK::RungeKutta2Integrator>(w.system);
@@ -75,11 +86,13 @@ Simulation::Simulation(std::shared_ptr<const World> world) : impl_(std::make_uni
   } else {
     impl_->integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(w.system);
   }
-  impl_->integrator->setAccuracy(p.integrator_accuracy);
-  impl_->integrator->setConstraintTolerance(1e-6);
-  impl_->integrator->setMaximumStepSize(p.max_step_s);
-  impl_->integrator->setMinimumStepSize(1e-8);
-  impl_->integrator->setReturnEveryInternalStep(false);
+  if (impl_->integrator) {
+    impl_->integrator->setAccuracy(p.integrator_accuracy);
+    impl_->integrator->setConstraintTolerance(1e-6);
+    impl_->integrator->setMaximumStepSize(p.max_step_s);
+    impl_->integrator->setMinimumStepSize(1e-8);
+    impl_->integrator->setReturnEveryInternalStep(false);
+  }
   Reset();
 }
 
@@ -93,47 +106,67 @@ void Simulation::Reset(const JointVector& q) {
     }
   }
   const auto& w = impl_->w();
+  const bool sleeping = w.description.physics.sleeping;
   SimTK::State state = w.default_state;
   state.setTime(0);
   w.SetJointPositions(state, q);
   state.updU() = 0;
   for (int c = 0; c < kNumCubes; ++c) {
+    // Sleeping cubes start asleep, resting on the table; awake ones are put
+    // at the layout's height and settle.
     const Eigen::Vector3d p = CubeRestPosition(c);
-    w.matter.getMobilizedBody(w.cubes[c])
-        .setQToFitTransform(state, SimTK::Transform(SimTK::Vec3(p.x(), p.y(), p.z())));
+    const double z = sleeping ? w.cube_rest_z : p.z();
+    const SimTK::MobilizedBody& cube = w.matter.getMobilizedBody(w.cubes[c]);
+    cube.setQToFitTransform(state, SimTK::Transform(SimTK::Vec3(p.x(), p.y(), z)));
+    if (sleeping) cube.lock(state, SimTK::Motion::Position);
   }
   SimTK::Vector& targets = w.controller->UpdTargets(state);
   const JointVector q_clamped = impl_->world->ClampToLimits(q);
   for (int i = 0; i < kNumJoints; ++i) targets[i] = q_clamped[i];
-  impl_->integrator->initialize(state);
+  if (impl_->stepper) {
+    impl_->stepper_state = state;
+    impl_->stepper->Reset(impl_->stepper_state);
+  } else {
+    impl_->integrator->initialize(state);
+    impl_->steps_at_reset = impl_->integrator->getNumStepsTaken();
+    impl_->attempts_at_reset = impl_->integrator->getNumStepsAttempted();
+    impl_->realizations_at_reset = impl_->integrator->getNumRealizations();
+  }
   impl_->steps = 0;
 }
 
 void Simulation::Step(const std::vector<double>& action) {
   const JointVector targets = ActionToJointTargets(*impl_->world, action);
-  SimTK::State& state = impl_->integrator->updAdvancedState();
+  SimTK::State& state =
+      impl_->stepper ? impl_->stepper_state : impl_->integrator->updAdvancedState();
   SimTK::Vector& t = impl_->w().controller->UpdTargets(state);
   for (int i = 0; i < kNumJoints; ++i) t[i] = targets[i];
-  impl_->integrator->reinitialize(SimTK::Stage::Dynamics, false);
+  if (impl_->integrator) impl_->integrator->reinitialize(SimTK::Stage::Dynamics, false);
   Advance();
 }
 
 void Simulation::StepHold() { Advance(); }
 
 void Simulation::Advance() {
-  auto& integ = *impl_->integrator;
   // Control boundaries are exact multiples of 1/20 s, computed from the step
   // count so that no rounding accumulates.
   const double t_end = (impl_->steps + 1) / kControlHz;
-  while (integ.getTime() < t_end) {
-    const SimTK::Integrator::SuccessfulStepStatus status = integ.stepTo(t_end, t_end);
-    if (status == SimTK::Integrator::EndOfSimulation || integ.isSimulationOver()) {
-      throw std::runtime_error(
-          "simulation: integrator stopped at t = " + std::to_string(integ.getTime()) +
-          " s: " + integ.getTerminationReasonString(integ.getTerminationReason()));
+  if (impl_->stepper) {
+    SimTK::State& state = impl_->stepper_state;
+    const double h = impl_->w().description.physics.fixed_step_s;
+    impl_->stepper->Advance(state, static_cast<int>(std::lround(1.0 / (kControlHz * h))), t_end);
+  } else {
+    auto& integ = *impl_->integrator;
+    while (integ.getTime() < t_end) {
+      const SimTK::Integrator::SuccessfulStepStatus status = integ.stepTo(t_end, t_end);
+      if (status == SimTK::Integrator::EndOfSimulation || integ.isSimulationOver()) {
+        throw std::runtime_error(
+            "simulation: integrator stopped at t = " + std::to_string(integ.getTime()) +
+            " s: " + integ.getTerminationReasonString(integ.getTerminationReason()));
+      }
     }
   }
-  const SimTK::State& state = integ.getState();
+  const SimTK::State& state = impl_->state();
   if (!AllFinite(state.getQ()) || !AllFinite(state.getU())) {
     throw std::runtime_error(
         "simulation: state became non-finite at t = " + std::to_string(state.getTime()) + " s");
@@ -214,6 +247,13 @@ std::string Simulation::StateBytes() const {
   append_vector(state.getU());
   append_vector(impl_->w().controller->Targets(state));
   impl_->w().contact->AppendAnchorBytes(state, &bytes);
+  if (impl_->stepper) {
+    // Version 2: which cubes sleep, and how long the others have been at rest.
+    for (const auto index : impl_->w().cubes) {
+      bytes.push_back(impl_->w().matter.getMobilizedBody(index).isLocked(state) ? 1 : 0);
+    }
+    impl_->stepper->AppendStateBytes(&bytes);
+  }
   return bytes;
 }
 
@@ -226,12 +266,27 @@ std::uint64_t Simulation::StateHash() const {
   return hash;
 }
 
-long long Simulation::integrator_steps() const { return impl_->integrator->getNumStepsTaken(); }
+std::array<bool, kNumCubes> Simulation::SleepingCubes() const {
+  std::array<bool, kNumCubes> asleep{};
+  const auto& w = impl_->w();
+  for (int c = 0; c < kNumCubes; ++c) {
+    asleep[c] = w.matter.getMobilizedBody(w.cubes[c]).isLocked(impl_->state());
+  }
+  return asleep;
+}
+
+// The implicit stepper takes every step it attempts, with one realization.
+long long Simulation::integrator_steps() const {
+  return impl_->stepper ? impl_->stepper->steps()
+                        : impl_->integrator->getNumStepsTaken() - impl_->steps_at_reset;
+}
 long long Simulation::integrator_attempts() const {
-  return impl_->integrator->getNumStepsAttempted();
+  return impl_->stepper ? impl_->stepper->steps()
+                        : impl_->integrator->getNumStepsAttempted() - impl_->attempts_at_reset;
 }
 long long Simulation::integrator_realizations() const {
-  return impl_->integrator->getNumRealizations();
+  return impl_->stepper ? impl_->stepper->steps()
+                        : impl_->integrator->getNumRealizations() - impl_->realizations_at_reset;
 }
 
 }  // namespace wiser::scenes

@@ -90,7 +90,11 @@ class Simulation {
   std::string StateBytes() const;
   std::uint64_t StateHash() const;
 
-  // Integrator statistics since Reset (steps taken, rejected), for benches.
+  // Which cubes are asleep (locked at rest; physics version 2), by slot.
+  std::array<bool, kNumCubes> SleepingCubes() const;
+
+  // Integrator statistics since Reset (steps taken, steps attempted, force
+  // realizations), for benches.
   long long integrator_steps() const;
   long long integrator_attempts() const;
   long long integrator_realizations() const;

@@ -58,6 +58,20 @@ SimTK::Vector& JointPdController::UpdTargets(SimTK::State& state) const {
       .upd();
 }
 
+std::vector<JointGains> JointPdController::Gains(const SimTK::State& state) const {
+  const SimTK::Vector& targets = Targets(state);
+  std::vector<JointGains> gains;
+  for (size_t i = 0; i < joint_bodies_.size(); ++i) {
+    const auto& mobod = matter_.getMobilizedBody(joint_bodies_[i]);
+    const double tau = kJointStiffness * (targets[static_cast<int>(i)] - mobod.getOneQ(state, 0)) -
+                       kJointDamping * mobod.getOneU(state, 0);
+    const bool saturated = std::abs(tau) >= kJointForceLimit;
+    gains.push_back(JointGains{mobod.getFirstUIndex(state), saturated ? 0.0 : kJointStiffness,
+                               saturated ? 0.0 : kJointDamping});
+  }
+  return gains;
+}
+
 void JointPdController::calcForce(const SimTK::State& state,
                                   SimTK::Vector_<SimTK::SpatialVec>& body_forces,
                                   SimTK::Vector_<SimTK::Vec3>&,
@@ -117,6 +131,28 @@ JointVector WorldImpl::JointPositions(const SimTK::State& state) const {
   return q;
 }
 
+std::vector<JointGains> WorldImpl::StopGains(const SimTK::State& state) const {
+  // Simbody's MobilityLinearStop: beyond the upper limit f = -k x (1 + d qdot)
+  // with x = q - upper > 0, beyond the lower one f = -k x (1 - d qdot) with
+  // x = q - lower < 0, each only while it pushes back. (q and u are the same
+  // for the robot's one-dof Pin and Slider mobilizers.)
+  std::vector<JointGains> gains;
+  for (const BuiltCoordinate& c : robot.coordinates) {
+    if (c.stop_stiffness <= 0) continue;
+    const SimTK::MobilizedBody& mobod = matter.getMobilizedBody(c.body);
+    const double q = mobod.getOneQ(state, 0), qdot = mobod.getOneU(state, 0);
+    const double k = c.stop_stiffness, d = c.stop_dissipation;
+    if (q > c.upper && k * (q - c.upper) * (1 + d * qdot) > 0) {
+      gains.push_back(
+          JointGains{mobod.getFirstUIndex(state), k * (1 + d * qdot), k * (q - c.upper) * d});
+    } else if (q < c.lower && k * (q - c.lower) * (1 - d * qdot) < 0) {
+      gains.push_back(
+          JointGains{mobod.getFirstUIndex(state), k * (1 - d * qdot), k * (c.lower - q) * d});
+    }
+  }
+  return gains;
+}
+
 JointVector WorldImpl::JointVelocities(const SimTK::State& state) const {
   JointVector u{};
   for (int i = 0; i < kNumJoints; ++i) {
@@ -166,10 +202,17 @@ void CheckDescription(const SceneDescription& d) {
                                 " is invalid; valid: 16..2048 pixels per side");
   }
   const PhysicsOptions& p = d.physics;
-  const std::vector<std::string> integrators = {"rk-merson", "rk3", "rk2", "rk-feldberg", "verlet"};
+  if (p.version < kOldestPhysicsVersion || p.version > kLatestPhysicsVersion) {
+    throw std::invalid_argument(
+        "scene: physics version " + std::to_string(p.version) + " is not supported; valid: " +
+        std::to_string(kOldestPhysicsVersion) + ".." + std::to_string(kLatestPhysicsVersion));
+  }
+  const std::vector<std::string> integrators = {"implicit-euler", "rk-merson", "rk3", "rk2",
+                                                "rk-feldberg",    "verlet"};
   if (std::find(integrators.begin(), integrators.end(), p.integrator) == integrators.end()) {
     throw std::invalid_argument("scene: unknown integrator '" + p.integrator +
-                                "'; valid: rk-merson, rk3, rk2, rk-feldberg, verlet");
+                                "'; valid: implicit-euler, rk-merson, rk3, rk2, rk-feldberg, "
+                                "verlet");
   }
   if (p.pad_grid < 2 || p.cube_face_grid < 2) {
     throw std::invalid_argument("scene: pad_grid and cube_face_grid must be >= 2");
@@ -178,6 +221,29 @@ void CheckDescription(const SceneDescription& d) {
         p.integrator_accuracy > 0 && p.max_step_s > 0)) {
     throw std::invalid_argument(
         "scene: contact/friction stiffness, integrator accuracy and max step must be > 0");
+  }
+  if (p.integrator == "implicit-euler") {
+    const double steps = 1.0 / (kControlHz * p.fixed_step_s);
+    if (!(p.fixed_step_s > 0) || std::abs(steps - std::round(steps)) > 1e-9) {
+      std::ostringstream value;
+      value << p.fixed_step_s;
+      throw std::invalid_argument("scene: fixed step " + value.str() +
+                                  " s does not divide the control period; valid: 0.05 / n s, "
+                                  "e.g. 0.005");
+    }
+    if (p.mimic_constraint) {
+      throw std::invalid_argument(
+          "scene: the implicit-euler integrator does not handle constraints; drop "
+          "mimic_constraint or use an rk-* integrator");
+    }
+  } else if (p.sleeping) {
+    throw std::invalid_argument("scene: sleeping cubes need the implicit-euler integrator (got '" +
+                                p.integrator + "')");
+  }
+  if (p.sleeping && !(p.sleep_margin_m > 0 && p.sleep_after_s >= 0 && p.sleep_speed_m_s > 0 &&
+                      p.sleep_spin_rad_s > 0)) {
+    throw std::invalid_argument(
+        "scene: sleep margin, speed and spin must be > 0 and sleep_after_s >= 0");
   }
 }
 
@@ -221,6 +287,42 @@ using internal::ContactBox;
 using internal::ContactRole;
 using internal::ToEigen;
 using internal::ToSimTK;
+
+PhysicsOptions PhysicsOptions::ForVersion(int version) {
+  PhysicsOptions options;
+  switch (version) {
+    case 1:
+      options.version = 1;
+      options.integrator = "rk-merson";
+      options.sleeping = false;
+      return options;
+    case 2:
+      return options;
+    default:
+      throw std::invalid_argument(
+          "physics version " + std::to_string(version) + " is not supported; valid: " +
+          std::to_string(kOldestPhysicsVersion) + ".." + std::to_string(kLatestPhysicsVersion));
+  }
+}
+
+std::string PhysicsOptions::Canonical() const {
+  std::ostringstream out;
+  out.precision(17);
+  out << "version=" << version << " contact_stiffness=" << contact_stiffness
+      << " finger_stiffness=" << finger_stiffness << " contact_dissipation=" << contact_dissipation
+      << " friction_stiffness=" << friction_stiffness << " friction_damping=" << friction_damping
+      << " mu_finger_cube=" << mu_finger_cube << " mu_cube_table=" << mu_cube_table
+      << " mu_cube_cube=" << mu_cube_cube << " mu_robot_table=" << mu_robot_table
+      << " pad_grid=" << pad_grid << " cube_face_grid=" << cube_face_grid
+      << " integrator=" << integrator << " fixed_step_s=" << fixed_step_s
+      << " integrator_accuracy=" << integrator_accuracy << " max_step_s=" << max_step_s
+      << " sleeping=" << sleeping << " sleep_margin_m=" << sleep_margin_m
+      << " sleep_after_s=" << sleep_after_s << " sleep_speed_m_s=" << sleep_speed_m_s
+      << " sleep_spin_rad_s=" << sleep_spin_rad_s << " armature=";
+  for (size_t i = 0; i < armature.size(); ++i) out << (i ? "," : "") << armature[i];
+  out << " finger_armature=" << finger_armature << " mimic_constraint=" << mimic_constraint;
+  return out.str();
+}
 
 std::string BundledPandaUrdf() {
   return std::string(WISER_SOURCE_DIR) + "/scenes/robots/panda/panda.urdf";
@@ -400,6 +502,11 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
     X_WP.linear() = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     add_visual(picture, {SimTK::GroundIndex, ToSimTK(X_WP)}, SegmentKind::kPicture, p);
   }
+
+  // Each bottom-face point of a resting cube carries an equal share of its
+  // weight: depth = m g / (n^2 kn).
+  const int bottom_points = description.physics.cube_face_grid * description.physics.cube_face_grid;
+  w.cube_rest_z = h - cube_mass * 9.81 / (bottom_points * description.physics.contact_stiffness);
 
   w.system.realizeTopology();
   w.default_state = w.system.getDefaultState();

@@ -32,9 +32,26 @@ struct PictureSpec {
   std::string texture_path;  // PNG or JPEG; read when the world is built
 };
 
+// Physics versions. A run records the version it was made with and replay
+// rebuilds that version, so logs made with an older version stay verifiable
+// after the default changes (docs/simulation.md compares them):
+//   1: error-controlled Runge-Kutta-Merson integration (steps of at most
+//      10 ms), every cube dynamic all the time.
+//   2: linearly implicit Euler with fixed 5 ms steps (contact and drive
+//      damping and stiffness taken implicitly), and sleeping cubes: a cube at
+//      rest that nothing comes near is locked until something does.
+// Same contact model, drives and geometry in both.
+inline constexpr int kOldestPhysicsVersion = 1;
+inline constexpr int kLatestPhysicsVersion = 2;
+
 // Contact and integration parameters; see docs/simulation.md for the
-// measurements behind each default.
+// measurements behind each default. A default-constructed PhysicsOptions is
+// the latest version; PhysicsOptions::ForVersion gives any supported one.
 struct PhysicsOptions {
+  // The physics version these options implement (recorded in runs). The
+  // benches' flags may change single parameters for experiments; evaluations
+  // and replays always use ForVersion(version) unchanged.
+  int version = kLatestPhysicsVersion;
   double contact_stiffness = 2000.0;   // N/m per point (normal): cube-table, cube-cube
   double finger_stiffness = 1000.0;    // N/m per point (normal): robot-cube
   double contact_dissipation = 2.0;    // s/m, Hunt-Crossley
@@ -46,11 +63,23 @@ struct PhysicsOptions {
   double mu_robot_table = 0.5;
   int pad_grid = 4;        // contact points per side on each finger pad face
   int cube_face_grid = 3;  // points per cube edge (3 -> 26 surface points)
-  // Error-controlled explicit integrator: "rk-merson" (default), "rk3",
-  // "rk2", "rk-feldberg", "verlet".
-  std::string integrator = "rk-merson";
+  // "implicit-euler" (version 2): fixed steps of `fixed_step_s`, linearly
+  // implicit in the contact and joint-drive forces. The others are Simbody's
+  // error-controlled explicit integrators ("rk-merson" is version 1's),
+  // with `integrator_accuracy` and steps of at most `max_step_s`.
+  std::string integrator = "implicit-euler";
+  double fixed_step_s = 0.005;  // must divide the control period (1/20 s)
   double integrator_accuracy = 1e-3;
   double max_step_s = 1.0 / kPhysicsHz;
+  // Sleeping cubes (implicit-euler only): a cube that has been at rest for
+  // `sleep_after_s` with no robot collision box or moving cube within
+  // `sleep_margin_m` of it is locked in place; it wakes as soon as one comes
+  // that near. Cubes start each episode asleep, resting on the table.
+  bool sleeping = true;
+  double sleep_margin_m = 0.02;
+  double sleep_after_s = 0.1;
+  double sleep_speed_m_s = 0.002;  // "at rest": centre speed below this
+  double sleep_spin_rad_s = 0.05;  // and angular speed below this
   // Reflected rotor inertia of arm joints 1..7, kg m^2: the values Franka
   // publishes for its FR3 drives (docs/simulation.md).
   std::array<double, kNumArmJoints> armature = {0.605721456, 0.605721456, 0.462474144, 0.462474144,
@@ -60,6 +89,14 @@ struct PhysicsOptions {
   // both fingers get the same PD target, as in the original simulator, and
   // forward dynamics costs half as much (docs/simulation.md).
   bool mimic_constraint = false;
+
+  // The options of physics `version`. Throws std::invalid_argument naming
+  // the version and the supported ones.
+  static PhysicsOptions ForVersion(int version);
+
+  // Every field as "name=value" (values exact), space separated: equal
+  // strings, equal physics.
+  std::string Canonical() const;
 };
 
 struct SceneDescription {

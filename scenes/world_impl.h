@@ -14,6 +14,13 @@
 
 namespace wiser::scenes::internal {
 
+// -d f / d q and -d f / d u of a force on one generalized speed (a joint
+// drive's or a limit stop's), for the implicit integrator.
+struct JointGains {
+  int u = 0;  // generalized speed index
+  double stiffness = 0, damping = 0;
+};
+
 // Joint PD with gravity compensation (pd_joint_pos). Targets live in the State
 // (a discrete variable), so the force element itself is immutable.
 class JointPdController : public SimTK::Force::Custom::Implementation {
@@ -31,6 +38,10 @@ class JointPdController : public SimTK::Force::Custom::Implementation {
 
   const SimTK::Vector& Targets(const SimTK::State& state) const;
   SimTK::Vector& UpdTargets(SimTK::State& state) const;
+
+  // The drives' gains at `state` (realized to Velocity): the PD gains, or
+  // zero while a drive is saturated.
+  std::vector<JointGains> Gains(const SimTK::State& state) const;
 
  private:
   const SimTK::SimbodyMatterSubsystem& matter_;
@@ -66,10 +77,16 @@ struct WorldImpl {
   BuiltLink tcp;
   BuiltLink wrist_camera;
   SimTK::State default_state;  // realized to Model, robot at reset, cubes in slots
+  // Cube centre height at rest on the table under the penalty contact (its
+  // bottom points carry its weight): where sleeping cubes start.
+  double cube_rest_z = kCubeZ;
 
   // Writes q (9) into `state` (mimic follower set from its leader).
   void SetJointPositions(SimTK::State& state, const JointVector& q) const;
   JointVector JointPositions(const SimTK::State& state) const;
+  // The gains of the joint-limit stops that are engaged at `state`
+  // (realized to Velocity).
+  std::vector<JointGains> StopGains(const SimTK::State& state) const;
   JointVector JointVelocities(const SimTK::State& state) const;
   SimTK::Transform LinkPose(const SimTK::State& state, const BuiltLink& link) const;
   std::vector<Eigen::Isometry3d> VisualPoses(const SimTK::State& state) const;

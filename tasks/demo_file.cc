@@ -266,6 +266,7 @@ void DemoFileWriter::Add(const DemoTrajectory& t, const CompressedDemoImages& im
   WriteStringAttribute(g, "final_state_hash", t.final_state_hash, where);
   WriteNumberAttribute(g, "seed", H5T_NATIVE_UINT64, &t.seed, 1, where);
   WriteNumberAttribute(g, "episode", H5T_NATIVE_INT, &t.episode, 1, where);
+  WriteNumberAttribute(g, "physics_version", H5T_NATIVE_INT, &t.physics_version, 1, where);
   WriteNumberAttribute(g, "start_joint_positions", H5T_NATIVE_DOUBLE,
                        t.start_joint_positions.data(), t.start_joint_positions.size(), where);
   WriteCompressedDataset(g, "main_rgb", H5T_NATIVE_UINT8, 1, images.main_rgb, {T, mh, mw, 3},
@@ -329,6 +330,13 @@ DemoTrajectory ReadDemoTrajectory(const std::string& path, const std::string& gr
     if (!a.ok() || H5Aread(a.get(), H5T_NATIVE_UINT64, &t.seed) < 0) Fail(where, "bad 'seed'");
     Handle b(H5Aopen(g, "episode", H5P_DEFAULT), H5Aclose);
     if (!b.ok() || H5Aread(b.get(), H5T_NATIVE_INT, &t.episode) < 0) Fail(where, "bad 'episode'");
+    t.physics_version = 1;  // files from before the attribute
+    if (H5Aexists(g, "physics_version") > 0) {
+      Handle v(H5Aopen(g, "physics_version", H5P_DEFAULT), H5Aclose);
+      if (!v.ok() || H5Aread(v.get(), H5T_NATIVE_INT, &t.physics_version) < 0) {
+        Fail(where, "bad 'physics_version'");
+      }
+    }
     t.start_joint_positions.resize(9);
     Handle c(H5Aopen(g, "start_joint_positions", H5P_DEFAULT), H5Aclose);
     if (!c.ok() || H5Aread(c.get(), H5T_NATIVE_DOUBLE, t.start_joint_positions.data()) < 0) {

@@ -14,7 +14,8 @@
 //   tcp_pose            float64 [T, 7]            x, y, z, qw, qx, qy, qz (after the step)
 //   grasp, reach, success  uint8 [T]              metrics after each step
 // and attributes task_id, instruction, seed, episode, outcome ("success" /
-// "failure"), start_joint_positions (float64[9]), final_state_hash (hex).
+// "failure"), start_joint_positions (float64[9]), final_state_hash (hex),
+// physics_version (int; files without it were made with version 1).
 // Image datasets are chunked per frame and deflate-compressed (uint16 ones
 // byte-shuffled first): the standard HDF5 filters, so any HDF5 reader
 // (h5py, HDFView) decodes them. The chunks are compressed by
@@ -43,6 +44,7 @@ struct DemoTrajectory {
   bool success = false;
   std::vector<double> start_joint_positions;  // 9
   std::string final_state_hash;               // 16 hex digits
+  int physics_version = 0;                    // the simulator's (scenes/world.h)
   int frames = 0;
   int main_width = 0, main_height = 0, wrist_width = 0, wrist_height = 0;
   std::vector<std::uint8_t> main_rgb, wrist_rgb, main_robot_only_rgb;

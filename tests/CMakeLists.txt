@@ -25,6 +25,15 @@ add_executable(scenes_test
 target_link_libraries(scenes_test PRIVATE wiser_tasks wiser_render GTest::gtest_main GTest::gmock)
 gtest_discover_tests(scenes_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# Tests of the simulator's Simbody internals (scenes/world_impl.h): C++17
+# like wiser_scenes, since Simbody 3.7's headers do not compile as C++20.
+add_executable(scenes_internal_test scenes/contact_jacobian_test.cc)
+target_link_libraries(scenes_internal_test PRIVATE wiser_tasks SimTKsimbody SimTKmath SimTKcommon
+                      GTest::gtest_main)
+target_include_directories(scenes_internal_test PRIVATE ${Simbody_INCLUDE_DIR})
+set_target_properties(scenes_internal_test PROPERTIES CXX_STANDARD 17)
+gtest_discover_tests(scenes_internal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
 add_executable(tasks_test
   tasks/asset_pack_test.cc
   tasks/catalog_test.cc
@@ -47,8 +56,11 @@ add_executable(benchmark_test benchmark/progress_test.cc benchmark/demo_recorder
 target_link_libraries(benchmark_test PRIVATE wiser_benchmark GTest::gtest_main)
 gtest_discover_tests(benchmark_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
+if(MUJOCO_INCLUDE_DIR)
+  set(WISER_CLI_TEST_PEER mujoco)
+endif()
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/cli_test.sh
-         $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
+         $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/cli_work ${WISER_CLI_TEST_PEER})
 
 add_subdirectory(policies/transport)
 add_subdirectory(policies/scoring)

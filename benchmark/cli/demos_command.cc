@@ -46,6 +46,7 @@ void WriteIndex(const std::string& dir, const std::vector<FileJob>& files,
   nlohmann::ordered_json index;
   index["schema_version"] = 1;
   index["catalog_version"] = catalog.version;
+  index["physics_version"] = scenes::kLatestPhysicsVersion;
   index["seed"] = seed;
   nlohmann::ordered_json entries = nlohmann::ordered_json::array();
   for (const FileJob& f : files) {
@@ -70,11 +71,14 @@ void WriteIndex(const std::string& dir, const std::vector<FileJob>& files,
   common::WriteFileAtomically(path, index.dump(2) + "\n");
 }
 
-// Is `path` a finished file holding exactly `groups`?
+// Is `path` a finished file holding exactly `groups`, recorded with the
+// latest physics version? (A file of another version is recorded again.)
 bool IsComplete(const std::string& path, const std::vector<std::string>& groups) {
   if (!std::filesystem::exists(path)) return false;
   try {
-    return tasks::ListDemoTrajectories(path) == groups;
+    return tasks::ListDemoTrajectories(path) == groups &&
+           (groups.empty() || tasks::ReadDemoTrajectory(path, groups.front(), false)
+                                      .physics_version == scenes::kLatestPhysicsVersion);
   } catch (const std::exception&) {
     return false;
   }

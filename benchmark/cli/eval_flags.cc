@@ -19,6 +19,9 @@ void EvalFlags::Register(FlagParser& flags) {
                0, scenes::kEpisodeSteps);
   flags.AddInt("wrist-size", &config.wrist_size, "wrist camera width and height in pixels", 16,
                1024);
+  flags.AddInt("physics-version", &config.physics_version,
+               "physics version to simulate with (recorded in run.json; replay uses the run's)",
+               scenes::kOldestPhysicsVersion, scenes::kLatestPhysicsVersion);
   flags.AddString("shard", &shard,
                   "evaluate slice i/n of the plan (default: SLURM_ARRAY_TASK_ID / "
                   "SLURM_ARRAY_TASK_COUNT if set, else 0/1)");

@@ -48,6 +48,9 @@ int ExpertCommand(const std::vector<std::string>& args) {
                   {"reset", "demo"});
   flags.AddInt("jobs", &jobs, "worker threads, each with its own simulator", 1, 64);
   flags.AddInt("seed", &seed, "seed of the demonstration start noise", 0, 1 << 30);
+  int physics_version = scenes::kLatestPhysicsVersion;
+  flags.AddInt("physics-version", &physics_version, "physics version to simulate with",
+               scenes::kOldestPhysicsVersion, scenes::kLatestPhysicsVersion);
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
     return 0;
@@ -85,7 +88,9 @@ int ExpertCommand(const std::vector<std::string>& args) {
     std::shared_ptr<const scenes::World> world;
     std::string scene_error;
     try {
-      world = scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
+      scenes::SceneDescription description = tasks::DescribeScene(scene, task_flags.picture_cache);
+      description.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+      world = scenes::World::Build(description);
     } catch (const std::exception& e) {
       scene_error = e.what();
     }
@@ -139,9 +144,10 @@ int ExpertCommand(const std::vector<std::string>& args) {
                   o.metrics.reach, o.metrics.cube_to_goal_m, o.metrics.held_cube_end);
     }
   }
-  std::printf("wiser expert  (catalog %s, starts %s, %zu episodes, %.1f s wall, %d jobs)\n%s",
-              catalog.version.c_str(), starts.c_str(), work.size(), wall_s, jobs,
-              runs::SplitTable(totals, true).c_str());
+  std::printf(
+      "wiser expert  (catalog %s, physics v%d, starts %s, %zu episodes, %.1f s wall, %d jobs)\n%s",
+      catalog.version.c_str(), physics_version, starts.c_str(), work.size(), wall_s, jobs,
+      runs::SplitTable(totals, true).c_str());
   return failures == 0 ? 0 : 1;
 }
 

@@ -18,7 +18,7 @@ int GraspCheckCommand(const std::vector<std::string>& args) {
                    "move < 1 mm and the released cube rests on the table. Exit 1 on failure.");
   flags.AddInt("cube-slot", &options.cube_slot, "cube to pick (0 = image-left)", 0, 3);
   flags.AddDouble("hold-s", &options.hold_s, "seconds to hold the cube still", 0, 30);
-  scene.Register(flags);
+  scene.Register(flags, args);
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
     return 0;

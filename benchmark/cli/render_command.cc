@@ -27,7 +27,7 @@ int RenderCommand(const std::vector<std::string>& args) {
   flags.AddString("out", &out_dir, "output folder (created if missing)");
   flags.AddString("category", &category,
                   "render this catalog category's scene (empty: the test-card scene)");
-  scene.Register(flags);
+  scene.Register(flags, args);
   task_flags.Register(flags, "train");
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
@@ -43,7 +43,7 @@ int RenderCommand(const std::vector<std::string>& args) {
     const tasks::Scene& s = catalog.Find(tasks::ParseSplit(task_flags.split), category);
     scenes::SceneDescription d = tasks::DescribeScene(s, task_flags.picture_cache);
     d.wrist_width = d.wrist_height = scene.wrist_size;
-    d.physics = scene.physics;
+    d.physics = scene.Physics();
     world = scenes::World::Build(d);
     std::cout << "scene " << task_flags.split << "/" << category << ":";
     for (const auto& p : s.pictures) std::cout << " " << p.id;

@@ -1,24 +1,39 @@
-// The scene and physics flags of `wiser render`, `wiser grasp-check` and
-// `wiser bench sim`: the test-card scene, the wrist camera size and the
-// physics options (integrator, armatures, contact stiffness).
+// The flags of the commands that build the test-card scene (`wiser render`,
+// `wiser grasp-check`, `wiser bench sim`): its pictures' folder, the wrist
+// camera size and the physics. --physics-version picks a version; the other
+// physics flags change single parameters of it, for experiments (evaluations
+// always use a version unchanged).
 #pragma once
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "benchmark/cli/cli_flags.h"
 #include "scenes/world.h"
 
 namespace wiser::benchmark {
 
+// The value of --physics-version N in `args`, read ahead of the other flags
+// so that their defaults can be that version's; the latest version when the
+// flag is absent or unusable (FlagParser then reports the bad value).
+int PhysicsVersionFlag(const std::vector<std::string>& args);
+
 struct SceneFlags {
   std::string cards_dir = "wiser-cache/cards";
   int wrist_size = 128;
+  int physics_version = scenes::kLatestPhysicsVersion;
   scenes::PhysicsOptions physics;
   double armature_scale = 1.0;
 
-  void Register(FlagParser& flags);
-  // The test-card scene with these options.
+  // Registers the flags; `args` are the command's arguments (for
+  // --physics-version, see PhysicsVersionFlag).
+  void Register(FlagParser& flags, const std::vector<std::string>& args);
+  // The physics the flags give (the version's, with the changes asked for).
+  scenes::PhysicsOptions Physics() const;
+  // Whether Physics() is exactly physics version `physics_version`.
+  bool IsPlainVersion() const;
+  // The test-card scene with Physics().
   std::shared_ptr<const scenes::World> Build() const;
 };
 

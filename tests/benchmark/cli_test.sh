@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # CLI tests of the `wiser` binary: exit codes and messages.
-# usage: cli_test.sh WISER_BINARY WORK_DIR
+# usage: cli_test.sh WISER_BINARY WORK_DIR [mujoco]
+# (the third argument says the build has the MuJoCo peer)
 set -u
 wiser="$1"
 work="$2"
+mujoco="${3:-}"
 mkdir -p "$work"
 failures=0
 checks=0
@@ -47,8 +49,27 @@ check "an empty selection says what --split both matches" 2 "with --split both i
 check "bad int" 2 "--wrist-size: 'big' is invalid; valid: an integer in [16, 2048]" \
   "$wiser" render --wrist-size big
 check "missing value" 2 "--out: missing value" "$wiser" render --out
-check "bad choice" 2 "--integrator: 'euler' is invalid; valid: rk-merson" \
+check "bad choice" 2 "--integrator: 'euler' is invalid; valid: implicit-euler, rk-merson" \
   "$wiser" bench sim --integrator euler
+check "unknown physics version" 2 "--physics-version: '3' is invalid; valid: an integer in [1, 2]" \
+  "$wiser" grasp-check --physics-version 3 --cards-dir "$work/cards"
+check "sleeping needs the implicit integrator" 1 \
+  "sleeping cubes need the implicit-euler integrator (got 'rk3')" \
+  "$wiser" grasp-check --integrator rk3 --cards-dir "$work/cards"
+check "a step that does not divide the control period" 1 \
+  "fixed step 0.003 s does not divide the control period" \
+  "$wiser" grasp-check --fixed-step 0.003 --cards-dir "$work/cards"
+check "grasp check in physics version 1" 0 "grasp check (cube slot 1): PASS" \
+  "$wiser" grasp-check --physics-version 1 --hold-s 0.5 --cards-dir "$work/cards"
+check "bench sim puts v1 and v2 side by side" 0 "| speed-up over v1, wall (median of pairs)     |                1.00 |" \
+  "$wiser" bench sim --physics-only --repeats 1 --cards-dir "$work/cards"
+if [ "$mujoco" = mujoco ]; then
+  check "bench sim with the MuJoCo peer" 0 "MuJoCo 2.2" \
+    "$wiser" bench sim --physics-only --repeats 1 --peer mujoco --cards-dir "$work/cards"
+else
+  check "bench sim without the MuJoCo peer says why" 1 "built without MuJoCo's headers" \
+    "$wiser" bench sim --physics-only --repeats 1 --peer mujoco --cards-dir "$work/cards"
+fi
 check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim, demos" "$wiser" bench gpu
 check "bench demos reports each worker's rate" 0 "one worker's demos/s: the slowest" \
   "$wiser" bench demos --jobs 2 --count 1 --repeats 1 --picture-cache "$work/pictures"

@@ -60,6 +60,7 @@ TEST(DemoFile, RecordedDemoReplaysBitwiseFromTheFile) {
   EXPECT_EQ(read.instruction, task.instruction);
   EXPECT_EQ(read.seed, 17u);
   EXPECT_EQ(read.episode, 2);
+  EXPECT_EQ(read.physics_version, scenes::kLatestPhysicsVersion);
   EXPECT_EQ(read.frames, 120);
   EXPECT_EQ(read.actions, recorded.actions);
   EXPECT_EQ(read.joint_positions, recorded.joint_positions);

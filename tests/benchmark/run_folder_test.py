@@ -14,6 +14,7 @@ import unittest
 
 WISER = sys.argv[1]
 WORK = sys.argv[2]
+FIXTURES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures")
 # Six test tasks of one scene: small enough for CI, enough to interrupt.
 SELECTION = ["--split", "test", "--filter", "^test/animal/([0-5])$"]
 
@@ -173,6 +174,56 @@ class RunFolderTest(unittest.TestCase):
         self.assertEqual(p.returncode, 1)
         self.assertIn("5 verified, 1 mismatched", p.stdout)
         self.assertIn(rs[3]["task_id"] + "#0: final_state_hash", p.stdout)
+
+    def test_runs_record_their_physics_version_and_replay_with_it(self):
+        header = read_json(os.path.join(self.full, "run.json"))
+        self.assertEqual(header["config"]["physics_version"], 2)
+        d = os.path.join(WORK, "replay-v2")
+        shutil.copytree(self.full, d)
+        p = run(["replay", d, "--picture-cache", os.path.join(WORK, "pictures")])
+        self.assertIn("6 verified, 0 mismatched, 0 unverifiable (physics v2) -> VERIFIED", p.stdout)
+        self.assertEqual(read_json(os.path.join(d, "replay.json"))["physics_version"], 2)
+        # The same log claiming version 1 does not verify: the version matters.
+        header["config"]["physics_version"] = 1
+        with open(os.path.join(d, "run.json"), "w") as f:
+            json.dump(header, f)
+        p = run(["replay", d, "--picture-cache", os.path.join(WORK, "pictures")], check=False)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("0 verified, 6 mismatched", p.stdout)
+        header["config"]["physics_version"] = 9
+        with open(os.path.join(d, "run.json"), "w") as f:
+            json.dump(header, f)
+        p = run(["replay", d], check=False)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("config.physics_version 9 is not supported; this wiser simulates versions "
+                      "1..2", p.stderr)
+
+    def test_a_log_made_with_physics_version_1_still_verifies(self):
+        d = os.path.join(WORK, "physics-v1-run")
+        shutil.copytree(os.path.join(FIXTURES, "physics-v1-run"), d)
+        self.assertNotIn("physics_version", read_json(os.path.join(d, "run.json"))["config"])
+        p = run(["replay", d, "--picture-cache", os.path.join(WORK, "pictures")])
+        self.assertIn("4 episodes, 4 verified, 0 mismatched, 0 unverifiable (physics v1) -> "
+                      "VERIFIED", p.stdout)
+
+    def test_resume_keeps_the_physics_version(self):
+        p = run(["eval", "--policy", "expert", "--run-dir", self.full, "--physics-version", "1"] +
+                common(WORK), check=False)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("config.physics_version: 1 vs 2", p.stderr)
+        # A folder from before physics versions were recorded is version 1.
+        d = os.path.join(WORK, "old-v1")
+        args = ["eval", "--policy", "expert", "--run-dir", d, "--physics-version", "1", "--split",
+                "test", "--filter", "^test/animal/0$", "--frames=false", "--picture-cache",
+                os.path.join(WORK, "pictures")]
+        run(args)
+        header = read_json(os.path.join(d, "run.json"))
+        del header["config"]["physics_version"]
+        with open(os.path.join(d, "run.json"), "w") as f:
+            json.dump(header, f)
+        p = run(args)
+        self.assertIn("1 already in", p.stderr)
+        self.assertIn("0 to run", p.stderr)
 
     def test_videos_and_frames_are_named_by_split_task_and_episode(self):
         d = os.path.join(WORK, "media")

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <tuple>
 
@@ -100,6 +101,50 @@ TEST(World, BadDescriptionsAreRejectedWithTheValue) {
   d.robot_urdf = "/nonexistent/xarm6.urdf";
   EXPECT_THAT([&] { World::Build(d); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("/nonexistent/xarm6.urdf")));
+}
+
+TEST(PhysicsOptions, EachVersionIsItsIntegratorAndTheDefaultIsTheLatest) {
+  const PhysicsOptions v1 = PhysicsOptions::ForVersion(1), v2 = PhysicsOptions::ForVersion(2);
+  EXPECT_EQ(v1.version, 1);
+  EXPECT_EQ(v1.integrator, "rk-merson");
+  EXPECT_FALSE(v1.sleeping);
+  EXPECT_EQ(v2.version, 2);
+  EXPECT_EQ(v2.integrator, "implicit-euler");
+  EXPECT_EQ(v2.fixed_step_s, 0.005);
+  EXPECT_TRUE(v2.sleeping);
+  EXPECT_EQ(kLatestPhysicsVersion, 2);
+  EXPECT_EQ(PhysicsOptions().Canonical(), v2.Canonical());
+  EXPECT_EQ(SceneDescription().physics.Canonical(), v2.Canonical());
+  // Apart from the integration and sleeping, the versions share every model
+  // parameter.
+  PhysicsOptions same = v2;
+  same.version = 1;
+  same.integrator = "rk-merson";
+  same.sleeping = false;
+  EXPECT_EQ(same.Canonical(), v1.Canonical());
+  EXPECT_THAT([] { PhysicsOptions::ForVersion(3); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("physics version 3 is not supported; valid: 1..2")));
+}
+
+TEST(World, BadPhysicsOptionsAreRejectedWithTheValue) {
+  const auto rejects = [](const std::function<void(PhysicsOptions&)>& change,
+                          const std::string& message) {
+    SceneDescription d = DefaultSceneDescription(AssetDir());
+    change(d.physics);
+    EXPECT_THAT([&] { World::Build(d); },
+                ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr(message)));
+  };
+  rejects([](PhysicsOptions& p) { p.version = 0; },
+          "physics version 0 is not supported; valid: 1..2");
+  rejects([](PhysicsOptions& p) { p.integrator = "euler"; },
+          "unknown integrator 'euler'; valid: implicit-euler, rk-merson");
+  rejects([](PhysicsOptions& p) { p.fixed_step_s = 0.003; },
+          "fixed step 0.003 s does not divide the control period");
+  rejects([](PhysicsOptions& p) { p.integrator = "rk3"; },
+          "sleeping cubes need the implicit-euler integrator (got 'rk3')");
+  rejects([](PhysicsOptions& p) { p.mimic_constraint = true; },
+          "the implicit-euler integrator does not handle constraints");
 }
 
 // A URDF without the frames the world needs (the TCP) is rejected with the
@@ -316,6 +361,7 @@ TEST(World, RobotOnlyRenderNeedsNoPhysics) {
 
 TEST(Simulation, MimicConstraintKeepsTheFingersEqual) {
   SceneDescription d = DefaultSceneDescription(AssetDir());
+  d.physics = PhysicsOptions::ForVersion(1);  // constraints need an rk-* integrator
   d.physics.mimic_constraint = true;
   const auto world = World::Build(d);
   Simulation sim(world);

@@ -60,6 +60,7 @@ with h5py.File(path, "r") as f:
     check(g.attrs["task_id"] == "test/fruit/9", "task_id attribute")
     check(g.attrs["instruction"].startswith("Pick up "), "instruction attribute")
     check(g.attrs["outcome"] == "success" and g["success"][-1] == 1, "the expert succeeded")
+    check(g.attrs["physics_version"] == 2, "physics_version attribute (the latest)")
     check(int(g["grasp"][-1]) == 1, "grasping at the end")
     robot_only = g["main_robot_only_rgb"][0]
     check(robot_only[0, 0].tolist() == [0, 0, 0] and robot_only.max() > 100,
