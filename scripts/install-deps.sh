@@ -16,6 +16,7 @@ packages=(
   libgtest-dev libgmock-dev
   chromium
   python3-h5py python3-numpy python3-msgpack python3-websockets
+  slurm-wlm munge
 )
 
 missing=()

@@ -70,5 +70,10 @@ add_subdirectory(python)
 add_test(NAME run_folders COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/run_folder_test.py
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/run_folder_work)
 set_tests_properties(run_folders PROPERTIES TIMEOUT 600)
+# A real one-node Slurm cluster: sbatch --array shards, wiser merge, compared
+# with an unsharded run (needs root, slurm-wlm and munge).
+add_test(NAME slurm_check COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_check.sh
+         $<TARGET_FILE:wiser>)
+set_tests_properties(slurm_check PROPERTIES TIMEOUT 600)
 add_subdirectory(reports)
 add_subdirectory(policies/builtin)
