@@ -198,7 +198,8 @@ TEST(PointCloud, NoHitsGiveAnEmptyCloud) {
 struct MainView {
   CameraSpec camera;
   Eigen::Isometry3d X_WC;
-  RenderOutput images;  // rgb, depth and segmentation
+  RenderOutput images;         // rgb, depth and segmentation
+  std::vector<double> cube_z;  // the cubes' centre heights in that state
 };
 
 // The default test world at its reset pose, seen by the main camera; rendered
@@ -212,8 +213,10 @@ const MainView& RenderedMainView() {
     RenderRequest request;
     request.depth = true;
     request.segmentation = true;
-    MainView v{world->main_camera(), world->X_WMainCamera(), {}};
+    MainView v{world->main_camera(), world->X_WMainCamera(), {}, {}};
     v.images = renderer.Render(v.camera, v.X_WC, sim.VisualPoses(), request);
+    for (const Eigen::Isometry3d& X_WB : sim.CubePoses())
+      v.cube_z.push_back(X_WB.translation().z());
     return v;
   }();
   return view;
@@ -287,27 +290,30 @@ TEST(PointCloud, TableTopPointsAreAtZeroHeight) {
   EXPECT_LT(max_abs_z, 2e-5);
 }
 
-// Each cube's top face (z = kCubeZ + kCubeEdge / 2) appears in the default
-// cloud at its layout position, in the cube's colour.
+// Each cube's top face (its simulated centre height at reset + kCubeEdge / 2)
+// appears in the default cloud at its layout position, in the cube's colour.
 TEST(PointCloud, CubeTopFacesAppearAtTheirLayoutPositions) {
   const MainView& view = RenderedMainView();
   const auto world = wiser::testing::DefaultTestWorld();
   const PointCloud cloud =
       BuildPointCloud(view.images.depth, &view.images.rgb, view.camera, view.X_WC);
-  const double top_z = kCubeZ + 0.5 * kCubeEdge;
+  ASSERT_EQ(view.cube_z.size(), static_cast<std::size_t>(kNumCubes));
   // Inside the face by a millimetre so that no side-face point counts.
   const double half = 0.5 * kCubeEdge - 0.001;
   for (int c = 0; c < kNumCubes; ++c) {
+    // Cubes rest a few hundredths of a millimetre into the table (the contact
+    // springs carry their weight), so the face is a little below kCubeZ's.
+    const double top_z = view.cube_z[static_cast<std::size_t>(c)] + 0.5 * kCubeEdge;
     int count = 0;
     Eigen::Vector3d rgb_sum = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       const Eigen::Vector3d p = PointAt(cloud, i);
       if (std::abs(p.x() - kCubeX) > half || std::abs(p.y() - kCubeY[c]) > half) continue;
       if (p.z() < 0.5 * kCubeEdge) continue;  // the lower part of the front face
-      // 1 mm: top-face voxels average top-face points only (all at top_z);
-      // edge voxels also hold a sliver of the 0.1 mm of side face above
-      // z = 0.04, the voxel boundary.
-      EXPECT_NEAR(p.z(), top_z, 1e-3) << "cube " << c << " point " << p.transpose();
+      // 1.5 mm: top-face voxels average top-face points only (all at top_z);
+      // the face lies just below z = 0.04, a voxel boundary, so the voxels
+      // along its edges also average in points of the side faces below it.
+      EXPECT_NEAR(p.z(), top_z, 1.5e-3) << "cube " << c << " point " << p.transpose();
       ++count;
       for (int k = 0; k < 3; ++k) rgb_sum[k] += cloud.rgb[3 * i + k];
     }
