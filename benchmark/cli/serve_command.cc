@@ -31,8 +31,9 @@ int ServeCommand(const std::vector<std::string>& args) {
   EvaluationConfig& c = f.config;
   if (c.jobs != 1) throw UsageError("--jobs: `wiser serve` takes one policy connection; use 1");
   const policies::SocketOptions options = f.Socket();
-  transport::WebSocketServer server(host, port,
-                                    transport::ConnectionOptions{options.max_message_bytes});
+  transport::ServerOptions server_options;
+  server_options.connection.max_message_bytes = options.max_message_bytes;
+  transport::WebSocketServer server(host, port, server_options);
   std::fprintf(stderr, "wiser serve: listening on ws://%s:%d\n", host.c_str(), server.port());
   std::fflush(stderr);
   c.command = "serve";

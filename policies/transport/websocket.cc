@@ -192,31 +192,7 @@ WebSocket::Impl::Impl(const ConnectionOptions& options, beast::role_type role)
 
 WebSocket::Impl::~Impl() { Abort(); }
 
-void WebSocket::Impl::Configure() {
-  ws.read_message_max(options.max_message_bytes);
-  // One frame per message (Beast would otherwise split at its write buffer size),
-  // and a larger masking buffer so that a client's image costs few syscalls.
-  ws.auto_fragment(false);
-  ws.write_buffer_bytes(256 * 1024);
-  websocket::permessage_deflate deflate;
-  deflate.client_enable = false;
-  deflate.server_enable = false;
-  ws.set_option(deflate);
-  websocket::stream_base::timeout no_timers;
-  no_timers.handshake_timeout = websocket::stream_base::none();
-  no_timers.idle_timeout = websocket::stream_base::none();
-  no_timers.keep_alive_pings = false;
-  ws.set_option(no_timers);
-  if (role == beast::role_type::client) {
-    ws.set_option(websocket::stream_base::decorator([](websocket::request_type& request) {
-      request.set(boost::beast::http::field::user_agent, "wiser-transport");
-    }));
-  } else {
-    ws.set_option(websocket::stream_base::decorator([](websocket::response_type& response) {
-      response.set(boost::beast::http::field::server, "wiser-transport");
-    }));
-  }
-}
+void WebSocket::Impl::Configure() { internal::ConfigureStream(ws, options, role); }
 
 void WebSocket::Impl::CheckUsable() const {
   if (failure) {
@@ -289,6 +265,15 @@ void WebSocket::Impl::Abort() noexcept {
     // A handler cannot throw here (they only record results); be safe anyway.
   }
   read_op.reset();
+  if (on_socket_closed) {
+    const std::function<void()> hook = std::move(on_socket_closed);
+    on_socket_closed = nullptr;
+    try {
+      hook();
+    } catch (...) {
+      // The hook only updates the server's slot table; never let it escape.
+    }
+  }
 }
 
 void WebSocket::Impl::Send(std::string_view payload, bool text, std::chrono::milliseconds timeout) {

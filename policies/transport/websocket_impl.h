@@ -8,6 +8,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -17,6 +18,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
 #include "policies/transport/websocket.h"
@@ -117,6 +119,59 @@ bool RunUntil(net::io_context& ioc, Done&& done, Clock::time_point deadline) {
   return done();
 }
 
+// Our settings for a WebSocket stream over any next layer (the TCP socket, or
+// an in-memory stream in the fuzz targets): the incoming message limit, no
+// compression, no Beast timers (we time every call ourselves), one frame per
+// message, our User-Agent / Server header and a client's bearer token.
+template <typename NextLayer>
+void ConfigureStream(websocket::stream<NextLayer>& ws, const ConnectionOptions& options,
+                     beast::role_type role) {
+  const std::size_t max_message_bytes = options.max_message_bytes;
+  ws.read_message_max(max_message_bytes);
+  // One frame per message (Beast would otherwise split at its write buffer size),
+  // and a larger masking buffer so that a client's image costs few syscalls.
+  ws.auto_fragment(false);
+  ws.write_buffer_bytes(256 * 1024);
+  websocket::permessage_deflate deflate;
+  deflate.client_enable = false;
+  deflate.server_enable = false;
+  ws.set_option(deflate);
+  websocket::stream_base::timeout no_timers;
+  no_timers.handshake_timeout = websocket::stream_base::none();
+  no_timers.idle_timeout = websocket::stream_base::none();
+  no_timers.keep_alive_pings = false;
+  ws.set_option(no_timers);
+  if (role == beast::role_type::client) {
+    ws.set_option(websocket::stream_base::decorator(
+        [token = options.bearer_token](websocket::request_type& request) {
+          request.set(beast::http::field::user_agent, "wiser-transport");
+          if (!token.empty()) request.set(beast::http::field::authorization, "Bearer " + token);
+        }));
+  } else {
+    ws.set_option(websocket::stream_base::decorator([](websocket::response_type& response) {
+      response.set(beast::http::field::server, "wiser-transport");
+    }));
+  }
+}
+
+using UpgradeRequest = beast::http::request<beast::http::empty_body>;
+
+// The server's request parser, with its limits: a header of at most
+// `max_header_bytes`, no body.
+void LimitRequestParser(beast::http::request_parser<beast::http::empty_body>& parser,
+                        std::size_t max_header_bytes);
+
+// What the server does with a complete HTTP request: upgrade it, or answer it
+// (health check, 426, 404, 401) and close.
+struct RequestVerdict {
+  bool upgrade = false;
+  ConnectionEvent::Kind event = ConnectionEvent::Kind::kHttp;  // when not upgrading
+  std::string detail;
+  beast::http::response<beast::http::string_body> response;  // when not upgrading
+};
+// `token` empty: no authentication. Never puts the sent token into `detail`.
+RequestVerdict ClassifyRequest(const UpgradeRequest& request, std::string_view token);
+
 // Runs already-cancelled operations to completion (bounded), so their handlers
 // have released everything they hold.
 void Drain(net::io_context& ioc);
@@ -135,8 +190,7 @@ struct WebSocket::Impl {
   Impl(const ConnectionOptions& options, internal::beast::role_type role);
   ~Impl();
 
-  // Sets Beast's options for our role: message limit, no compression, no Beast
-  // timers (we time every call ourselves), one frame per message.
+  // ConfigureStream with our options and role.
   void Configure();
 
   // Throws kClosed if Close() was called or an earlier error broke the connection.
@@ -166,6 +220,8 @@ struct WebSocket::Impl {
 
   std::optional<TransportError> failure;  // first error that broke the connection
   bool closed = false;                    // Close() was called
+  // Runs once when the socket is closed (a server slot frees itself); may be empty.
+  std::function<void()> on_socket_closed;
 };
 
 }  // namespace wiser::transport

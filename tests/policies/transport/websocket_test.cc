@@ -9,8 +9,10 @@
 #include <chrono>
 #include <future>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -518,8 +520,8 @@ TEST(WebSocketServerTest, BadFramesEndInAProtocolError) {
 }
 
 TEST(WebSocketServerTest, OversizedFrameHeaderIsTooLarge) {
-  ConnectionOptions options;
-  options.max_message_bytes = 1 << 20;
+  ServerOptions options;
+  options.connection.max_message_bytes = 1 << 20;
   WebSocketServer server("127.0.0.1", 0, options);
   auto accepted = std::async(std::launch::async, [&] { return server.Accept(kLong); });
   auto raw = RawWebSocketClient(server.port());
@@ -543,6 +545,304 @@ TEST(WebSocketServerTest, UnmaskedClientFrameIsAProtocolError) {
                   "abc",
                   5));  // clients must mask (RFC 6455 5.1)
   EXPECT_EQ(Catch([&] { served->Receive(kLong); }).kind(), Kind::kProtocol);
+}
+
+// ------------------------------------------------------------------ hostile clients
+
+// Collects a server's events (thread-safe) and waits for them.
+class EventLog {
+ public:
+  std::function<void(const ConnectionEvent&)> Sink() {
+    return [this](const ConnectionEvent& e) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      events_.push_back(e);
+      changed_.notify_all();
+    };
+  }
+  // Waits until `n` events of `kind` arrived; returns the first of them.
+  std::optional<ConnectionEvent> WaitFor(ConnectionEvent::Kind kind, std::size_t n = 1,
+                                         milliseconds timeout = kLong) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    std::optional<ConnectionEvent> first;
+    changed_.wait_for(lock, timeout, [&] {
+      std::size_t seen = 0;
+      first.reset();
+      for (const ConnectionEvent& e : events_) {
+        if (e.kind != kind) continue;
+        if (!first) first = e;
+        ++seen;
+      }
+      return seen >= n;
+    });
+    std::size_t seen = 0;
+    for (const ConnectionEvent& e : events_) seen += e.kind == kind;
+    if (seen < n) return std::nullopt;
+    return first;
+  }
+  std::size_t Count(ConnectionEvent::Kind kind) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::size_t n = 0;
+    for (const ConnectionEvent& e : events_) n += e.kind == kind;
+    return n;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::vector<ConnectionEvent> events_;
+};
+
+// A server that expects a first message (the dial-in handshake) and accepts
+// any binary one except "refuse me".
+ServerOptions DialInOptions(EventLog* log, milliseconds handshake_timeout = milliseconds(800)) {
+  ServerOptions options;
+  options.handshake_timeout = handshake_timeout;
+  options.check_first_message = [](const Message& m) -> std::optional<Rejection> {
+    if (m.payload == "refuse me") return Rejection{1008, "metadata refused"};
+    return std::nullopt;
+  };
+  options.on_event = log->Sink();
+  return options;
+}
+
+std::unique_ptr<WebSocket> DialAndGreet(int port, const std::string& first,
+                                        const std::string& token = "") {
+  ConnectionOptions options;
+  options.bearer_token = token;
+  std::unique_ptr<WebSocket> ws = WebSocket::Dial(Url(port), kLong, options);
+  ws->Send(first, false, kLong);
+  return ws;
+}
+
+TEST(TokensEqualTest, ComparesWholeTokens) {
+  EXPECT_TRUE(TokensEqual("s3cret", "s3cret"));
+  EXPECT_FALSE(TokensEqual("s3cre", "s3cret"));
+  EXPECT_FALSE(TokensEqual("s3cretX", "s3cret"));
+  EXPECT_FALSE(TokensEqual("S3cret", "s3cret"));
+  EXPECT_FALSE(TokensEqual("", "s3cret"));
+  EXPECT_TRUE(TokensEqual("", ""));
+  EXPECT_FALSE(TokensEqual(std::string("s3cret\0", 7), "s3cret"));
+}
+
+TEST(HostileClientsTest, IdleClientsDoNotBlockAValidOne) {
+  EventLog log;
+  WebSocketServer server("127.0.0.1", 0, DialInOptions(&log, milliseconds(3000)));
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  RawClient silent_tcp(server.port());               // connects, sends nothing at all
+  auto idle_ws = RawWebSocketClient(server.port());  // upgrades, never sends its first message
+  const Clock::time_point start = Clock::now();
+  std::unique_ptr<WebSocket> client = DialAndGreet(server.port(), "metadata");
+  std::optional<AcceptedConnection> accepted = slot->Accept(kLong);
+  ASSERT_TRUE(accepted.has_value());
+  EXPECT_LT(ElapsedMs(start), 2500.0) << "the valid client waited for the idle ones";
+  ASSERT_TRUE(accepted->first.has_value());
+  EXPECT_EQ(accepted->first->payload, "metadata");
+  accepted->socket->Send("observation", false, kLong);
+  EXPECT_EQ(client->Receive(kLong).payload, "observation");
+  // The idle ones run out of time on their own.
+  const auto timeout = log.WaitFor(ConnectionEvent::Kind::kTimeout, 2);
+  ASSERT_TRUE(timeout.has_value());
+  EXPECT_EQ(log.Count(ConnectionEvent::Kind::kAccepted), 1u);
+  // The idle WebSocket was told why: close 1008.
+  const std::string closing = idle_ws->Read(kLong);
+  EXPECT_THAT(closing, HasSubstr("no first message within 3000 ms"));
+}
+
+TEST(HostileClientsTest, GarbageFirstMessagesAreRefusedAndTheServerGoesOn) {
+  EventLog log;
+  WebSocketServer server("127.0.0.1", 0, DialInOptions(&log));
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  std::unique_ptr<WebSocket> refused = DialAndGreet(server.port(), "refuse me");
+  TransportError e = Catch([&] { refused->Receive(kLong); });
+  EXPECT_EQ(e.kind(), Kind::kClosed);
+  EXPECT_THAT(e.what(), HasSubstr("code 1008 (policy violation), reason 'metadata refused'"));
+  std::unique_ptr<WebSocket> text = WebSocket::Dial(Url(server.port()), kLong);
+  text->Send("Traceback: no model", /*text=*/true, kLong);
+  e = Catch([&] { text->Receive(kLong); });
+  EXPECT_THAT(e.what(), HasSubstr("code 1002"));
+  EXPECT_EQ(log.WaitFor(ConnectionEvent::Kind::kRejected, 2)->close_code, 1008);
+  EXPECT_FALSE(slot->Accept(milliseconds(100)).has_value());
+
+  std::unique_ptr<WebSocket> good = DialAndGreet(server.port(), "metadata");
+  ASSERT_TRUE(slot->Accept(kLong).has_value());
+}
+
+TEST(HostileClientsTest, TokenIsCheckedBeforeTheUpgrade) {
+  EventLog log;
+  ServerOptions options = DialInOptions(&log);
+  options.token = "s3cret-token";
+  WebSocketServer server("127.0.0.1", 0, options);
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  for (const std::string& token : {std::string(), std::string("wrong"), std::string("s3cret")}) {
+    ConnectionOptions dial;
+    dial.bearer_token = token;
+    const TransportError e = Catch([&] { WebSocket::Dial(Url(server.port()), kLong, dial); });
+    EXPECT_EQ(e.kind(), Kind::kHandshake) << token;
+    EXPECT_THAT(e.what(), HasSubstr("HTTP 401 Unauthorized")) << token;
+  }
+  // Other schemes and a raw request: 401 with WWW-Authenticate, no upgrade.
+  RawClient basic(server.port());
+  basic.Send(
+      "GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+      "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
+      "Authorization: Basic czNjcmV0LXRva2Vu\r\n\r\n");
+  const std::string answer = basic.Read(kLong);
+  EXPECT_THAT(answer, StartsWith("HTTP/1.1 401 Unauthorized\r\n"));
+  EXPECT_THAT(answer, HasSubstr("WWW-Authenticate: Bearer"));
+  ASSERT_TRUE(log.WaitFor(ConnectionEvent::Kind::kUnauthorized, 4).has_value());
+  EXPECT_EQ(log.WaitFor(ConnectionEvent::Kind::kUnauthorized)->http_status, 401);
+  // Health checks need no token.
+  EXPECT_THAT(HttpGet(server.port(), "GET /healthz HTTP/1.1"), StartsWith("HTTP/1.1 200 OK"));
+  EXPECT_FALSE(slot->Accept(milliseconds(50)).has_value());
+
+  std::unique_ptr<WebSocket> good = DialAndGreet(server.port(), "metadata", "s3cret-token");
+  std::optional<AcceptedConnection> accepted = slot->Accept(kLong);
+  ASSERT_TRUE(accepted.has_value());
+  EXPECT_EQ(accepted->first->payload, "metadata");
+}
+
+TEST(HostileClientsTest, EventsNeverHoldTheToken) {
+  EventLog log;
+  std::vector<std::string> details;
+  std::mutex mutex;
+  ServerOptions options = DialInOptions(&log);
+  options.token = "s3cret-token";
+  options.on_event = [&](const ConnectionEvent& e) {
+    std::lock_guard<std::mutex> lock(mutex);
+    details.push_back(e.detail + " " + e.peer);
+    log.Sink()(e);
+  };
+  WebSocketServer server("127.0.0.1", 0, options);
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  ConnectionOptions dial;
+  dial.bearer_token = "s3cret-tokeX";
+  Catch([&] { WebSocket::Dial(Url(server.port()), kLong, dial); });
+  std::unique_ptr<WebSocket> good = DialAndGreet(server.port(), "metadata", "s3cret-token");
+  ASSERT_TRUE(slot->Accept(kLong).has_value());
+  ASSERT_TRUE(log.WaitFor(ConnectionEvent::Kind::kAccepted).has_value());
+  std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_GE(details.size(), 2u);
+  for (const std::string& d : details) {
+    EXPECT_THAT(d, ::testing::Not(HasSubstr("s3cret"))) << d;
+  }
+}
+
+TEST(HostileClientsTest, LimitsHoldBeforeTheHandshakeEnds) {
+  EventLog log;
+  ServerOptions options = DialInOptions(&log);
+  options.max_header_bytes = 2048;
+  options.max_first_message_bytes = 4096;
+  WebSocketServer server("127.0.0.1", 0, options);
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  RawClient big_header(server.port());
+  big_header.Send("GET / HTTP/1.1\r\nX-Big: " + std::string(4096, 'a') + "\r\n\r\n");
+  EXPECT_EQ(big_header.Read(kLong).find("HTTP/1.1 101"), std::string::npos);
+  const auto header_event = log.WaitFor(ConnectionEvent::Kind::kBadRequest);
+  ASSERT_TRUE(header_event.has_value());
+  EXPECT_THAT(header_event->detail, HasSubstr("header over 2 KiB (2048 bytes)"));
+
+  std::unique_ptr<WebSocket> big_first = DialAndGreet(server.port(), std::string(8192, 'm'));
+  const TransportError e = Catch([&] { big_first->Receive(kLong); });
+  EXPECT_THAT(e.what(), HasSubstr("code 1009"));
+  ASSERT_TRUE(log.WaitFor(ConnectionEvent::Kind::kBadRequest, 2).has_value());
+  EXPECT_FALSE(slot->Accept(milliseconds(50)).has_value());
+
+  // Once handed out, the connection takes messages up to max_message_bytes.
+  std::unique_ptr<WebSocket> good = DialAndGreet(server.port(), "metadata");
+  std::optional<AcceptedConnection> accepted = slot->Accept(kLong);
+  ASSERT_TRUE(accepted.has_value());
+  const std::string large(2 << 20, 'x');
+  good->Send(large, false, kLong);
+  EXPECT_EQ(accepted->socket->Receive(kLong).payload.size(), large.size());
+}
+
+TEST(HostileClientsTest, AClientBeyondTheSlotsIsToldSo) {
+  EventLog log;
+  WebSocketServer server("127.0.0.1", 0, DialInOptions(&log));
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  std::unique_ptr<WebSocket> first = DialAndGreet(server.port(), "metadata");
+  std::optional<AcceptedConnection> held = slot->Accept(kLong);
+  ASSERT_TRUE(held.has_value());
+
+  std::unique_ptr<WebSocket> second = DialAndGreet(server.port(), "metadata");
+  const TransportError e = Catch([&] { second->Receive(kLong); });
+  EXPECT_THAT(e.what(), HasSubstr("code 1013 (try again later), reason 'all 1 policy connection "
+                                  "is taken; try again later'"));
+  EXPECT_EQ(log.WaitFor(ConnectionEvent::Kind::kFull)->close_code, 1013);
+
+  // A second slot takes the next one; closing the first frees its slot.
+  std::unique_ptr<ServerSlot> slot2 = server.OpenSlot();
+  std::unique_ptr<WebSocket> third = DialAndGreet(server.port(), "metadata");
+  ASSERT_TRUE(slot2->Accept(kLong).has_value());
+  held->socket->Close();
+  std::unique_ptr<WebSocket> fourth = DialAndGreet(server.port(), "metadata");
+  ASSERT_TRUE(slot->Accept(kLong).has_value());
+}
+
+TEST(HostileClientsTest, AReleasedSlotKeepsItsPlace) {
+  // A consumer that gives its slot back (a worker starting over) leaves it in
+  // the pool: a client arriving meanwhile waits there for the next consumer.
+  EventLog log;
+  WebSocketServer server("127.0.0.1", 0, DialInOptions(&log));
+  server.OpenSlot().reset();
+  std::unique_ptr<WebSocket> client = DialAndGreet(server.port(), "metadata");
+  ASSERT_TRUE(log.WaitFor(ConnectionEvent::Kind::kAccepted).has_value());
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  std::optional<AcceptedConnection> accepted = slot->Accept(milliseconds(100));
+  ASSERT_TRUE(accepted.has_value());
+  EXPECT_EQ(accepted->first->payload, "metadata");
+}
+
+TEST(HostileClientsTest, ShutdownClosesWaitingConnectionsAndEndsSlots) {
+  EventLog log;
+  auto server = std::make_unique<WebSocketServer>("127.0.0.1", 0, DialInOptions(&log));
+  std::unique_ptr<ServerSlot> slot = server->OpenSlot();
+  auto idle = RawWebSocketClient(server->port());  // in its handshake
+  std::unique_ptr<WebSocket> waiting = DialAndGreet(server->port(), "metadata");
+  ASSERT_TRUE(log.WaitFor(ConnectionEvent::Kind::kAccepted).has_value());
+  slot.reset();  // nobody accepts it; it waits in the pool
+  std::unique_ptr<ServerSlot> other = server->OpenSlot();
+  std::optional<AcceptedConnection> c = other->Accept(kLong);
+  ASSERT_TRUE(c.has_value());
+  std::unique_ptr<ServerSlot> third = server->OpenSlot();
+  std::unique_ptr<WebSocket> late = DialAndGreet(server->port(), "metadata");
+  ASSERT_TRUE(log.WaitFor(ConnectionEvent::Kind::kAccepted, 2).has_value());
+  third.reset();
+  const Clock::time_point start = Clock::now();
+  server.reset();
+  EXPECT_LT(ElapsedMs(start), 5000.0);
+  const TransportError e = Catch([&] { late->Receive(kLong); });
+  EXPECT_THAT(e.what(), HasSubstr("code 1000 (normal), reason 'server shutting down'"));
+  EXPECT_FALSE(other->Accept(kLong).has_value());  // returns at once
+  // The connection handed out stays open.
+  waiting->Send("still here", false, kLong);
+  EXPECT_EQ(c->socket->Receive(kLong).payload, "still here");
+}
+
+TEST(HostileClientsTest, TooManyHandshakesFromOneAddressAreRefused) {
+  EventLog log;
+  ServerOptions options = DialInOptions(&log, milliseconds(5000));
+  options.max_handshakes_per_address = 3;
+  WebSocketServer server("127.0.0.1", 0, options);
+  std::unique_ptr<ServerSlot> slot = server.OpenSlot();
+  std::vector<std::unique_ptr<RawClient>> idle;
+  for (int i = 0; i < 3; ++i) idle.push_back(std::make_unique<RawClient>(server.port()));
+  ASSERT_FALSE(log.WaitFor(ConnectionEvent::Kind::kTooMany, 1, milliseconds(200)).has_value());
+  RawClient fourth(server.port());
+  const auto refused = log.WaitFor(ConnectionEvent::Kind::kTooMany);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_THAT(refused->detail,
+              HasSubstr("3 connections from 127.0.0.1 already in their handshake"));
+  idle.clear();  // they close: places free again
+  ASSERT_TRUE(log.WaitFor(ConnectionEvent::Kind::kBadRequest, 3).has_value());
+  std::unique_ptr<WebSocket> good = DialAndGreet(server.port(), "metadata");
+  ASSERT_TRUE(slot->Accept(kLong).has_value());
+}
+
+TEST(ConnectionEventTest, KindNames) {
+  EXPECT_STREQ(ConnectionEvent::KindName(ConnectionEvent::Kind::kUnauthorized), "unauthorized");
+  EXPECT_STREQ(ConnectionEvent::KindName(ConnectionEvent::Kind::kFull), "full");
+  EXPECT_STREQ(ConnectionEvent::KindName(ConnectionEvent::Kind::kBadRequest), "bad_request");
 }
 
 }  // namespace
