@@ -16,6 +16,7 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g")
 add_compile_definitions(EIGEN_NO_DEBUG)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+option(WISER_FUZZ "build the libFuzzer targets of tests/fuzz (needs clang; see scripts/fuzz.sh)" OFF)
 
 find_package(Simbody REQUIRED)
 find_package(urdfdom REQUIRED)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages wiser needs to build, test and run, if any
-# is missing. Run as root (or with sudo available). Safe to re-run.
+# is missing, and the packages named as arguments (scripts/fuzz.sh names its
+# compiler). Run as root (or with sudo available). Safe to re-run.
 set -euo pipefail
 
 packages=(
@@ -17,6 +18,7 @@ packages=(
   chromium
   python3-h5py python3-numpy python3-msgpack python3-websockets
   slurm-wlm munge
+  "$@"
 )
 
 missing=()

@@ -212,7 +212,7 @@ struct Parser {
     }
     for (const auto& [name, rgb] : colours.items()) {
       const auto it = std::find_if(kColours.begin(), kColours.end(),
-                                   [&](const PaletteColour& c) { return name == c.name; });
+                                   [&n = name](const PaletteColour& c) { return n == c.name; });
       Where wn;
       wn.field = "colours." + name;
       wn.path = wn.field;
@@ -373,7 +373,7 @@ struct Parser {
       w.field = "cubes";
       const std::string name = check.String(cubes[i], w, "a colour name");
       const auto it = std::find_if(kColours.begin(), kColours.end(),
-                                   [&](const PaletteColour& c) { return name == c.name; });
+                                   [&n = name](const PaletteColour& c) { return n == c.name; });
       if (it == kColours.end()) {
         check.Fail(w, "unknown colour '" + name + "'", Join(AllColourNames()));
       }

@@ -66,6 +66,7 @@ add_subdirectory(policies/transport)
 add_subdirectory(policies/scoring)
 add_subdirectory(scenes/point_cloud)
 add_subdirectory(python)
+add_subdirectory(fuzz)
 
 add_test(NAME run_folders COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/run_folder_test.py
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/run_folder_work)

@@ -13,4 +13,4 @@ add_library(wiser_scoring_http
 target_link_libraries(wiser_scoring_http
   PUBLIC wiser_policies wiser_scenes nlohmann_json::nlohmann_json
   PRIVATE Boost::boost Threads::Threads opencv::core opencv::imgcodecs opencv::imgproc)
-wiser_headers(wiser_scoring_http HEADERS scoring_backend.h)
+wiser_headers(wiser_scoring_http HEADERS scoring_backend.h http_answer_reader.h)

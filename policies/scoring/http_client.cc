@@ -11,6 +11,8 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "policies/scoring/http_answer_reader.h"
+
 namespace wiser::policies {
 namespace {
 
@@ -177,24 +179,9 @@ struct HttpClient::Impl {
     }
 
     http::response_parser<http::string_body> parser;
-    parser.body_limit(options.max_response_bytes);
     stream->expires_at(deadline);
-    // The header first, then the body: Boost 1.74's parser loses the
-    // body_limit error of a Content-Length body when it parses eagerly, as
-    // http::async_read does, and the header and the body arrive together.
-    beast::error_code read_ec;
-    http::async_read_header(*stream, buffer, parser,
-                            [&](beast::error_code e, std::size_t) { read_ec = e; });
-    RunUntilIdle();
-    if (!read_ec && parser.content_length() &&
-        *parser.content_length() > options.max_response_bytes) {
-      read_ec = http::error::body_limit;
-    }
-    if (!read_ec && !parser.is_done()) {
-      http::async_read(*stream, buffer, parser,
-                       [&](beast::error_code e, std::size_t) { read_ec = e; });
-      RunUntilIdle();
-    }
+    const beast::error_code read_ec = internal::ReadAnswer(
+        *stream, buffer, parser, options.max_response_bytes, [this] { RunUntilIdle(); });
     if (read_ec) {
       const bool got_some = parser.got_some();
       Close();
