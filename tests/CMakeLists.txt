@@ -76,5 +76,9 @@ set_tests_properties(run_folders PROPERTIES TIMEOUT 600)
 add_test(NAME slurm_check COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_check.sh
          $<TARGET_FILE:wiser>)
 set_tests_properties(slurm_check PROPERTIES TIMEOUT 600)
+add_test(NAME kill_resume
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/kill_resume_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume_work)
+set_tests_properties(kill_resume PROPERTIES TIMEOUT 900 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 add_subdirectory(reports)
 add_subdirectory(policies/builtin)
