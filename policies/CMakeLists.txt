@@ -4,7 +4,7 @@
 add_subdirectory(transport)
 add_subdirectory(scoring)
 add_library(wiser_policies policy.cc metadata_rules.cc openpi_messages.cc socket_policy.cc
-  expert_policy.cc)
+  dial_in_server.cc expert_policy.cc)
 target_link_libraries(wiser_policies PUBLIC wiser_tasks wiser_transport wiser_point_cloud
                       nlohmann_json::nlohmann_json)
 wiser_headers(wiser_policies)

@@ -45,104 +45,129 @@ SocketPolicy::SocketPolicy(std::string url, SocketOptions options)
   transport::ParseWsUrl(url_);  // validates
 }
 
-SocketPolicy::SocketPolicy(transport::WebSocketServer* server, SocketOptions options)
-    : server_(server), options_(std::move(options)) {
-  url_ = "ws://0.0.0.0:" + std::to_string(server_->port()) + " (dial-in)";
+SocketPolicy::SocketPolicy(DialInServer* server, SocketOptions options)
+    : server_(server), slot_(server->OpenSlot()), options_(std::move(options)) {
+  url_ = "ws://" + server_->address() + " (dial-in)";
 }
 
 SocketPolicy::~SocketPolicy() { Drop(1000, "evaluation finished"); }
 
 void SocketPolicy::Drop(std::uint16_t code, const std::string& reason) {
   if (socket_) {
+    if (server_ != nullptr) server_->Log("closed", socket_->peer(), reason, code);
     socket_->Close(code, reason);
     socket_.reset();
   }
 }
 
+transport::Message SocketPolicy::AcceptDialIn(Clock::time_point deadline) {
+  const auto left =
+      std::max(milliseconds(0), std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
+  std::optional<transport::AcceptedConnection> c = slot_->Accept(left);
+  if (!c) {
+    throw PolicyError(ErrorReason::kConnectFailed,
+                      "no policy dialed in on port " + std::to_string(server_->port()) +
+                          (server_->requires_token() ? " with the right token" : "") +
+                          " within the connect timeout of " +
+                          std::to_string(options_.connect_timeout.count() / 1000) +
+                          " s (refused connections are in the connections log)");
+  }
+  socket_ = std::move(c->socket);
+  return std::move(*c->first);
+}
+
 void SocketPolicy::EnsureConnected() {
   if (socket_) return;
   const auto deadline = Clock::now() + options_.connect_timeout;
-  const transport::ConnectionOptions connection{options_.max_message_bytes};
-  if (server_ != nullptr) {
-    if (options_.log) {
-      options_.log("waiting for a policy to dial in on port " + std::to_string(server_->port()));
-    }
-    socket_ = server_->Accept(options_.connect_timeout);
-    if (!socket_) {
-      throw PolicyError(ErrorReason::kConnectFailed,
-                        "no policy dialed in on port " + std::to_string(server_->port()) +
-                            " within the connect timeout of " +
-                            std::to_string(options_.connect_timeout.count() / 1000) + " s");
-    }
-  } else {
-    milliseconds backoff{250};
-    int attempts = 0;
-    std::string last_error;
-    for (;;) {
-      ++attempts;
-      const auto left = std::chrono::duration_cast<milliseconds>(deadline - Clock::now());
-      try {
-        socket_ = transport::WebSocket::Dial(
-            url_, std::clamp(left, milliseconds(100), milliseconds(10000)), connection);
-        break;
-      } catch (const TransportError& e) {
-        last_error = e.what();
-      }
-      if (Clock::now() + backoff >= deadline) {
-        throw PolicyError(
-            ErrorReason::kConnectFailed,
-            "cannot connect to " + url_ + " after " + std::to_string(attempts) + " attempts over " +
-                std::to_string(options_.connect_timeout.count() / 1000) + " s: " + last_error);
-      }
-      if (options_.log) {
-        options_.log("cannot connect to " + url_ + " (" + last_error + "); retrying in " +
-                     std::to_string(backoff.count()) + " ms");
-      }
-      std::this_thread::sleep_for(backoff);
-      backoff = std::min(backoff * 2, milliseconds(4000));
-    }
+  if (server_ != nullptr && options_.log) {
+    options_.log("waiting for a policy to dial in on port " + std::to_string(server_->port()));
   }
-  // The policy's metadata map comes first, whoever dialed.
-  transport::Message first;
+  for (;;) {
+    const transport::Message first = server_ != nullptr ? AcceptDialIn(deadline) : Dial(deadline);
+    if (first.text) {
+      Drop(1002, "handshake failed");
+      throw PolicyError(ErrorReason::kHandshakeInvalid,
+                        "handshake: the policy sent a text frame instead of its metadata map: " +
+                            Limited(first.payload));
+    }
+    PolicyInfo info;
+    try {
+      info = ParseMetadata(transport::Unpack(first.payload));
+    } catch (const transport::DecodeError& e) {
+      Drop(1002, "handshake failed");
+      throw PolicyError(ErrorReason::kHandshakeInvalid,
+                        std::string("handshake: metadata is not msgpack: ") + e.what());
+    } catch (const PolicyError&) {
+      Drop(1002, "handshake failed");
+      throw;
+    }
+    info.endpoint = server_ ? "dial-in:" + socket_->peer() : url_;
+    if (server_ != nullptr) {
+      // Another policy than the one this run evaluates (its metadata differs):
+      // refused without an episode; wait for the right one.
+      if (!server_->Adopt(info.metadata, socket_->peer())) {
+        socket_->Close(1008, "metadata differs from the policy this run evaluates");
+        socket_.reset();
+        continue;
+      }
+      server_->Log("connected", socket_->peer(), "evaluating");
+    }
+    if (info_) {
+      // A reconnect must not change what the run was started with (compared as
+      // text: a NaN in the metadata equals itself there).
+      constexpr auto kReplace = nlohmann::json::error_handler_t::replace;
+      if (info.metadata.dump(-1, ' ', false, kReplace) !=
+          info_->metadata.dump(-1, ' ', false, kReplace)) {
+        Drop(1002, "metadata changed");
+        throw PolicyError(ErrorReason::kHandshakeInvalid,
+                          "handshake: the policy's metadata changed on reconnect: was " +
+                              info_->metadata.dump(-1, ' ', false, kReplace) + ", now " +
+                              info.metadata.dump(-1, ' ', false, kReplace));
+      }
+      if (options_.log) options_.log("policy connected again: " + socket_->peer());
+    } else {
+      info_ = info;
+    }
+    return;
+  }
+}
+
+transport::Message SocketPolicy::Dial(Clock::time_point deadline) {
+  transport::ConnectionOptions connection;
+  connection.max_message_bytes = options_.max_message_bytes;
+  milliseconds backoff{250};
+  int attempts = 0;
+  std::string last_error;
+  for (;;) {
+    ++attempts;
+    const auto left = std::chrono::duration_cast<milliseconds>(deadline - Clock::now());
+    try {
+      socket_ = transport::WebSocket::Dial(
+          url_, std::clamp(left, milliseconds(100), milliseconds(10000)), connection);
+      break;
+    } catch (const TransportError& e) {
+      last_error = e.what();
+    }
+    if (Clock::now() + backoff >= deadline) {
+      throw PolicyError(
+          ErrorReason::kConnectFailed,
+          "cannot connect to " + url_ + " after " + std::to_string(attempts) + " attempts over " +
+              std::to_string(options_.connect_timeout.count() / 1000) + " s: " + last_error);
+    }
+    if (options_.log) {
+      options_.log("cannot connect to " + url_ + " (" + last_error + "); retrying in " +
+                   std::to_string(backoff.count()) + " ms");
+    }
+    std::this_thread::sleep_for(backoff);
+    backoff = std::min(backoff * 2, milliseconds(4000));
+  }
+  // The policy server's metadata map comes first.
   try {
-    first = socket_->Receive(std::max(options_.step_timeout, milliseconds(1000)));
+    return socket_->Receive(std::max(options_.step_timeout, milliseconds(1000)));
   } catch (const TransportError& e) {
     Drop(1002, "handshake failed");
     throw PolicyError(ErrorReason::kHandshakeInvalid,
                       std::string("handshake: no metadata map from the policy: ") + e.what());
-  }
-  if (first.text) {
-    Drop(1002, "handshake failed");
-    throw PolicyError(ErrorReason::kHandshakeInvalid,
-                      "handshake: the policy sent a text frame instead of its metadata map: " +
-                          Limited(first.payload));
-  }
-  PolicyInfo info;
-  try {
-    info = ParseMetadata(transport::Unpack(first.payload));
-  } catch (const transport::DecodeError& e) {
-    Drop(1002, "handshake failed");
-    throw PolicyError(ErrorReason::kHandshakeInvalid,
-                      std::string("handshake: metadata is not msgpack: ") + e.what());
-  } catch (const PolicyError&) {
-    Drop(1002, "handshake failed");
-    throw;
-  }
-  info.endpoint = server_ ? "dial-in:" + socket_->peer() : url_;
-  if (info_) {
-    // A reconnect must not change what the run was started with.
-    if (info.metadata != info_->metadata) {
-      Drop(1002, "metadata changed");
-      throw PolicyError(
-          ErrorReason::kHandshakeInvalid,
-          "handshake: the policy's metadata changed on reconnect: was " +
-              info_->metadata.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) +
-              ", now " +
-              info.metadata.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
-    }
-    if (options_.log) options_.log("policy connected again: " + socket_->peer());
-  } else {
-    info_ = info;
   }
 }
 

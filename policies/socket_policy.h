@@ -2,13 +2,15 @@
 // (openpi_messages.h). Two ways to connect, same messages afterwards:
 //   dial:    wiser connects to the policy server at ws://HOST:PORT (the
 //            server sends its metadata map on connect);
-//   dial-in: the policy connects to wiser's WebSocketServer (`wiser serve`)
-//            and sends its metadata map first.
+//   dial-in: the policy connects to wiser's DialInServer (`wiser serve`) and
+//            sends its metadata map first; the server checks the token and
+//            the metadata before this policy sees the connection.
 // In both, wiser then sends one observation map per query and waits (up to
 // the step timeout) for one reply. If the connection drops, the episode ends
 // in error and the next episode connects again (dial: retries with backoff
-// up to the connect timeout; dial-in: waits that long for the client).
-// One SocketPolicy holds one connection; use it from one thread.
+// up to the connect timeout; dial-in: waits that long for a valid client).
+// One SocketPolicy holds one connection (dial-in: one slot of the server);
+// use it from one thread.
 #pragma once
 
 #include <chrono>
@@ -17,6 +19,7 @@
 #include <optional>
 #include <string>
 
+#include "policies/dial_in_server.h"
 #include "policies/policy.h"
 #include "policies/transport/msgpack_value.h"
 #include "policies/transport/websocket.h"
@@ -36,8 +39,9 @@ class SocketPolicy : public Policy {
   // Dials `url` (ws://host[:port][/path]). Throws std::invalid_argument for a
   // bad URL.
   SocketPolicy(std::string url, SocketOptions options);
-  // Waits for clients on `server` (not owned; must outlive this policy).
-  SocketPolicy(transport::WebSocketServer* server, SocketOptions options);
+  // Takes a slot of `server` (not owned; must outlive this policy) and waits
+  // there for a policy to dial in.
+  SocketPolicy(DialInServer* server, SocketOptions options);
   ~SocketPolicy() override;
 
   PolicyInfo Start() override;
@@ -51,11 +55,18 @@ class SocketPolicy : public Policy {
 
  private:
   void EnsureConnected();
+  // Dial-in: the next connection a valid policy completed into this slot,
+  // with its metadata frame; throws kConnectFailed when none came in time.
+  transport::Message AcceptDialIn(std::chrono::steady_clock::time_point deadline);
+  // Dial: connects (retrying with backoff until `deadline`) and reads the
+  // policy server's metadata frame.
+  transport::Message Dial(std::chrono::steady_clock::time_point deadline);
   void Drop(std::uint16_t code, const std::string& reason);
   transport::Value Exchange(const transport::Value& request, double* wait_ms);
 
   std::string url_;
-  transport::WebSocketServer* server_ = nullptr;
+  DialInServer* server_ = nullptr;
+  std::unique_ptr<transport::ServerSlot> slot_;
   SocketOptions options_;
   std::unique_ptr<transport::WebSocket> socket_;
   std::optional<PolicyInfo> info_;  // from the first handshake

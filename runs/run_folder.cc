@@ -86,6 +86,9 @@ std::string EpisodesPath(const std::string& dir) {
 std::string ReplayPath(const std::string& dir) { return (fs::path(dir) / "replay.json").string(); }
 std::string VideosDir(const std::string& dir) { return (fs::path(dir) / "videos").string(); }
 std::string FramesDir(const std::string& dir) { return (fs::path(dir) / "frames").string(); }
+std::string ConnectionsPath(const std::string& dir) {
+  return (fs::path(dir) / "connections.jsonl").string();
+}
 
 int RunFolder::errors() const {
   int n = 0;

@@ -9,6 +9,8 @@
 //                       opened for resuming).
 //   RUN/replay.json     the verdict of `wiser replay`
 //   RUN/videos/, RUN/frames/   optional media, named by EpisodeStem
+//   RUN/connections.jsonl  `wiser serve`: every connection that dialed in
+//                       and its fate (policies/dial_in_server.h)
 //
 // An episode may have several records: a resume runs an episode that ended in
 // error again and appends the new attempt. The highest attempt is the
@@ -29,11 +31,12 @@
 
 namespace wiser::runs {
 
-std::string HeaderPath(const std::string& dir);    // RUN/run.json
-std::string EpisodesPath(const std::string& dir);  // RUN/episodes.jsonl
-std::string ReplayPath(const std::string& dir);    // RUN/replay.json
-std::string VideosDir(const std::string& dir);     // RUN/videos
-std::string FramesDir(const std::string& dir);     // RUN/frames
+std::string HeaderPath(const std::string& dir);       // RUN/run.json
+std::string EpisodesPath(const std::string& dir);     // RUN/episodes.jsonl
+std::string ReplayPath(const std::string& dir);       // RUN/replay.json
+std::string VideosDir(const std::string& dir);        // RUN/videos
+std::string FramesDir(const std::string& dir);        // RUN/frames
+std::string ConnectionsPath(const std::string& dir);  // RUN/connections.jsonl
 
 struct RunFolder {
   std::string dir;   // as given

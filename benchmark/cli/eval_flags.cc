@@ -30,7 +30,9 @@ void EvalFlags::Register(FlagParser& flags) {
   flags.AddDouble("step-timeout", &config.step_timeout_s, "seconds to wait for each policy reply",
                   0.05, 86400);
   flags.AddDouble("connect-timeout", &config.connect_timeout_s,
-                  "seconds to keep retrying the connection (or waiting for a client)", 0.1, 86400);
+                  "seconds to keep retrying the connection (eval), or to wait for a valid "
+                  "policy to dial in, the whole wait (serve)",
+                  0.1, 86400);
   flags.AddInt("max-message-mb", &config.max_message_mb,
                "largest WebSocket message accepted from the policy (MiB)", 1, 4096);
   flags.AddChoice("on-error", &config.on_error,

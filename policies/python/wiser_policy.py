@@ -9,7 +9,8 @@ chunk out). A text frame is an error report; the sender closes with code 1011 af
 
 - `BasePolicy`: subclass it; set `metadata`, implement `infer` (and `reset` if you need it).
 - `serve(policy, port=8000)`: the policy is the server; run `wiser eval --policy ws://HOST:PORT`.
-- `dial_in(policy, "ws://HOST:PORT")`: the policy dials in to `wiser serve --port PORT`.
+- `dial_in(policy, "ws://HOST:PORT", token=...)`: the policy dials in to `wiser serve --port PORT`
+  (the token defaults to the environment variable WISER_TOKEN, as `wiser serve` reads it).
 - `PolicyClient(url)`: the environment side (what wiser does), for tests and for checking a server:
   `python3 wiser_policy.py check ws://HOST:PORT` validates the metadata, sends one synthetic
   observation and checks the reply, with the rules wiser applies (`METADATA_RULES`, `check_reply`).
@@ -33,6 +34,7 @@ import copy
 import http
 import json
 import logging
+import os
 import signal
 import sys
 import threading
@@ -44,9 +46,9 @@ import numpy as np
 import websockets
 
 __all__ = [
-    "METADATA_RULES", "BasePolicy", "MetadataError", "PolicyClient", "PolicyServer", "ProtocolError",
-    "ReplyError", "ServerError", "check_metadata", "check_reply", "dial_in", "example_observation",
-    "metadata_problem", "packb", "serve", "unpackb",
+    "METADATA_RULES", "AuthenticationError", "BasePolicy", "MetadataError", "PolicyClient",
+    "PolicyServer", "ProtocolError", "ReplyError", "ServerError", "check_metadata", "check_reply",
+    "dial_in", "example_observation", "metadata_problem", "packb", "serve", "unpackb",
 ]
 
 log = logging.getLogger("wiser_policy")
@@ -434,15 +436,30 @@ def serve(policy, host="0.0.0.0", port=8000, *, max_message_bytes=None) -> None:
 # Transport 2: the policy dials in (`wiser serve --port PORT`)
 # ---------------------------------------------------------------------------------------------------
 
-async def _connect(url, timeout_s, max_size):
-    """Open a WebSocket, retrying with backoff while nothing listens, for at most `timeout_s`."""
+class AuthenticationError(ConnectionError):
+    """wiser refused the token (HTTP 401): it was missing or not the one `wiser serve` expects."""
+
+
+async def _connect(url, timeout_s, max_size, token=None):
+    """Open a WebSocket, retrying with backoff while nothing listens, for at most `timeout_s`. A
+    `token` goes out as `Authorization: Bearer <token>`; a 401 answer raises AuthenticationError at
+    once (retrying would not help)."""
     deadline = time.monotonic() + timeout_s
     delay_s = 0.05
+    headers = {"Authorization": f"Bearer {token}"} if token else None
     while True:
         try:
             return await websockets.connect(url, compression=None, max_size=max_size,
                                             ping_interval=None, close_timeout=5,
+                                            extra_headers=headers,
                                             open_timeout=max(1.0, deadline - time.monotonic()))
+        except websockets.InvalidStatusCode as error:
+            if error.status_code == http.HTTPStatus.UNAUTHORIZED:
+                raise AuthenticationError(
+                    f"wiser_policy: {url} refused the connection (HTTP 401): "
+                    + ("the token is not the one wiser serve expects" if token else
+                       "wiser serve requires a token: pass token=... or set WISER_TOKEN")) from None
+            raise
         except (OSError, asyncio.TimeoutError) as error:
             if time.monotonic() + delay_s > deadline:
                 raise ConnectionError(f"wiser_policy: cannot connect to {url} within {timeout_s:g} s: "
@@ -451,21 +468,34 @@ async def _connect(url, timeout_s, max_size):
             delay_s = min(delay_s * 2, 1.0)
 
 
-def dial_in(policy, url="ws://127.0.0.1:8000", *, connect_timeout=60.0, max_reconnects=10,
+# Close codes after which dialing in again cannot help: wiser refused this policy's metadata
+# (1008 policy violation, 1002 protocol error, 1003 unsupported data).
+_CLOSE_REFUSED = (1002, 1003, 1008)
+_CLOSE_TRY_AGAIN_LATER = 1013
+
+
+def dial_in(policy, url="ws://127.0.0.1:8000", *, token=None, connect_timeout=60.0, max_reconnects=10,
             max_message_bytes=None) -> None:
     """Serve `policy` to a `wiser serve` at `url` (the policy is the WebSocket client). As with
     `serve`, each connection gets its own instance (a factory's, or a copy of an instance).
 
-    Connects (retrying for up to `connect_timeout` s while nothing listens), sends the metadata map,
-    then answers observations in lock-step. Returns when wiser closes with code 1000 (the evaluation
-    is over). If the connection drops otherwise, or the policy raises (its traceback is sent as a text
-    frame, then close 1011), dials in again, at most `max_reconnects` times in all; then raises
-    ConnectionError. Also raises ConnectionError if a (re)connect does not succeed in time.
+    `token`: sent as `Authorization: Bearer <token>`; None (the default) takes the environment
+    variable WISER_TOKEN, if set. Connects (retrying for up to `connect_timeout` s while nothing
+    listens), sends the metadata map, then answers observations in lock-step. Returns when wiser
+    closes with code 1000 (the evaluation is over). If wiser has every policy connection of its run
+    taken (close 1013, `wiser serve --jobs N`), waits and dials in again; if the connection drops
+    otherwise, or the policy raises (its traceback is sent as a text frame, then close 1011), dials
+    in again; at most `max_reconnects` times in all, then raises ConnectionError. Raises
+    AuthenticationError (a ConnectionError) if wiser refuses the token, ConnectionError at once if
+    it refuses the metadata (close 1008 or 1002, with wiser's reason), and ConnectionError if a
+    (re)connect does not succeed in time.
     """
-    asyncio.run(_dial_in(policy, url, connect_timeout, max_reconnects, max_message_bytes))
+    if token is None:
+        token = os.environ.get("WISER_TOKEN") or None
+    asyncio.run(_dial_in(policy, url, token, connect_timeout, max_reconnects, max_message_bytes))
 
 
-async def _dial_in(policy, url, connect_timeout, max_reconnects, max_size):
+async def _dial_in(policy, url, token, connect_timeout, max_reconnects, max_size):
     make_policy = _instances(policy)
     executor = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="wiser-policy")
     loop = asyncio.get_running_loop()
@@ -474,8 +504,9 @@ async def _dial_in(policy, url, connect_timeout, max_reconnects, max_size):
         while True:
             policy = await loop.run_in_executor(executor, make_policy)
             metadata = _metadata_frame(policy)
-            ws = await _connect(url, connect_timeout, max_size)
+            ws = await _connect(url, connect_timeout, max_size, token)
             log.info("connected to %s", url)
+            wait_s = 0.0
             try:
                 await ws.send(metadata)
                 while True:
@@ -489,17 +520,25 @@ async def _dial_in(policy, url, connect_timeout, max_reconnects, max_size):
                     await ws.send(reply)
             except websockets.ConnectionClosed as closed:
                 code = closed.rcvd.code if closed.rcvd is not None else 1006
+                reason = closed.rcvd.reason if closed.rcvd is not None else ""
                 if code == _CLOSE_NORMAL:
                     log.info("%s closed the connection (1000): evaluation over", url)
                     return
-                why = f"connection closed with code {code}"
+                if code in _CLOSE_REFUSED:
+                    raise ConnectionError(f"wiser_policy.dial_in: {url} refused this policy (close "
+                                          f"{code}): {reason}") from None
+                why = f"connection closed with code {code}" + (f" ({reason})" if reason else "")
+                if code == _CLOSE_TRY_AGAIN_LATER:
+                    wait_s = min(30.0, 2.0 ** reconnects)
             finally:
                 await ws.close()
             reconnects += 1
             if reconnects > max_reconnects:
                 raise ConnectionError(f"wiser_policy.dial_in: {why}; gave up after {max_reconnects} "
                                       "reconnects")
-            log.warning("%s; dialing in again (%d of at most %d)", why, reconnects, max_reconnects)
+            log.warning("%s; dialing in again%s (%d of at most %d)", why,
+                        f" in {wait_s:g} s" if wait_s else "", reconnects, max_reconnects)
+            await asyncio.sleep(wait_s)
     finally:
         executor.shutdown(wait=False)
 

@@ -38,6 +38,11 @@ add_test(NAME python_metadata_rules
                  $<TARGET_FILE:metadata_rules_tool> ${CMAKE_CURRENT_BINARY_DIR}/metadata_rules_work)
 set_tests_properties(python_metadata_rules PROPERTIES TIMEOUT 60)
 
+add_test(NAME python_serve_hostile
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/serve_hostile_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/serve_hostile_work)
+set_tests_properties(python_serve_hostile PROPERTIES TIMEOUT 900)
+
 set_tests_properties(python_codec python_roundtrip python_e2e python_robustness
-                     python_run_integrity python_metadata_rules PROPERTIES
+                     python_run_integrity python_metadata_rules python_serve_hostile PROPERTIES
                      LABELS python ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

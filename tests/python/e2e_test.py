@@ -151,7 +151,8 @@ check(server.stop() == 0, "B: replay server stops cleanly", server.stderr())
 # (c) Replay through wiser serve: the policy dials in with dial_in(); no wrist camera, no events.
 log_c = os.path.join(work, "requests_c.jsonl")
 run_c = os.path.join(work, "C")
-wiser_serve = Background([wiser, "serve", "--port", "0", *TASKS, "--run-dir", run_c], "wiser serve")
+wiser_serve = Background([wiser, "serve", "--host", "127.0.0.1", "--port", "0", *TASKS,
+                          "--run-dir", run_c], "wiser serve")
 listening = wiser_serve.wait_for(r"^wiser serve: listening on ws://[^\s:/]+:(\d+)\s*$", 120)
 if check(listening is not None, "C: wiser serve prints 'wiser serve: listening on ws://HOST:PORT'",
          wiser_serve.stderr()):
@@ -197,8 +198,10 @@ if check(port is not None, "D1: openpi_style_server.py prints its port", server.
     hold_checks("D1", read_episodes(run_d1), 40, [0, 40, 80])
 check(server.stop() == 0, "D1: openpi_style_server.py exits 0 on SIGTERM", server.stderr())
 
-# (d2) The dial-in example; wiser's --replan-steps 10 overrides the 30 of its metadata.
+# (d2) The dial-in example; wiser's --replan-steps 10 overrides the 30 of its metadata. wiser listens
+# on every address (the default), so it needs a token: both sides read WISER_TOKEN.
 run_d2 = os.path.join(work, "D2")
+os.environ["WISER_TOKEN"] = "e2e-token-d2"
 wiser_serve = Background([wiser, "serve", "--port", "0", "--split", "test", "--filter",
                           r"^test/fruit/2$", "--picture-cache", cache, "--replan-steps", "10",
                           "--run-dir", run_d2], "wiser serve")
@@ -210,6 +213,7 @@ if check(listening is not None, "D2: wiser serve listens", wiser_serve.stderr())
     client_code = client.wait(RUN_S)
     check(client_code == 0, "D2: dial_in_client.py exits 0", f"exit {client_code}: {client.stderr()}")
 wiser_ok("D2 example dial-in", wiser_serve.wait(60), wiser_serve.stderr())
+del os.environ["WISER_TOKEN"]
 hold_checks("D2", read_episodes(run_d2), 10, list(range(0, EPISODE_STEPS, 10)))
 
 check.finish()

@@ -312,8 +312,8 @@ if check(port is not None, "8: the exploding server listens", boom.stderr()):
           tail(err))
 boom.stop()
 serve_dir = os.path.join(work, "serve")
-serve = subprocess.Popen([wiser, "serve", "--port", "0", "--split", "test", "--filter",
-                          "^test/animal/0$", "--picture-cache", cache, "--frames=false",
+serve = subprocess.Popen([wiser, "serve", "--host", "127.0.0.1", "--port", "0", "--split", "test",
+                          "--filter", "^test/animal/0$", "--picture-cache", cache, "--frames=false",
                           "--run-dir", serve_dir], stdin=subprocess.DEVNULL,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 port = None
