@@ -131,8 +131,10 @@ async def gather_in_threads(*calls):
 
 # ---- 1. hostile clients around one valid policy ---------------------------------------------------
 run_1 = os.path.join(work, "hostile")
+# Twelve episodes, so that the valid policy is still being evaluated when the idle clients' handshake
+# timeout ends (four took 2 s on a quiet machine, less than HANDSHAKE_S).
 wiser_serve, port = serve(run_1, "--host", "127.0.0.1", "--split", "test", "--filter",
-                          r"^test/animal/[0-3]$", "--handshake-timeout", str(HANDSHAKE_S),
+                          r"^test/animal/", "--handshake-timeout", str(HANDSHAKE_S),
                           "--connect-timeout", "120", env_token=TOKEN)
 check(port is not None, "1: wiser serve (token from WISER_TOKEN) listens", wiser_serve.stderr())
 url = f"ws://127.0.0.1:{port}"
@@ -191,8 +193,8 @@ code = wiser_serve.wait(120)
 stderr = wiser_serve.stderr(100000)
 check(code == 0, "1: wiser serve exits 0", stderr[-2000:])
 records = read_episodes(run_1)
-check(len(records) == 4 and all(r.get("outcome") != "error" for r in records),
-      "1: four episodes, none in error", repr([(r.get("outcome"), r.get("reason")) for r in records]))
+check(len(records) == 12 and all(r.get("outcome") != "error" for r in records),
+      "1: twelve episodes, none in error", repr([(r.get("outcome"), r.get("reason")) for r in records]))
 log = read_connections(run_1)
 kinds = [e.get("event") for e in log]
 for name, count in [("listening", 1), ("unauthorized", 2), ("rejected", 2), ("timeout", 2),
