@@ -176,6 +176,7 @@ GwmMpcPolicy::GwmMpcPolicy(MpcVariant variant, MpcOptions options, LibraryProvid
   offsets_ = KeyframeOffsets(options_.horizon, options_.keyframes);
   if (!provider_.get) throw std::invalid_argument("gwm-mpc: no library provider");
   if (!backend_) throw std::invalid_argument("gwm-mpc: no scoring backend");
+  render_clips_ = options_.render_clips && backend_->ReadsClips();
 }
 
 GwmMpcPolicy::~GwmMpcPolicy() = default;
@@ -196,6 +197,7 @@ PolicyInfo GwmMpcPolicy::Start() {
       {"planner", planner},
       {"library", provider_.description},
       {"clip", variant_ == MpcVariant::kGtMpc ? "demonstration frames" : "rendered actions"},
+      {"clips_rendered", render_clips_},
       {"backend", backend},
       {"privileged", backend.value("privileged", false)}};
   return info;
@@ -226,7 +228,7 @@ void GwmMpcPolicy::BeginEpisode(const EpisodeContext& context) {
     renderers_.reset();
   }
   // Made here, not in the first Infer, so replan timings hold rendering only.
-  if (options_.render_clips && !renderers_) MakeRenderers();
+  if (render_clips_ && !renderers_) MakeRenderers();
   rng_.seed(context.seed);
 }
 
@@ -335,7 +337,7 @@ MpcPlan GwmMpcPolicy::Plan(const Observation& observation) {
   plan.proposal_ms = t.milliseconds();
 
   t.Restart();
-  if (options_.render_clips) {
+  if (render_clips_) {
     for (size_t i = 0; i < plan.matches.size(); ++i) {
       const LibraryMatch& m = plan.matches[i];
       std::vector<scenes::ImageRgb8>& clip = request.candidates[i].clip;

@@ -69,7 +69,8 @@ struct MpcOptions {
   int replan_steps = 20;            // declared to the runner (PolicyInfo::replan_steps)
   double grasp_threshold_m = 0.02;  // last finger joint below this: grasping (place phase)
   // Render clips (off: candidates carry keyframe joints and gripper only; for
-  // scorers that never look at images, and the bench).
+  // scorers that never look at images, and the bench). A backend whose
+  // ReadsClips() is false (the oracle) gets none either way.
   bool render_clips = true;
   // Rendered keyframes kept per policy (each 448 x 224 RGB, 0.3 MB), keyed
   // by what is drawn: the library is fixed, so each distinct state is
@@ -182,6 +183,7 @@ class GwmMpcPolicy : public Policy {
   std::vector<int> offsets_;
   LibraryProvider provider_;
   std::unique_ptr<ScoringBackend> backend_;
+  bool render_clips_ = true;  // options_.render_clips and the backend reads clips
   std::shared_ptr<const DemoLibrary> library_;
   std::unique_ptr<Renderers> renderers_;  // for library_->world(); made on first use
   SubTaskPrompts prompts_;

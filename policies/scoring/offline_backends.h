@@ -33,6 +33,8 @@ class OracleBackend : public ScoringBackend {
   ScoringResult Score(const ScoringRequest& request) override;
   // {"backend": "oracle", "privileged": true}
   nlohmann::json Describe() const override;
+  // It scores the keyframe joints against the simulator's truth.
+  bool ReadsClips() const override { return false; }
 
  private:
   std::shared_ptr<const scenes::World> world_;  // the world kinematics_ was made for

@@ -69,6 +69,9 @@ class ScoringBackend {
   // Provenance recorded with every run: {"backend": "embeddings", "model": ...,
   // "endpoint": ..., "privileged": false, ...}.
   virtual nlohmann::json Describe() const = 0;
+  // Whether Score() reads the candidates' clips. The planners render clips
+  // only for a backend that does (rendering is most of a GT-MPC replan).
+  virtual bool ReadsClips() const { return true; }
 };
 
 }  // namespace wiser::policies

@@ -454,6 +454,30 @@ TEST(Clips, GroundTruthClipsAreTheDemonstrationFrames) {
   EXPECT_FALSE(plan.request.candidates[0].clip[5] == plan.request.candidates[0].clip[0]);
 }
 
+TEST(Clips, NotRenderedForABackendThatNeverReadsThem) {
+  // The oracle scores keyframe joints: GT-MPC renders nothing for it, and
+  // says so in its parameters; a backend that reads clips still gets them.
+  const tasks::TaskId id{tasks::Split::kTest, "animal", 5};
+  SceneFixture f(id);
+  GwmMpcPolicy oracle(MpcVariant::kGtMpc, MpcOptions{}, SceneProvider(),
+                      std::make_unique<OracleBackend>());
+  const PolicyInfo info = oracle.Start();
+  EXPECT_EQ(info.parameters["clips_rendered"], false);
+  EXPECT_EQ(info.parameters["planner"]["render_clips"], true);
+  oracle.BeginEpisode(f.context);
+  const MpcPlan plan = oracle.Plan(f.Observe(0, true));
+  ASSERT_EQ(plan.request.candidates.size(), 12u);
+  for (const ScoringCandidate& c : plan.request.candidates) {
+    EXPECT_TRUE(c.clip.empty());
+    EXPECT_EQ(c.keyframe_joints.size(), 6u);
+  }
+  EXPECT_EQ(oracle.library()->episodes()[plan.matches[plan.chosen].episode].motion() / 3,
+            id.cube_slot());
+  GwmMpcPolicy uniform(MpcVariant::kGtMpc, MpcOptions{}, SceneProvider(),
+                       std::make_unique<UniformBackend>());
+  EXPECT_EQ(uniform.Start().parameters["clips_rendered"], true);
+}
+
 // ---------------------------------------------------------------- baselines
 
 TEST(Baselines, RandomSkillIsDeterministicPerSeed) {
