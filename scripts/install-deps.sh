@@ -17,6 +17,7 @@ packages=(
   libgtest-dev libgmock-dev
   chromium
   python3-h5py python3-numpy python3-msgpack python3-websockets
+  python3-torch python3-tqdm
   slurm-wlm munge
   "$@"
 )

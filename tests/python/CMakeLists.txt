@@ -33,6 +33,11 @@ set_tests_properties(python_metadata_rules PROPERTIES TIMEOUT 60)
 
 wiser_python_test(python_serve_hostile serve_hostile_test.py serve_hostile_work 900)
 
+# The learned-policy path in miniature (policies/python/examples/chunk_policy, python3-torch):
+# demonstrations, one training step on two of them, the server, one episode over the socket.
+wiser_python_test(python_chunk_policy chunk_policy_test.py chunk_policy_work 600)
+
 set_tests_properties(python_codec python_roundtrip python_e2e python_robustness
-                     python_run_integrity python_metadata_rules python_serve_hostile PROPERTIES
+                     python_run_integrity python_metadata_rules python_serve_hostile
+                     python_chunk_policy PROPERTIES
                      LABELS python ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
