@@ -18,6 +18,9 @@ packages=(
   chromium
   python3-h5py python3-numpy python3-msgpack python3-websockets
   python3-torch python3-tqdm
+  # python3-torch multiplies matrices through libblas.so.3; with OpenBLAS behind it instead of the
+  # reference BLAS, the chunk policy trains 4.5 times faster (docs/training.md).
+  libopenblas0-openmp
   slurm-wlm munge
   "$@"
 )

@@ -15,8 +15,12 @@ import os
 import sys
 import time
 
-import numpy as np
-import torch
+# OpenMP threads that sleep while they wait instead of spinning: on a machine whose cores are
+# shared (this one often is), spinning threads made a 2-thread training step 5 times slower.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)

@@ -24,9 +24,13 @@ import subprocess
 import sys
 import time
 
-import numpy as np
-import torch
-import torch.nn.functional as F
+# OpenMP threads that sleep while they wait instead of spinning: on a machine whose cores are
+# shared (this one often is), spinning threads made a 2-thread training step 5 times slower.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+import torch.nn.functional as F  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
@@ -45,6 +49,20 @@ def git_revision():
         return rev + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+
+
+def blas_library():
+    """The BLAS this process multiplies matrices with (Debian's python3-torch calls libblas.so.3,
+    which the alternatives system points at the reference BLAS or at OpenBLAS)."""
+    try:
+        with open("/proc/self/maps") as f:
+            paths = {line.split()[-1] for line in f if "blas" in line}
+    except OSError:
+        return "unknown"
+    for path in sorted(paths):
+        if "openblas" in path or "blis" in path or "mkl" in path:
+            return os.path.realpath(path)
+    return next((os.path.realpath(p) for p in sorted(paths) if "libblas" in p), "unknown")
 
 
 def write_json(path, value):
@@ -192,6 +210,11 @@ def main(argv=None):
 def train(config, args):
     t_start = time.monotonic()
     load_start = os.getloadavg()
+    blas = blas_library()
+    if "/blas/" in blas:
+        print(f"train: matrix products go through the reference BLAS ({blas}); with OpenBLAS "
+              "(Debian: libopenblas0-openmp, which scripts/install-deps.sh installs) training is "
+              "about 4.5 times faster", file=sys.stderr)
     d, m, t = config["data"], config["model"], config["train"]
     torch.set_num_threads(t["threads"])
     torch.manual_seed(config["seed"])
@@ -329,7 +352,7 @@ def train(config, args):
                    "loadavg_start": [round(x, 2) for x in load_start],
                    "loadavg_end": [round(x, 2) for x in os.getloadavg()]},
         "environment": {"python": platform.python_version(), "torch": torch.__version__,
-                        "numpy": np.__version__, "threads": torch.get_num_threads(),
+                        "numpy": np.__version__, "threads": torch.get_num_threads(), "blas": blas,
                         "host": platform.node(), "cpus": os.cpu_count()},
         "checkpoint": {"file": "policy.pt", "sha256": file_sha256(checkpoint)},
     }
