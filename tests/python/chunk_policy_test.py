@@ -7,7 +7,7 @@ server -> `wiser eval` over the socket -> `wiser replay`.
   The frozen-text-encoder variant (configs/mini.json) is exercised with a stand-in TorchScript
   module that has wiser-mini's interface (encode_text: List[str] -> [N, D]): one step, served,
   one query. Also: a bad configuration key and a cache made for other sizes are refused with clear
-  messages;
+  messages; the images the cache inflates with libdeflate are h5py's, byte for byte;
   and the demonstrations are exactly what wiser eval shows a policy: replaying a recorded
   trajectory over the socket, every query's images and state equal the recorded frame's, and the
   run ends in the recorded final state.
@@ -179,8 +179,18 @@ with h5py.File(os.path.join(demos, "country_train.h5"), "r") as f:
     g = f["task_04_start_0"]
     demo = {k: g[k][()] for k in ("main_rgb", "wrist_rgb", "joint_positions", "actions")}
     demo_hash, demo_instruction = g.attrs["final_state_hash"], g.attrs["instruction"]
+    # The cache reads the images through libdeflate: the same bytes as h5py's own read.
+    sys.path.insert(0, POLICY)
+    import data as chunk_data  # noqa: E402
+    inflater = chunk_data._Inflater()
+    check(inflater.lib is not None, "libdeflate found (scripts/install-deps.sh: libdeflate-dev)")
+    for name in ("main_rgb", "wrist_rgb"):
+        check(np.array_equal(inflater.read(g[name]), demo[name]),
+              f"{name} inflated by libdeflate equals h5py's read, byte for byte")
 replay = DemoReplay(demo["actions"], 7)  # 7: queries at steps that are not chunk-aligned
-server = wiser_policy.PolicyServer(replay, "127.0.0.1", 0)
+# A factory that returns this instance, so that its record of the observations is the one read
+# below (an instance would be copied for the connection).
+server = wiser_policy.PolicyServer(lambda: replay, "127.0.0.1", 0)
 ready = threading.Event()
 thread = threading.Thread(target=server.run, args=(ready.set,), daemon=True)
 thread.start()

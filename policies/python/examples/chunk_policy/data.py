@@ -4,12 +4,15 @@
 docs/tasks.md). Reading 1728 trajectories of full-size images for every training run would take
 longer than the training, so `prepare` reduces each file once to the model's image sizes (exact
 block averages, model.area_downsample) and writes one .npz per file into a cache folder, with a
-cache.json that says what it was made from. A cache made from other demonstrations or sizes is
+cache.json that says what it was made from. Most of that time is inflating the gzip-compressed
+images; `_Inflater` does it with libdeflate. A cache made from other demonstrations or sizes is
 refused, never silently reused. Files are written under a temporary name and renamed when complete.
 
 Alignment (as recorded by wiser): frame t of a trajectory is what was observed before action t, so
 a sample at frame t pairs images[t] and joint_positions[t] with actions[t : t + H].
 """
+import ctypes
+import ctypes.util
 import hashlib
 import json
 import multiprocessing
@@ -23,6 +26,59 @@ import numpy as np
 from model import MAIN_SOURCE, WRIST_SOURCE, area_downsample
 
 CACHE_FORMAT = "wiser-chunk-policy-cache-1"
+
+
+class _Inflater:
+    """Reads the frames of a gzip-compressed HDF5 image dataset with libdeflate (Debian:
+    libdeflate0) instead of the zlib inside libhdf5. Inflating the images is most of the cost of
+    reducing the demonstrations, and libdeflate inflates them 2.2 times faster than zlib (median of
+    interleaved runs on one trajectory's main camera); the bytes are the same. Falls back to h5py's
+    own read for anything else: no libdeflate, other filters (shuffle, checksums, other codecs),
+    chunks that are not one frame, or a chunk stored without its filter."""
+
+    def __init__(self):
+        self.lib = self.decompressor = None
+        name = ctypes.util.find_library("deflate")
+        if not name:
+            return
+        try:
+            lib = ctypes.CDLL(name)
+            lib.libdeflate_alloc_decompressor.restype = ctypes.c_void_p
+            lib.libdeflate_alloc_decompressor.argtypes = []
+            lib.libdeflate_zlib_decompress.restype = ctypes.c_int
+            lib.libdeflate_zlib_decompress.argtypes = [
+                ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t, ctypes.c_void_p,
+                ctypes.c_size_t, ctypes.POINTER(ctypes.c_size_t)]
+            decompressor = lib.libdeflate_alloc_decompressor()
+        except (OSError, AttributeError):
+            return
+        if decompressor:
+            self.lib, self.decompressor = lib, decompressor
+
+    def read(self, dataset):
+        """The whole dataset as a numpy array, exactly as dataset[()] gives it."""
+        shape = dataset.shape
+        gzip_only = (dataset.compression == "gzip" and not dataset.shuffle and
+                     not dataset.fletcher32 and dataset.scaleoffset is None)
+        if (self.lib is None or not gzip_only or dataset.chunks != (1,) + shape[1:]
+                or dataset.dtype != np.uint8):
+            return dataset[()]
+        out = np.empty(shape, np.uint8)
+        frame_bytes = out[0].nbytes
+        written = ctypes.c_size_t()
+        origin = (0,) * (len(shape) - 1)
+        for i in range(shape[0]):
+            mask, raw = dataset.id.read_direct_chunk((i,) + origin)
+            if mask != 0:  # the gzip filter was skipped for this chunk
+                return dataset[()]
+            code = self.lib.libdeflate_zlib_decompress(
+                self.decompressor, raw, len(raw), out.ctypes.data + i * frame_bytes, frame_bytes,
+                ctypes.byref(written))
+            if code != 0 or written.value != frame_bytes:
+                raise ValueError(f"{dataset.file.filename}{dataset.name}: frame {i} does not "
+                                 f"inflate to {frame_bytes} bytes (libdeflate result {code}); "
+                                 "the file is damaged: make the demonstrations again")
+        return out
 
 
 def read_index(demos_dir, split="train"):
@@ -65,6 +121,7 @@ def source_digest(demos_dir, files):
 def _reduce_file(job):
     """Worker: one HDF5 file -> one .npz of reduced arrays (atomically)."""
     src, dst, main_size, wrist_size = job
+    inflater = _Inflater()
     out = {"main": [], "wrist": [], "state": [], "actions": []}
     meta = []
     with h5py.File(src, "r") as f:
@@ -76,8 +133,8 @@ def _reduce_file(job):
                 raise ValueError(f"{src}/{group}: images are {sizes[0]} (main) and {sizes[1]} "
                                  f"(wrist); this policy expects {MAIN_SOURCE} and {WRIST_SOURCE} "
                                  "(wiser demos' defaults)")
-            out["main"].append(area_downsample(g["main_rgb"][()], main_size))
-            out["wrist"].append(area_downsample(wrist[()], wrist_size))
+            out["main"].append(area_downsample(inflater.read(g["main_rgb"]), main_size))
+            out["wrist"].append(area_downsample(inflater.read(wrist), wrist_size))
             out["state"].append(g["joint_positions"][()].astype(np.float32))
             out["actions"].append(g["actions"][()].astype(np.float32))
             a = g.attrs
