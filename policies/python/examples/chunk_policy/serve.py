@@ -10,6 +10,7 @@ targets plus the gripper command (+1 open, -1 closed). The metadata declares the
 replan_steps and names the checkpoint (its SHA-256), so the run records which weights it measured.
 """
 import argparse
+import copy
 import logging
 import os
 import sys
@@ -94,7 +95,9 @@ def main():
                      f"{policy.replan_steps}")
     # Warm up before serving, so the first query of an evaluation is not slower than the rest.
     policy.infer(wiser_policy.example_observation(policy.metadata))
-    wiser_policy.serve(policy, args.host, args.port)
+    # One instance per connection, as wiser_policy.serve requires; they share the loaded network
+    # (the policy keeps no state between queries, so a shallow copy is a whole instance).
+    wiser_policy.serve(lambda: copy.copy(policy), args.host, args.port)
     return 0
 
 
