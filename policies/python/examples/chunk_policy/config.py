@@ -34,17 +34,20 @@ DEFAULTS = {
         "model": "",                 # wiser-mini text encoder (TorchScript), for text_encoder: mini
     },
     "train": {
-        "steps": 20000,
+        # 3000 steps: about 33 min at the 1.5 steps/s two shared cores gave (0.8-1.1 on a host
+        # loaded with other work), inside the hour with the data reduction. Chosen on training
+        # data: development runs on 3 and 7 categories (docs/training.md).
+        "steps": 3000,
         "batch_size": 64,
         "lr": 1e-3,
         "min_lr": 1e-5,              # cosine decay from lr to min_lr after warm-up
-        "warmup_steps": 500,
+        "warmup_steps": 200,
         "weight_decay": 1e-4,
         "grad_clip": 1.0,
         "gripper_weight": 0.5,       # weight of the gripper's binary cross-entropy beside the L1
         "shift_px": 2,               # random image shift augmentation (pixels at model resolution)
         "threads": 2,                # torch intra-op threads
-        "eval_every": 1000,          # steps between validation losses
+        "eval_every": 500,           # steps between validation losses
         "val_samples": 2048,         # fixed validation frames per held-out set
     },
     "serve": {
