@@ -210,6 +210,7 @@ def main(argv=None):
 def train(config, args):
     t_start = time.monotonic()
     load_start = os.getloadavg()
+    revision = git_revision()  # the code that trains, not whatever is checked out at the end
     blas = blas_library()
     if "/blas/" in blas:
         print(f"train: matrix products go through the reference BLAS ({blas}); with OpenBLAS "
@@ -329,7 +330,7 @@ def train(config, args):
         "name": config["name"],
         "config": config,
         "seed": config["seed"],
-        "git_revision": git_revision(),
+        "git_revision": revision,
         "command": [sys.executable, os.path.abspath(__file__), "--demos", args.demos, "--out",
                     args.out] + (["--config", args.config] if args.config else [])
                    + [x for s in args.set for x in ("--set", s)],
