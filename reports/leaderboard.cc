@@ -91,6 +91,23 @@ Leaderboard BuildLeaderboard(std::vector<RunSummary> runs) {
   return board;
 }
 
+std::vector<const RankedRun*> RunsBesideReference(const Leaderboard& board,
+                                                  const PaperReference& reference) {
+  std::vector<const RankedRun*> beside;
+  for (const RankedRun& r : board.ranked) {
+    const RunSummary& run = r.summary;
+    if (run.provenance.compares_with.empty()) continue;
+    if (run.verification != Verification::kVerified && run.verification != Verification::kLive) {
+      continue;
+    }
+    const bool known = std::any_of(
+        reference.rows.begin(), reference.rows.end(),
+        [&](const ReferenceRow& row) { return row.group == run.provenance.compares_with; });
+    if (known) beside.push_back(&r);
+  }
+  return beside;
+}
+
 PaperReference ParsePaperReference(const nlohmann::json& json, const std::string& source) {
   PaperReference ref;
   const nlohmann::json& src = Field<nlohmann::json>(json, "source", source);

@@ -65,6 +65,12 @@ struct PaperReference {
 
 // Parses reports/paper_reference.json's format; `source` names the file in
 // error messages. Throws std::runtime_error naming the field.
+// The ranked runs, verified by replay or evaluated live, whose policy declares
+// one of `reference`'s groups (Provenance::compares_with), in rank order:
+// shown beside the paper's rows of that group, never mixed into them.
+std::vector<const RankedRun*> RunsBesideReference(const Leaderboard& board,
+                                                  const PaperReference& reference);
+
 PaperReference ParsePaperReference(const nlohmann::json& json, const std::string& source);
 // The bundled reports/paper_reference.json (compiled in).
 const PaperReference& BundledPaperReference();

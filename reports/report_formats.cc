@@ -385,6 +385,23 @@ std::string MarkdownLeaderboard(const Leaderboard& board, const PaperReference& 
     for (const double v : row.test) cells.push_back(Fixed(v, 2));
     out << MdRow(cells);
   }
+  const std::vector<const RankedRun*> beside = RunsBesideReference(board, reference);
+  if (!beside.empty()) {
+    out << "\n### Run here, beside the paper's rows\n\n"
+           "Ranked runs of this harness whose policy declares itself the counterpart of one of "
+           "the groups above (`compares_with` in its metadata), verified or live: the same tasks "
+           "and metrics in another simulator, read side by side, not as one ranking.\n\n";
+    std::vector<std::string> t = {"Rank", "Run", "Counterpart of", "Verified"};
+    for (const auto& s : SplitTitles(false)) t.push_back(s);
+    out << MdHeader(t, 4);
+    for (const RankedRun* r : beside) {
+      std::vector<std::string> cells = {std::to_string(r->rank), Md(DisplayLabel(r->summary)),
+                                        Md(r->summary.provenance.compares_with),
+                                        Md(r->summary.verification_text)};
+      for (auto& c : SplitCells(r->summary, false)) cells.push_back(std::move(c));
+      out << MdRow(cells);
+    }
+  }
   return out.str();
 }
 
@@ -487,6 +504,9 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
   j["provenance"] = {{"policy", run.provenance.policy},     {"name", run.provenance.name},
                      {"protocol", run.provenance.protocol}, {"endpoint", run.provenance.endpoint},
                      {"details", run.provenance.details},   {"text", run.provenance.Text()}};
+  if (!run.provenance.compares_with.empty()) {
+    j["provenance"]["compares_with"] = run.provenance.compares_with;
+  }
   j["verification"] = {{"status", VerificationName(run.verification)},
                        {"text", run.verification_text}};
   j["standard_protocol"] = run.standard();
@@ -597,6 +617,10 @@ nlohmann::json LeaderboardJson(const Leaderboard& board, const PaperReference& r
   }
   nlohmann::json unranked = nlohmann::json::array();
   for (const RunSummary& r : board.unranked) unranked.push_back(RunJson(r, false));
+  nlohmann::json beside = nlohmann::json::array();
+  for (const RankedRun* r : RunsBesideReference(board, reference)) {
+    beside.push_back({{"name", r->summary.name}, {"compares_with", r->summary.provenance.compares_with}});
+  }
   nlohmann::json excluded = nlohmann::json::array();
   for (const RunSummary& r : board.excluded) {
     excluded.push_back(
@@ -610,7 +634,8 @@ nlohmann::json LeaderboardJson(const Leaderboard& board, const PaperReference& r
           {"ranked", ranked},
           {"unranked", unranked},
           {"excluded", excluded},
-          {"paper_reference", PaperReferenceJson(reference)}};
+          {"paper_reference", PaperReferenceJson(reference)},
+          {"beside_reference", beside}};
 }
 
 std::string JsonText(const nlohmann::json& document) {

@@ -39,12 +39,19 @@ Provenance MakeProvenance(const RunData& run) {
         p.privileged = value.is_boolean() && value.get<bool>();
         continue;
       }
+      if (key == "compares_with" && value.is_string()) {
+        p.compares_with = value.get<std::string>();
+        continue;
+      }
       if (value.is_primitive() && !value.is_null())
         p.details.push_back(key + "=" + ScalarText(value));
     }
   }
   if (policy.contains("metadata") && policy["metadata"].is_object()) {
     const nlohmann::json& metadata = policy["metadata"];
+    if (metadata.contains("compares_with") && metadata["compares_with"].is_string()) {
+      p.compares_with = metadata["compares_with"].get<std::string>();
+    }
     for (const char* key : kProvenanceMetadataKeys) {
       if (metadata.contains(key) && metadata[key].is_primitive() && !metadata[key].is_null()) {
         p.details.push_back(std::string(key) + "=" + ScalarText(metadata[key]));

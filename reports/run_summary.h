@@ -67,6 +67,10 @@ struct Provenance {
   // The metadata details that name a model (checkpoint=..., model=...), kept
   // apart for ShortText.
   std::vector<std::string> model_details;
+  // The seed paper's group that the policy declares itself the counterpart
+  // of (the string "compares_with" in its metadata or parameters, e.g.
+  // "VLA"): the reference tables list the run beside that group's rows.
+  std::string compares_with;
 };
 
 // One cell of the per-task grid: the episodes of one task.

@@ -233,7 +233,26 @@ std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
     for (const double v : row.test) b << NumCell(Fixed(v, 2), v);
     b << "</tr>\n";
   }
-  b << "</tbody></table>\n</section>\n";
+  b << "</tbody></table>\n";
+  const std::vector<const RankedRun*> beside = RunsBesideReference(board, ref);
+  if (!beside.empty()) {
+    b << "<h3 id=\"beside-reference\">Run here, beside the paper's rows</h3>\n"
+         "<p>Ranked runs of this harness whose policy declares itself the counterpart of one of "
+         "the groups above (<code>compares_with</code> in its metadata), verified by replay or "
+         "evaluated live. The same tasks and metrics in another simulator, with other models "
+         "and training budgets: read them side by side with the paper's rows, not as one "
+         "ranking.</p>\n"
+      << "<table class=\"sortable\">\n"
+      << SplitHeader({"#", "Run", "Counterpart of", "Verified"}, false, {}) << "<tbody>\n";
+    for (const RankedRun* r : beside) {
+      const RunSummary& run = r->summary;
+      b << "<tr class=\"beside-run\"><td class=\"num\" data-v=\"" << r->rank << "\">" << r->rank
+        << "</td>" << RunLink(run, slugs, "") << "<td>" << E(run.provenance.compares_with)
+        << "</td><td>" << VerificationBadge(run) << "</td>" << SplitCells(run, false) << "</tr>\n";
+    }
+    b << "</tbody></table>\n";
+  }
+  b << "</section>\n";
   return b.str();
 }
 

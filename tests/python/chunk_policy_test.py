@@ -121,8 +121,9 @@ run_json = os.path.join(run_dir, "run.json")
 context = json.load(open(run_json)).get("context", {}) if os.path.exists(run_json) else {}
 metadata = context.get("policy", {}).get("metadata", {})
 check(metadata.get("policy") == "chunk-policy-test" and
-      metadata.get("checkpoint") == "sha256:" + sums[0],
-      "the run records the policy's name and checkpoint digest", json.dumps(metadata))
+      metadata.get("checkpoint") == "sha256:" + sums[0] and
+      metadata.get("compares_with") == "VLA",
+      "the run records the policy's name, checkpoint digest and counterpart (compares_with)", json.dumps(metadata))
 code, err, _ = run([wiser, "replay", run_dir, "--picture-cache", pictures], RUN_S)
 check(code == 0, "wiser replay verifies the run", tail(err))
 

@@ -1,7 +1,13 @@
 #include "reports/leaderboard.h"
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
 #include <gtest/gtest.h>
 
+#include "reports/report_formats.h"
+#include "reports/site_writer.h"
 #include "tests/reports/run_fixture.h"
 
 namespace wiser::reports {
@@ -74,6 +80,66 @@ TEST(LeaderboardTest, NonStandardIncompleteAndUnreadableRunsStayOut) {
   EXPECT_EQ(board.excluded[0].name, "partial");
   EXPECT_EQ(board.excluded[1].name, "not_a_run");
   EXPECT_EQ(board.AllReadable().size(), 3u);  // the unreadable folder has no page
+}
+
+// A standard run whose policy metadata says compares_with `group`; live when
+// `live` (this build's revision and host), else delivered as logs and not replayed.
+RunSummary Counterpart(const std::string& name, const std::string& group, bool live) {
+  const std::string dir = FreshDir(name);
+  nlohmann::json header = Header(name);
+  header["context"]["policy"]["metadata"]["compares_with"] = group;
+  WriteRun(dir, header, StandardRecords([](const std::string& split, int, int index) {
+             return split == "train" ? index < 11 : index < 2;
+           }));
+  ReportOptions o = Options();
+  if (live) {
+    o.git_revision = "abc123";
+    o.host = "testhost";
+  }
+  return Summarize(LoadRun(dir), o);
+}
+
+TEST(LeaderboardTest, RunsBesideTheReferenceAreVerifiedOrLiveAndNameAPaperGroup) {
+  std::vector<RunSummary> runs;
+  runs.push_back(StandardRun("plain", 12, 3));
+  runs.push_back(Counterpart("learned", "VLA", true));
+  runs.push_back(Counterpart("unknown_group", "Robot", true));
+  runs.push_back(Counterpart("not_replayed", "VLA", false));
+  EXPECT_EQ(runs[1].provenance.compares_with, "VLA");
+  EXPECT_EQ(runs[1].verification, Verification::kLive);
+  EXPECT_EQ(runs[3].verification, Verification::kNotReplayed);
+  const Leaderboard board = BuildLeaderboard(std::move(runs));
+  const PaperReference& reference = BundledPaperReference();
+  const auto beside = RunsBesideReference(board, reference);
+  ASSERT_EQ(beside.size(), 1u);
+  EXPECT_EQ(beside[0]->summary.name, "learned");
+
+  const std::string md = MarkdownLeaderboard(board, reference);
+  const size_t table = md.find("### Run here, beside the paper's rows");
+  ASSERT_NE(table, std::string::npos);
+  EXPECT_GT(table, md.find("## Reference: the seed paper's Table 1"));
+  EXPECT_NE(md.find("| VLA |", table), std::string::npos);
+  EXPECT_EQ(md.find("not_replayed", table), std::string::npos);
+  const nlohmann::json json = LeaderboardJson(board, reference);
+  EXPECT_EQ(json["beside_reference"],
+            nlohmann::json::parse(R"([{"name": "learned", "compares_with": "VLA"}])"));
+  SiteOptions site;
+  site.out_dir = FreshDir("site");
+  WriteSite(board, reference, site);
+  std::ifstream in(std::filesystem::path(site.out_dir) / "index.html");
+  std::ostringstream html;
+  html << in.rdbuf();
+  const size_t section = html.str().find("id=\"beside-reference\"");
+  ASSERT_NE(section, std::string::npos);
+  EXPECT_GT(section, html.str().find("id=\"reference\""));
+  EXPECT_NE(html.str().find("<tr class=\"beside-run\">", section), std::string::npos);
+  EXPECT_EQ(html.str().find("not_replayed", section), std::string::npos);
+  // Without such a run there is no table.
+  std::vector<RunSummary> plain;
+  plain.push_back(StandardRun("plain", 12, 3));
+  EXPECT_EQ(MarkdownLeaderboard(BuildLeaderboard(std::move(plain)), reference)
+                .find("beside the paper's rows"),
+            std::string::npos);
 }
 
 TEST(PaperReferenceTest, BundledTableIsThePapersTableOne) {

@@ -50,7 +50,8 @@ class ChunkPolicy(wiser_policy.BasePolicy):
         self.main_size = tuple(self.config["data"]["main_size"])
         self.wrist_size = tuple(self.config["data"]["wrist_size"])
         self.replan_steps = int(replan_steps or self.config["serve"]["replan_steps"])
-        # policy, variant and checkpoint are shown as the run's provenance in wiser's reports.
+        # policy, variant and checkpoint are shown as the run's provenance in wiser's reports;
+        # compares_with puts the run beside the seed paper's VLA rows on the leaderboard.
         super().__init__({
             "replan_steps": self.replan_steps,
             "needs_wrist_camera": True,
@@ -58,6 +59,7 @@ class ChunkPolicy(wiser_policy.BasePolicy):
             "variant": f"text encoder {m['text_encoder']}",
             "checkpoint": "sha256:" + file_sha256(checkpoint),
             "horizon": int(m["horizon"]),
+            "compares_with": "VLA",
         })
 
     @torch.no_grad()
