@@ -19,7 +19,7 @@ part() {  # NAME COMMAND...: runs COMMAND and records its wall time
   echo "== $name: $((SECONDS - t0)) s" >&2
 }
 part install-deps bash scripts/install-deps.sh
-part build bash scripts/build.sh
+part build bash scripts/build.sh wiser
 mkdir -p out
 wiser=./build/wiser
 pictures=out/pictures
