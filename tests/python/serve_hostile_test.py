@@ -31,7 +31,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import msgpack  # noqa: E402
 import websockets  # noqa: E402
 
-from test_support import EXAMPLES, PYTHON, Background, Checks, read_episodes, run  # noqa: E402
+from test_support import EXAMPLES, HERE, PYTHON, Background, Checks, read_episodes, run  # noqa: E402
 
 RUN_S = 600
 # The metadata of the examples' HoldPolicy(20): what the valid client sends.
@@ -131,8 +131,9 @@ async def gather_in_threads(*calls):
 
 # ---- 1. hostile clients around one valid policy ---------------------------------------------------
 run_1 = os.path.join(work, "hostile")
-# Twelve episodes, so that the valid policy is still being evaluated when the idle clients' handshake
-# timeout ends (four took 2 s on a quiet machine, less than HANDSHAKE_S).
+# The valid policy (the dial-in example's HoldPolicy, gated) holds its first query until the idle
+# clients have timed out, so it is under evaluation when their handshake timeout ends however fast
+# the twelve episodes run (a fixed count held only while episodes were slow: twelve took 2 s here).
 wiser_serve, port = serve(run_1, "--host", "127.0.0.1", "--split", "test", "--filter",
                           r"^test/animal/", "--handshake-timeout", str(HANDSHAKE_S),
                           "--connect-timeout", "120", env_token=TOKEN)
@@ -148,8 +149,8 @@ async def hostile():
     idle_tcp = loop.run_in_executor(None, raw_tcp, port, b"")
     await asyncio.sleep(0.3)
     os.environ["WISER_TOKEN"] = TOKEN  # the example client reads it, unchanged
-    client = Background([PYTHON, "-B", os.path.join(EXAMPLES, "dial_in_client.py"), "--url", url],
-                        "dial_in_client.py")
+    client = Background([PYTHON, "-B", os.path.join(HERE, "gated_dial_in_client.py"), url, run_1,
+                         "2", str(HANDSHAKE_S + 20)], "gated_dial_in_client.py")
     os.environ.pop("WISER_TOKEN", None)
     others = asyncio.gather(
         ws_client(url, TOKEN, send=b"\xc1\xff"),  # two bytes of garbage as metadata
@@ -187,7 +188,7 @@ check(other_policy[:2] == ("close", 1008) and "differs" in other_policy[2],
       "1: a policy with other metadata is refused (1008)", repr(other_policy))
 
 client_code = client.wait(RUN_S)
-check(client_code == 0, "1: the dial-in example exits 0 (wiser closed with 1000)",
+check(client_code == 0, "1: the dial-in client exits 0 (wiser closed with 1000)",
       f"exit {client_code}: {client.stderr()}")
 code = wiser_serve.wait(120)
 stderr = wiser_serve.stderr(100000)
