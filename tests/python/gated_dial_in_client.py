@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The dial-in example's HoldPolicy, held at its first query until RUN_DIR/connections.jsonl records
-COUNT 'timeout' events (or WAIT_S pass), then dialled in as the example does.
+COUNT 'timeout' events (or WAIT_S pass), dialled in by the example's own `dial`.
 
 The hostile-client test runs it as its valid policy: the policy is then still under evaluation when
 the idle clients' handshake timeout ends, however fast the episodes run (with a fixed number of
@@ -9,7 +9,6 @@ episodes that held only while episodes were slow enough).
     gated_dial_in_client.py URL RUN_DIR COUNT WAIT_S
 """
 import json
-import logging
 import os
 import sys
 import time
@@ -17,8 +16,7 @@ import time
 from test_support import EXAMPLES
 
 sys.path.insert(0, EXAMPLES)
-sys.path.insert(0, os.path.dirname(EXAMPLES))
-import wiser_policy  # noqa: E402
+from dial_in_client import dial  # noqa: E402
 from openpi_style_server import HoldPolicy  # noqa: E402
 
 
@@ -50,14 +48,7 @@ def main():
         print(__doc__, file=sys.stderr)
         return 2
     url, run_dir, count, wait_s = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
-    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
-    logging.getLogger("websockets").setLevel(logging.WARNING)
-    try:
-        wiser_policy.dial_in(GatedHoldPolicy(run_dir, count, wait_s), url, connect_timeout=60.0)
-    except ConnectionError as error:
-        print(f"gated_dial_in_client: {error}", file=sys.stderr)
-        return 1
-    return 0
+    return dial(GatedHoldPolicy(run_dir, count, wait_s), url, 60.0, "gated_dial_in_client")
 
 
 if __name__ == "__main__":

@@ -29,13 +29,18 @@ def main():
     args = parser.parse_args()
     if args.replan_steps < 1:
         parser.error(f"--replan-steps must be >= 1, got {args.replan_steps}")
+    return dial(HoldPolicy(args.replan_steps), args.url, args.connect_timeout)
+
+
+def dial(policy, url, connect_timeout, name="dial_in_client"):
+    """Dials `policy` in to wiser serve at `url` with INFO logging: 0 when wiser ends the
+    evaluation, 1 (and the reason on stderr) if it cannot reach wiser or gives up."""
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
     logging.getLogger("websockets").setLevel(logging.WARNING)
     try:
-        wiser_policy.dial_in(HoldPolicy(args.replan_steps), args.url,
-                             connect_timeout=args.connect_timeout)
+        wiser_policy.dial_in(policy, url, connect_timeout=connect_timeout)
     except ConnectionError as error:
-        print(f"dial_in_client: {error}", file=sys.stderr)
+        print(f"{name}: {error}", file=sys.stderr)
         return 1
     return 0
 
