@@ -11,8 +11,11 @@ add_library(wiser_builtin_policies
   builtin_registry.cc
   scoring/offline_backends.cc
 )
-# The HTTP backends (embeddings, gwm-server) come from wiser_scoring_http
-# (policies/scoring/CMakeLists.txt, added before this file is included).
+# The HTTP backends (embeddings, gwm-server) come from wiser_scoring_http, the
+# mini backend (LibTorch) from wiser_scoring_mini (policies/scoring/
+# CMakeLists.txt, added before this file is included); only the registry
+# includes the mini backend's header, and torch stays inside that library.
 target_link_libraries(wiser_builtin_policies
-  PUBLIC wiser_policies wiser_tasks wiser_render wiser_scoring_http)
+  PUBLIC wiser_policies wiser_tasks wiser_render wiser_scoring_http
+  PRIVATE wiser_scoring_mini)
 wiser_headers(wiser_builtin_policies)

@@ -8,6 +8,7 @@
 #include "policies/expert_policy.h"
 #include "policies/scoring/embeddings_backend.h"
 #include "policies/scoring/gwm_server_backend.h"
+#include "policies/scoring/mini_backend.h"
 #include "policies/scoring/offline_backends.h"
 
 namespace wiser::policies {
@@ -115,6 +116,12 @@ const std::vector<ScoringBackendEntry>& ScoringBackends() {
          GwmServerOptions g;
          if (!o.backend_url.empty()) g.endpoint = o.backend_url;
          return std::make_unique<GwmServerBackend>(g);
+       }},
+      {"mini", "mini (wiser-mini, trained here, LibTorch)",
+       [](const BuiltinOptions& o) -> std::unique_ptr<ScoringBackend> {
+         MiniOptions m;
+         m.weights = o.backend_weights;
+         return std::make_unique<MiniBackend>(m);
        }},
   };
   return entries;

@@ -40,6 +40,7 @@ struct BuiltinOptions {
   std::string backend = "oracle";  // a ScoringBackends() name
   std::string backend_url;         // HTTP backends; "" = the backend's default
   std::string backend_model;       // embeddings; "" = the backend's default
+  std::string backend_weights;     // mini: TorchScript file; "" = mini/weights/wiser-mini.pt
   std::string library_category;    // "" = the catalog's first category
   // k, max_distance, horizon, keyframes, temperature, render_clips, and the
   // replan_steps the planner declares (the run's --replan-steps, if given).
@@ -89,10 +90,11 @@ std::string ScoringBackendNames();
 // The factory of policy `name` over `catalog` (which must outlive every policy
 // it makes). Validates everything first: throws std::invalid_argument for an
 // unknown name or backend, an unknown library category (listing the valid
-// ones), invalid planner parameters, or an HTTP backend that rejects its
-// options. `libraries`: share recorded libraries between factories (sweeps,
-// benches); null makes a cache for this factory alone. It must have been made
-// for the same catalog and picture cache.
+// ones), invalid planner parameters, or a backend that rejects its options
+// (an HTTP backend's URL, the mini backend's missing weights file).
+// `libraries`: share recorded libraries between factories (sweeps, benches);
+// null makes a cache for this factory alone. It must have been made for the
+// same catalog and picture cache.
 PolicyFactory MakeBuiltinPolicy(const std::string& name, const BuiltinOptions& options,
                                 const tasks::Catalog& catalog, const std::string& picture_cache,
                                 std::shared_ptr<DemoLibraryCache> libraries = nullptr);

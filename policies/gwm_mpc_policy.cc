@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <filesystem>
 #include <map>
 #include <regex>
 #include <stdexcept>
@@ -200,6 +201,11 @@ PolicyInfo GwmMpcPolicy::Start() {
       {"clips_rendered", render_clips_},
       {"backend", backend},
       {"privileged", backend.value("privileged", false)}};
+  // A learned scorer's weights are part of the policy's identity.
+  if (backend.contains("weights") && backend.contains("weights_sha256")) {
+    info.weights[std::filesystem::path(backend["weights"].get<std::string>()).filename().string()] =
+        backend["weights_sha256"];
+  }
   return info;
 }
 

@@ -21,6 +21,12 @@ packages=(
   # python3-torch multiplies matrices through libblas.so.3; with OpenBLAS behind it instead of the
   # reference BLAS, the chunk policy trains 4.5 times faster (docs/training.md).
   libopenblas0-openmp
+  # LibTorch for the mini scoring backend: the same 1.13.1 as python3-torch, which exports its
+  # weights (docs/scoring.md).
+  libtorch-dev
+  # wiser-mini's public knowledge (mini/knowledge.py): CLDR emoji and country names, emoji
+  # lists, WordNet, X11 colour names; matplotlib draws its loss curve.
+  unicode-cldr-core unicode-data wordnet-base x11-common fontconfig python3-matplotlib
   slurm-wlm munge
   "$@"
 )

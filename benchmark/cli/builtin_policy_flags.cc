@@ -18,6 +18,9 @@ void BuiltinPolicyFlags::Register(FlagParser& flags) {
                   "base URL of the HTTP scoring backend (empty: the backend's default)");
   flags.AddString("backend-model", &options.backend_model,
                   "model name sent to the embeddings backend (empty: the backend's default)");
+  flags.AddString("backend-weights", &options.backend_weights,
+                  "TorchScript weights of the mini backend (empty: mini/weights/wiser-mini.pt "
+                  "in the source tree; made by mini/train.py, see docs/scoring.md)");
   flags.AddInt("k", &mpc.k, "candidates per replan (library episodes)", 1, 1000);
   flags.AddDouble("max-distance", &mpc.max_distance,
                   "drop candidates farther than this (mean squared standard-scaled joint "
