@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -678,6 +679,10 @@ Catalog LoadCatalog(const std::string& path) {
   return ParseCatalog(json, path);
 }
 
-std::string BundledCatalogPath() { return std::string(WISER_SOURCE_DIR) + "/tasks/catalog.json"; }
+std::string BundledCatalogPath() {
+  const char* file = std::getenv("WISER_CATALOG");
+  if (file != nullptr && *file != '\0') return file;
+  return std::string(WISER_SOURCE_DIR) + "/tasks/catalog.json";
+}
 
 }  // namespace wiser::tasks

@@ -116,7 +116,9 @@ std::string MakeInstruction(const std::string& cube_phrase, const std::string& p
 Catalog LoadCatalog(const std::string& path);
 Catalog ParseCatalog(const nlohmann::json& json, const std::string& source);
 
-// The bundled catalog, tasks/catalog.json.
+// The bundled catalog, tasks/catalog.json, or the file the environment
+// variable WISER_CATALOG names (tests use it to show what does not depend on
+// the catalog).
 std::string BundledCatalogPath();
 
 }  // namespace wiser::tasks

@@ -26,5 +26,6 @@ int BenchGwm(const std::vector<std::string>& args);  // `wiser bench gwm`
 int ReportCommand(const std::vector<std::string>& args);
 int LeaderboardCommand(const std::vector<std::string>& args);
 int WebCommand(const std::vector<std::string>& args);
+int CorpusCommand(const std::vector<std::string>& args);  // wiser-mini pretraining corpus
 
 }  // namespace wiser::benchmark

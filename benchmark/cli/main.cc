@@ -42,6 +42,8 @@ const Command kCommands[] = {
     {"leaderboard", "verify and rank the run folders in a folder; the HTML site with --out",
      wiser::benchmark::LeaderboardCommand},
     {"web", "write the static HTML site for run folders", wiser::benchmark::WebCommand},
+    {"corpus", "render the wiser-mini pretraining corpus (never reads the task catalog)",
+     wiser::benchmark::CorpusCommand},
     {"bench", "speed benchmarks: `wiser bench sim|demos|socket|gwm`",
      wiser::benchmark::BenchCommand},
 };
