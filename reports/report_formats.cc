@@ -401,6 +401,13 @@ std::string MarkdownLeaderboard(const Leaderboard& board, const PaperReference& 
       for (auto& c : SplitCells(r->summary, false)) cells.push_back(std::move(c));
       out << MdRow(cells);
     }
+    bool scorers = false;
+    for (const RankedRun* r : beside) {
+      if (r->summary.provenance.scorer.empty()) continue;
+      if (!scorers) out << "\nScorers trained here (the model card is in the run's parameters):\n\n";
+      scorers = true;
+      out << "- " << Md(DisplayLabel(r->summary)) << ": " << Md(r->summary.provenance.scorer) << "\n";
+    }
   }
   return out.str();
 }

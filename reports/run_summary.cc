@@ -4,6 +4,7 @@
 #include "common/text.h"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <stdexcept>
 
@@ -19,6 +20,26 @@ std::string ScalarText(const nlohmann::json& v) {
   if (v.is_string()) return v.get<std::string>();
   if (v.is_number_float()) return common::ShortNumber(v.get<double>());
   return v.dump();
+}
+
+// One line about a scorer trained here, from its Describe() object.
+std::string ScorerText(const nlohmann::json& backend) {
+  std::string text = backend.value("model", backend.value("backend", std::string("scorer")));
+  std::vector<std::string> parts;
+  const std::string digest = backend.value("weights_sha256", std::string());
+  if (!digest.empty()) {
+    parts.push_back("weights " + digest.substr(0, std::min<size_t>(digest.size(), 23)) + "...");
+  }
+  if (backend.contains("zero_shot") && backend["zero_shot"].is_object()) {
+    std::vector<std::string> figures;
+    for (const auto& [key, value] : backend["zero_shot"].items()) {
+      if (!value.is_number()) continue;
+      figures.push_back(key + "=" + common::ShortNumber(std::round(value.get<double>() * 100) / 100));
+    }
+    if (!figures.empty()) parts.push_back("zero-shot on the catalog: " + common::Join(figures));
+  }
+  if (!parts.empty()) text += " (" + common::Join(parts, "; ") + ")";
+  return text;
 }
 
 Provenance MakeProvenance(const RunData& run) {
@@ -42,6 +63,9 @@ Provenance MakeProvenance(const RunData& run) {
       if (key == "compares_with" && value.is_string()) {
         p.compares_with = value.get<std::string>();
         continue;
+      }
+      if (key == "backend" && value.is_object() && value.value("trained_here", false)) {
+        p.scorer = ScorerText(value);
       }
       if (value.is_primitive() && !value.is_null())
         p.details.push_back(key + "=" + ScalarText(value));

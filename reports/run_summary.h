@@ -71,6 +71,10 @@ struct Provenance {
   // of (the string "compares_with" in its metadata or parameters, e.g.
   // "VLA"): the reference tables list the run beside that group's rows.
   std::string compares_with;
+  // A scorer trained here (parameters.backend with trained_here true, e.g. the
+  // mini backend): "wiser-mini (weights sha256:0123abcd...; zero-shot on the
+  // catalog: colours_in_scene_of_4=1.00, ...)"; empty otherwise.
+  std::string scorer;
 };
 
 // One cell of the per-task grid: the episodes of one task.

@@ -251,6 +251,17 @@ std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
         << "</td><td>" << VerificationBadge(run) << "</td>" << SplitCells(run, false) << "</tr>\n";
     }
     b << "</tbody></table>\n";
+    std::string scorers;
+    for (const RankedRun* r : beside) {
+      if (r->summary.provenance.scorer.empty()) continue;
+      scorers += "<li>" + E(DisplayLabel(r->summary)) + ": " + E(r->summary.provenance.scorer) +
+                 "</li>\n";
+    }
+    if (!scorers.empty()) {
+      b << "<p>Scorers trained here (the model card is in each run's parameters):</p>\n<ul "
+           "class=\"scorers\">\n"
+        << scorers << "</ul>\n";
+    }
   }
   b << "</section>\n";
   return b.str();

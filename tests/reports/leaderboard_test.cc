@@ -142,6 +142,39 @@ TEST(LeaderboardTest, RunsBesideTheReferenceAreVerifiedOrLiveAndNameAPaperGroup)
             std::string::npos);
 }
 
+TEST(LeaderboardTest, AScorerTrainedHereIsNamedBesideThePapersRows) {
+  const std::string dir = FreshDir("gt_mpc_mini");
+  nlohmann::json header = Header("gt_mpc_mini");
+  header["context"]["policy"]["parameters"] = {
+      {"compares_with", "GWM ablation"},
+      {"backend",
+       {{"backend", "mini"}, {"model", "wiser-mini"}, {"trained_here", true},
+        {"weights_sha256", "sha256:0123456789abcdef0123456789abcdef"},
+        {"zero_shot", {{"colours_in_scene_of_4", 1.0}, {"pictures_literal_in_scene_of_3", 0.8123}}}}}};
+  WriteRun(dir, header, StandardRecords([](const std::string& split, int, int index) {
+             return split == "train" ? index < 11 : index < 2;
+           }));
+  ReportOptions o = Options();
+  o.git_revision = "abc123";
+  o.host = "testhost";
+  std::vector<RunSummary> runs;
+  runs.push_back(Summarize(LoadRun(dir), o));
+  EXPECT_EQ(runs[0].provenance.scorer,
+            "wiser-mini (weights sha256:0123456789abcdef...; zero-shot on the catalog: "
+            "colours_in_scene_of_4=1, pictures_literal_in_scene_of_3=0.81)");
+  const Leaderboard board = BuildLeaderboard(std::move(runs));
+  const std::string md = MarkdownLeaderboard(board, BundledPaperReference());
+  EXPECT_NE(md.find("Scorers trained here"), std::string::npos);
+  EXPECT_NE(md.find("pictures_literal_in_scene_of_3=0.81"), std::string::npos);
+  SiteOptions site;
+  site.out_dir = FreshDir("site_scorer");
+  WriteSite(board, BundledPaperReference(), site);
+  std::ifstream in(std::filesystem::path(site.out_dir) / "index.html");
+  std::ostringstream html;
+  html << in.rdbuf();
+  EXPECT_NE(html.str().find("<ul class=\"scorers\">"), std::string::npos);
+}
+
 TEST(PaperReferenceTest, BundledTableIsThePapersTableOne) {
   const PaperReference& ref = BundledPaperReference();
   EXPECT_EQ(ref.title, "Grounded World Model for Semantically Generalizable Planning");
