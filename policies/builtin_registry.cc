@@ -75,8 +75,15 @@ BuiltinPolicyEntry Planner(MpcVariant variant, std::string help) {
   e.make = [variant](const BuiltinContext& c) -> PolicyFactory {
     c.options.mpc.Validate();
     const ScoringBackendEntry& backend = FindBackend(c.options.backend);
+    BuiltinOptions options = c.options;
+    // GWM-MPC with the mini backend scores with the world model trained on
+    // wiser-mini (the other planners with wiser-mini itself).
+    if (variant == MpcVariant::kGwmMpc && options.backend == "mini" &&
+        options.backend_weights.empty()) {
+      options.backend_weights = DefaultGwmWeights();
+    }
     try {
-      backend.make(c.options);  // fail now, not in a worker
+      backend.make(options);  // fail now, not in a worker
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("--backend " + c.options.backend + ": " + e.what());
     }
@@ -87,7 +94,6 @@ BuiltinPolicyEntry Planner(MpcVariant variant, std::string help) {
                  "the evaluated category and split"};
     }
     const MpcOptions mpc = c.options.mpc;
-    const BuiltinOptions options = c.options;
     const auto make_backend = backend.make;
     return [variant, mpc, library, options, make_backend] {
       return std::make_unique<GwmMpcPolicy>(variant, mpc, library, make_backend(options));

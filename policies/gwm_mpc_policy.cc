@@ -201,6 +201,11 @@ PolicyInfo GwmMpcPolicy::Start() {
       {"clips_rendered", render_clips_},
       {"backend", backend},
       {"privileged", backend.value("privileged", false)}};
+  // A scorer trained here (mini) stands for the paper's model: the leaderboard
+  // lists such a run beside the paper's row of its variant (its Table 1 group).
+  if (backend.value("trained_here", false)) {
+    info.parameters["compares_with"] = variant_ == MpcVariant::kGwmMpc ? "GWM-MPC" : "GWM ablation";
+  }
   // A learned scorer's weights are part of the policy's identity.
   if (backend.contains("weights") && backend.contains("weights_sha256")) {
     info.weights[std::filesystem::path(backend["weights"].get<std::string>()).filename().string()] =

@@ -19,8 +19,9 @@ void BuiltinPolicyFlags::Register(FlagParser& flags) {
   flags.AddString("backend-model", &options.backend_model,
                   "model name sent to the embeddings backend (empty: the backend's default)");
   flags.AddString("backend-weights", &options.backend_weights,
-                  "TorchScript weights of the mini backend (empty: mini/weights/wiser-mini.pt "
-                  "in the source tree; made by mini/train.py, see docs/scoring.md)");
+                  "TorchScript weights of the mini backend (empty: in the source tree, "
+                  "mini/weights/wiser-mini.pt, made by mini/train.py; for gwm-mpc its world "
+                  "model mini/weights/gwm/wiser-gwm.pt, made by mini/gwm.py; docs/scoring.md)");
   flags.AddInt("k", &mpc.k, "candidates per replan (library episodes)", 1, 1000);
   flags.AddDouble("max-distance", &mpc.max_distance,
                   "drop candidates farther than this (mean squared standard-scaled joint "

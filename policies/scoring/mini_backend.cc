@@ -118,6 +118,10 @@ std::string DefaultMiniWeights() {
   return std::string(WISER_SOURCE_DIR) + "/mini/weights/wiser-mini.pt";
 }
 
+std::string DefaultGwmWeights() {
+  return std::string(WISER_SOURCE_DIR) + "/mini/weights/gwm/wiser-gwm.pt";
+}
+
 MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
   if (options_.weights.empty()) options_.weights = DefaultMiniWeights();
   if (options_.threads < 1) {
@@ -132,8 +136,9 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
     throw std::invalid_argument(
         "mini backend: the weights file " + path +
         (!exists ? " does not exist" : is_file ? " cannot be read" : " is not a regular file") +
-        "; make it with `/usr/bin/python3 mini/train.py` (docs/scoring.md, \"The mini "
-        "backend\"), or pass another TorchScript file with --backend-weights PATH");
+        "; make it with `/usr/bin/python3 mini/train.py` (wiser-mini) or `mini/gwm.py` (its "
+        "world model; docs/scoring.md, \"The mini backend\"), or pass another TorchScript file "
+        "with --backend-weights PATH");
   }
   model_ = std::make_unique<Model>();
   try {
@@ -155,9 +160,14 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
   }
   model_->module.eval();
 
+  // Inside the source tree the path is recorded relative to it, so that runs
+  // made from two checkouts describe the committed weights alike.
+  const std::string source_dir = std::string(WISER_SOURCE_DIR) + "/";
+  const std::string recorded =
+      path.rfind(source_dir, 0) == 0 ? path.substr(source_dir.size()) : path;
   description_ = {{"backend", "mini"},
                   {"model", "wiser-mini"},
-                  {"weights", path},
+                  {"weights", recorded},
                   {"weights_sha256", common::FileSha256Digest(path)},
                   {"privileged", false},
                   {"trained_here", true},
@@ -166,9 +176,17 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
   const std::string manifest_path = FindManifest(path);
   if (!manifest_path.empty()) {
     const json manifest = ReadManifest(manifest_path);
-    description_["manifest"] = manifest_path;
-    for (const char* key : {"revision", "seed"}) {
+    description_["manifest"] = manifest_path.rfind(source_dir, 0) == 0
+                                   ? manifest_path.substr(source_dir.size())
+                                   : manifest_path;
+    // zero_shot: mini/probe.py's retrieval figures on the catalog, where the
+    // manifest has them (the leaderboard shows them with the run).
+    for (const char* key : {"revision", "seed", "zero_shot", "mini_weights_sha256", "demos_sha256"}) {
       if (manifest.contains(key)) description_[key] = manifest[key];
+    }
+    // A GWM export names itself ("wiser-mini GWM (z-direct)").
+    if (manifest.contains("model") && manifest["model"].is_string()) {
+      description_["model"] = manifest["model"];
     }
   }
 }

@@ -46,6 +46,10 @@ struct MiniOptions {
 // The committed weights, mini/weights/wiser-mini.pt in the source tree this
 // build was configured from.
 std::string DefaultMiniWeights();
+// The committed grounded world model on wiser-mini (mini/gwm.py), the same
+// module contract: encode_clips predicts the future embedding of a
+// rendered-action clip. The default of `gwm-mpc --backend mini`.
+std::string DefaultGwmWeights();
 
 class MiniBackend final : public ScoringBackend {
  public:

@@ -478,6 +478,32 @@ TEST(Clips, NotRenderedForABackendThatNeverReadsThem) {
   EXPECT_EQ(uniform.Start().parameters["clips_rendered"], true);
 }
 
+// A backend that describes itself as a scorer trained here, with weights.
+class TrainedHereBackend : public UniformBackend {
+ public:
+  nlohmann::json Describe() const override {
+    return {{"backend", "stand-in"}, {"privileged", false}, {"trained_here", true},
+            {"weights", "/some/folder/model.pt"}, {"weights_sha256", "sha256:abc"}};
+  }
+};
+
+TEST(Planner, ATrainedHereScorerSitsBesideThePapersRowAndPinsItsWeights) {
+  GwmMpcPolicy gt(MpcVariant::kGtMpc, MpcOptions{}, SceneProvider(),
+                  std::make_unique<TrainedHereBackend>());
+  const PolicyInfo info = gt.Start();
+  EXPECT_EQ(info.parameters["compares_with"], "GWM ablation");
+  EXPECT_EQ(info.weights, (nlohmann::json{{"model.pt", "sha256:abc"}}));
+  GwmMpcPolicy gwm(MpcVariant::kGwmMpc, MpcOptions{}, TrainProvider(),
+                   std::make_unique<TrainedHereBackend>());
+  EXPECT_EQ(gwm.Start().parameters["compares_with"], "GWM-MPC");
+  // Other scorers declare no comparison and no weights.
+  GwmMpcPolicy uniform(MpcVariant::kGtMpc, MpcOptions{}, SceneProvider(),
+                       std::make_unique<UniformBackend>());
+  const PolicyInfo plain = uniform.Start();
+  EXPECT_FALSE(plain.parameters.contains("compares_with"));
+  EXPECT_TRUE(plain.weights.empty());
+}
+
 // ---------------------------------------------------------------- baselines
 
 TEST(Baselines, RandomSkillIsDeterministicPerSeed) {

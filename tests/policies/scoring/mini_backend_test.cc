@@ -40,6 +40,12 @@ std::string Fixture(const std::string& name) {
   return std::string(folder) + "/" + name;
 }
 
+// A path as Describe() records it: relative to the source tree when inside it.
+std::string Recorded(const std::string& path) {
+  const std::string source = std::string(WISER_SOURCE_DIR) + "/";
+  return path.rfind(source, 0) == 0 ? path.substr(source.size()) : path;
+}
+
 MiniBackend Load(const std::string& name) {
   MiniOptions options;
   options.weights = Fixture(name);
@@ -166,20 +172,20 @@ TEST(MiniBackendTest, DescribesTheWeightsAndTheirManifest) {
   const nlohmann::json d = backend.Describe();
   EXPECT_EQ(d["backend"], "mini");
   EXPECT_EQ(d["model"], "wiser-mini");
-  EXPECT_EQ(d["weights"], Fixture("stand_in.pt"));
+  EXPECT_EQ(d["weights"], Recorded(Fixture("stand_in.pt")));
   EXPECT_EQ(d["weights_sha256"], common::FileSha256Digest(Fixture("stand_in.pt")));
   EXPECT_THAT(d["weights_sha256"].get<std::string>(), HasSubstr("sha256:"));
   EXPECT_EQ(d["privileged"], false);
   EXPECT_EQ(d["trained_here"], true);
   EXPECT_EQ(d["threads"], 1);
-  EXPECT_EQ(d["manifest"], Fixture("stand_in.manifest.json"));
+  EXPECT_EQ(d["manifest"], Recorded(Fixture("stand_in.manifest.json")));
   EXPECT_EQ(d["revision"], "test-revision");
   EXPECT_EQ(d["seed"], 7);
-  EXPECT_FALSE(d.contains("note"));  // only revision and seed are copied
+  EXPECT_FALSE(d.contains("note"));  // only revision, seed and zero_shot are copied
 
   // Without WEIGHTS.manifest.json, manifest.json in the same folder.
   const nlohmann::json plain = Load("plain/stand_in.pt").Describe();
-  EXPECT_EQ(plain["manifest"], Fixture("plain/manifest.json"));
+  EXPECT_EQ(plain["manifest"], Recorded(Fixture("plain/manifest.json")));
   EXPECT_EQ(plain["revision"], "plain-revision");
   EXPECT_FALSE(plain.contains("seed"));
   // Without either, no manifest fields.
@@ -280,7 +286,7 @@ TEST(MiniBackendTest, IsRegisteredWithItsWeightsFlag) {
   options.backend = "mini";
   options.backend_weights = Fixture("stand_in.pt");
   const std::unique_ptr<ScoringBackend> backend = entry->make(options);
-  EXPECT_EQ(backend->Describe()["weights"], Fixture("stand_in.pt"));
+  EXPECT_EQ(backend->Describe()["weights"], Recorded(Fixture("stand_in.pt")));
   options.backend_weights = Fixture("no_such_weights.pt");
   EXPECT_THAT(InvalidArgument([&] { entry->make(options); }),
               HasSubstr(Fixture("no_such_weights.pt")));

@@ -2,11 +2,11 @@
 
 scratch: a word vocabulary built from the training instructions; the embeddings and transformer
          that read the ids are part of the policy and trained with it (model.ScratchTextEncoder).
-mini:    wiser-mini's text tower, frozen: a TorchScript module (models/mini/weights/wiser_mini.pt)
-         whose `encode_text(List[str]) -> [N, 256]` gives unit-length embeddings. wiser-mini was
-         trained on sub-task prompts, so the instruction is decomposed as GWM-MPC does it
+mini:    wiser-mini's text tower, frozen: a TorchScript module (mini/weights/wiser-mini.pt)
+         whose `encode_text(List[str]) -> [N, 196]` gives unit-length embeddings. wiser-mini's
+         space is made for sub-task prompts, so the instruction is decomposed as GWM-MPC does it
          ("Pick up the {X} from the table", "Place the grasped object to the {Y} on the table")
-         and the two embeddings are concatenated (512 numbers); an instruction outside that
+         and the two embeddings are concatenated (2 x 196 numbers); an instruction outside that
          template is embedded whole, in both halves. The policy learns only a projection of them
          (model.FrozenFeatureEncoder).
 
@@ -60,7 +60,7 @@ class MiniTextEncoder:
         path = os.path.join(REPOSITORY, path)  # an absolute path stays as it is
         if not os.path.exists(path):
             raise ValueError(f"mini.model: {path} does not exist; wiser-mini's weights are "
-                             "models/mini/weights/wiser_mini.pt (see models/mini/README.md)")
+                             "mini/weights/wiser-mini.pt (see mini/README.md)")
         module = torch.jit.load(path, map_location="cpu")
         if not hasattr(module, "encode_text"):
             raise ValueError(f"mini.model: {path} has no encode_text method; expected wiser-mini's "
