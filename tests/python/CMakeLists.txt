@@ -41,3 +41,11 @@ set_tests_properties(python_codec python_roundtrip python_e2e python_robustness
                      python_run_integrity python_metadata_rules python_serve_hostile
                      python_chunk_policy PROPERTIES
                      LABELS python ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
+# wiser-mini in miniature (mini/): the corpus does not depend on the catalog, resumes
+# byte-identically, and a tiny configuration trains and exports (tests/mini/mini_test.py).
+add_test(NAME mini_pretraining
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/mini/mini_test.py
+                 $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/mini_work)
+set_tests_properties(mini_pretraining PROPERTIES TIMEOUT 600 LABELS python
+                     ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

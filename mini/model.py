@@ -1,0 +1,252 @@
+"""wiser-mini: a small vision-language embedding model for WISER frames and clips.
+
+One L2-normalised space of 196 dimensions, in three named parts:
+
+    colour   (64)  what colour the object at the gripper is
+    picture (128)  what the picture under the gripper shows
+    position  (4)  where in the row of cubes the gripper is (square roots of
+                   probabilities over the four slots, left to right)
+
+Image side (`encode_clips`, `encode_frames`): a frame (main camera, 448 x 224,
+pooled to 224 x 112) goes through a small CNN that locates two points, the
+gripper's tool centre point (TCP) and the point on the table below it; a
+colour tower reads a small glimpse at the TCP, a picture tower a wide glimpse
+at the ground point, and a position head reads the ground point. Each part is
+normalised and the three are concatenated and divided by sqrt(3). A clip is
+embedded by its last frame: where the candidate ends up is what its sub-task
+is about.
+
+Text side (`encode_text`): lower-case words (letters and digits), a learned
+vector per word, one attention pooling per part, and one gate per part (how
+much the text talks about colour, pictures or positions: the largest of its
+words' gate logits). The text embedding is the gated parts, normalised.
+
+Both sides are TorchScript-compatible; `export.py` writes the module that the
+C++ `mini` backend loads (methods `encode_text(List[str])` and
+`encode_clips(uint8 [N, K, 224, 448, 3])`).
+"""
+
+import math
+from typing import Dict, List, Tuple
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+COLOUR_DIM = 64
+PICTURE_DIM = 128
+SLOTS = 4
+EMBED_DIM = COLOUR_DIM + PICTURE_DIM + SLOTS
+
+# Frames as stored in the corpus and as the model works on them (literals in
+# the scripted code below, too).
+FRAME_W, FRAME_H = 224, 112
+# Glimpses, in frame pixels: (height, width) read and (height, width) sampled.
+# (TorchScript reads no module globals: the scripted code repeats these
+# numbers as literals; keep them equal.)
+COLOUR_GLIMPSE = (20.0, 20.0)
+COLOUR_SAMPLES = (16, 16)
+PICTURE_GLIMPSE = (56.0, 104.0)
+PICTURE_SAMPLES = (28, 52)
+# Locator heatmap cells (of the 56 x 112 input, stride 2).
+HEAT_H, HEAT_W = 28, 56
+
+
+def conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout),
+                         nn.ReLU(inplace=True))
+
+
+class Locator(nn.Module):
+    """Frame (B, 3, 112, 224) in [0, 1] -> heatmap logits (B, 2, 28, 56): TCP, ground point."""
+
+    def __init__(self, width: int = 16):
+        super().__init__()
+        self.body = nn.Sequential(conv(3, width), conv(width, 2 * width, 2), conv(2 * width, 2 * width),
+                                  conv(2 * width, 2 * width), conv(2 * width, 2 * width))
+        self.head = nn.Conv2d(2 * width, 2, 1)
+
+    def forward(self, frames: torch.Tensor) -> torch.Tensor:
+        x = F.avg_pool2d(frames, 2)  # 56 x 112
+        return self.head(self.body(x))
+
+
+def heat_to_points(heat: torch.Tensor) -> torch.Tensor:
+    """Heatmap logits (B, 2, h, w) -> expected points (B, 2, 2) as (u, v) frame pixels."""
+    b, k, h, w = heat.shape
+    p = torch.softmax(heat.reshape(b, k, h * w), dim=2).reshape(b, k, h, w)
+    cell_u = (torch.arange(w, dtype=heat.dtype, device=heat.device) + 0.5) * (224.0 / w)
+    cell_v = (torch.arange(h, dtype=heat.dtype, device=heat.device) + 0.5) * (112.0 / h)
+    u = (p.sum(dim=2) * cell_u).sum(dim=2)
+    v = (p.sum(dim=3) * cell_v).sum(dim=2)
+    return torch.stack([u, v], dim=2)
+
+
+def glimpse(frames: torch.Tensor, centres: torch.Tensor, size: Tuple[float, float],
+            samples: Tuple[int, int]) -> torch.Tensor:
+    """Bilinear crops (B, 3, samples) of `size` (h, w) pixels centred at (B, 2) (u, v) pixels."""
+    b = frames.shape[0]
+    fw = float(frames.shape[3])
+    fh = float(frames.shape[2])
+    theta = torch.zeros(b, 2, 3, dtype=frames.dtype, device=frames.device)
+    theta[:, 0, 0] = size[1] / fw
+    theta[:, 1, 1] = size[0] / fh
+    theta[:, 0, 2] = centres[:, 0] / fw * 2.0 - 1.0
+    theta[:, 1, 2] = centres[:, 1] / fh * 2.0 - 1.0
+    grid = F.affine_grid(theta, [b, 3, samples[0], samples[1]], align_corners=False)
+    return F.grid_sample(frames, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
+
+
+class Tower(nn.Module):
+    """A glimpse (B, 3, h, w) -> (B, dim), L2-normalised."""
+
+    def __init__(self, dim: int, width: int, depth: int):
+        super().__init__()
+        layers = [conv(3, width)]
+        c = width
+        for _ in range(depth):
+            layers += [conv(c, 2 * c, 2), conv(2 * c, 2 * c)]
+            c *= 2
+        self.body = nn.Sequential(*layers)
+        self.head = nn.Linear(2 * c, dim)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.body(x - 0.5)
+        y = torch.cat([y.mean(dim=(2, 3)), y.amax(dim=(2, 3))], dim=1)
+        return F.normalize(self.head(y), dim=1)
+
+
+class PositionHead(nn.Module):
+    """Ground point (B, 2) frame pixels -> (B, 4) slot logits."""
+
+    def __init__(self):
+        super().__init__()
+        self.mlp = nn.Sequential(nn.Linear(2, 64), nn.ReLU(), nn.Linear(64, 64), nn.ReLU(),
+                                 nn.Linear(64, SLOTS))
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        x = torch.stack([points[:, 0] / 224.0 - 0.5, points[:, 1] / 112.0 - 0.5], dim=1)
+        return self.mlp(4.0 * x)
+
+
+def tokenize(text: str) -> List[str]:
+    """Lower-case runs of letters and digits ("T-shirt's" -> ["t", "shirt", "s"])."""
+    words: List[str] = []
+    current = ""
+    for ch in text.lower():
+        if ch.isalnum():
+            current += ch
+        elif current != "":
+            words.append(current)
+            current = ""
+    if current != "":
+        words.append(current)
+    return words
+
+
+class TextEncoder(nn.Module):
+    def __init__(self, vocab: Dict[str, int], width: int = 128):
+        super().__init__()
+        self.vocab = vocab
+        n = len(vocab) + 1  # index 0: padding
+        self.words = nn.Embedding(n, width, padding_idx=0)
+        self.attend = nn.Embedding(n, 3, padding_idx=0)  # attention logit per part
+        self.gate = nn.Embedding(n, 3, padding_idx=0)    # gate logit per part
+        nn.init.normal_(self.words.weight, std=0.3)
+        nn.init.zeros_(self.attend.weight)
+        nn.init.constant_(self.gate.weight, -2.0)
+        with torch.no_grad():
+            self.words.weight[0].zero_()
+            self.gate.weight[0].fill_(-30.0)
+        self.colour = nn.Sequential(nn.Linear(width, width), nn.ReLU(), nn.Linear(width, COLOUR_DIM))
+        self.picture = nn.Sequential(nn.Linear(width, 2 * width), nn.ReLU(),
+                                     nn.Linear(2 * width, PICTURE_DIM))
+        self.position = nn.Sequential(nn.Linear(width, width), nn.ReLU(), nn.Linear(width, SLOTS))
+
+    def ids(self, texts: List[str]) -> torch.Tensor:
+        rows: List[List[int]] = []
+        longest = 1
+        for t in texts:
+            row: List[int] = []
+            for w in tokenize(t):
+                if w in self.vocab:
+                    row.append(self.vocab[w])
+            rows.append(row)
+            longest = max(longest, len(row))
+        out = torch.zeros(len(texts), longest, dtype=torch.long)
+        for i, row in enumerate(rows):
+            for j, v in enumerate(row):
+                out[i, j] = v
+        return out
+
+    def parts(self, ids: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor,
+                                                torch.Tensor]:
+        """ids (B, L) -> colour (B, 64) unit, picture (B, 128) unit, slot logits (B, 4), gates (B, 3)."""
+        mask = ids > 0
+        e = self.words(ids)
+        a = self.attend(ids).masked_fill(~mask.unsqueeze(2), -1e4)
+        w = torch.softmax(a, dim=1) * mask.unsqueeze(2).to(e.dtype)
+        pooled = torch.einsum("blp,bld->bpd", w, e)  # (B, 3, width)
+        colour = F.normalize(self.colour(pooled[:, 0]), dim=1)
+        picture = F.normalize(self.picture(pooled[:, 1]), dim=1)
+        slots = self.position(pooled[:, 2])
+        gates = torch.sigmoid(self.gate(ids).amax(dim=1))
+        return colour, picture, slots, gates
+
+
+def combine(colour: torch.Tensor, picture: torch.Tensor, slot_logits: torch.Tensor,
+            weights: torch.Tensor) -> torch.Tensor:
+    """The joint embedding: parts scaled by weights (B, 3), concatenated, normalised."""
+    slots = torch.sqrt(torch.softmax(slot_logits, dim=1) + 1e-8)
+    joint = torch.cat([colour * weights[:, 0:1], picture * weights[:, 1:2],
+                       slots * weights[:, 2:3]], dim=1)
+    return F.normalize(joint, dim=1)
+
+
+class WiserMini(nn.Module):
+    def __init__(self, vocab: Dict[str, int], locator_width: int = 16, colour_width: int = 16,
+                 picture_width: int = 16, text_width: int = 128):
+        super().__init__()
+        self.locator = Locator(locator_width)
+        self.colour_tower = Tower(COLOUR_DIM, colour_width, 2)
+        self.picture_tower = Tower(PICTURE_DIM, picture_width, 3)
+        self.position_head = PositionHead()
+        self.text = TextEncoder(vocab, text_width)
+        self.logit_scale = nn.Parameter(torch.tensor(math.log(10.0)))
+
+    def frame_parts(self, frames: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor,
+                                                         torch.Tensor]:
+        """frames (B, 3, 112, 224) in [0, 1] -> colour, picture, slot logits, points (B, 2, 2)."""
+        points = heat_to_points(self.locator(frames))
+        colour = self.colour_tower(glimpse(frames, points[:, 0], (20.0, 20.0), (16, 16)))
+        picture = self.picture_tower(glimpse(frames, points[:, 1], (56.0, 104.0), (28, 52)))
+        slots = self.position_head(points[:, 1])
+        return colour, picture, slots, points
+
+    @torch.jit.export
+    def encode_frames(self, frames: torch.Tensor) -> torch.Tensor:
+        """uint8 (B, 224, 448, 3) main-camera frames -> (B, 196) unit embeddings."""
+        x = frames.permute(0, 3, 1, 2).to(torch.float32) / 255.0
+        x = F.avg_pool2d(x, 2)
+        colour, picture, slots, _ = self.frame_parts(x)
+        ones = torch.ones(x.shape[0], 3, dtype=x.dtype, device=x.device)
+        return combine(colour, picture, slots, ones)
+
+    @torch.jit.export
+    def encode_clips(self, clips: torch.Tensor) -> torch.Tensor:
+        """uint8 (N, K, 224, 448, 3) clips -> (N, 196): the embedding of each clip's last frame."""
+        return self.encode_frames(clips[:, -1])
+
+    @torch.jit.export
+    def encode_text(self, texts: List[str]) -> torch.Tensor:
+        """Texts -> (N, 196) unit embeddings."""
+        colour, picture, slots, gates = self.text.parts(self.text.ids(texts))
+        return combine(colour, picture, slots, gates)
+
+    @torch.jit.export
+    def text_gates(self, texts: List[str]) -> torch.Tensor:
+        """(N, 3): how much each text is about colour, pictures, positions."""
+        return self.text.parts(self.text.ids(texts))[3]
+
+    def forward(self, clips: torch.Tensor) -> torch.Tensor:
+        return self.encode_clips(clips)

@@ -1,0 +1,170 @@
+"""Zero-shot retrieval of wiser-mini on the task catalog (evaluation only).
+
+    /usr/bin/python3 mini/probe.py --weights mini/weights/wiser-mini.pt --wiser build/wiser \
+        [--out mini/weights/probe.json]
+
+Renders the reset scene of every catalog scene (`wiser render --category C
+--split S`), embeds each picture (a glimpse at its centre, through the
+model's picture tower) and each cube (a glimpse at its centre, colour tower),
+and measures:
+  - pictures: for each of the 144 pictures, its literal phrase and its
+    knowledge phrase against all 144 pictures (top-1 and top-5), and against
+    the 3 pictures of its own scene (what a planner chooses between);
+  - colours: each of the 8 colour words against the 8 colours' cubes, and
+    against the 4 cubes of each scene.
+This reads the catalog; it is never training data. The model is used through
+the same TorchScript file the C++ backend loads, and its scripted submodules.
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+from typing import Dict, List
+
+import numpy as np
+import torch
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+import model as model_lib  # noqa: E402
+
+# Main camera (scenes/layout.h): eye, target, vertical field of view, 448 x 224.
+EYE = np.array([0.47, 0.0, 0.2])
+TARGET = np.array([0.02, 0.0, 0.08])
+FOV_Y_DEG = 38.0
+WIDTH, HEIGHT = 448, 224
+CUBE_X, CUBE_Y, CUBE_Z = -0.115, [-0.225, -0.075, 0.075, 0.225], 0.0201
+PICTURE_X, PICTURE_Y, PICTURE_Z = 0.085, [-0.2, 0.0, 0.2], 0.005
+
+
+def project(p: np.ndarray) -> np.ndarray:
+    """World point -> (u, v) pixel of the main camera at half size (224 x 112)."""
+    z = TARGET - EYE
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.array([0.0, 0.0, 1.0]))
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    pc = np.array([x @ (p - EYE), y @ (p - EYE), z @ (p - EYE)])
+    f = 0.5 * HEIGHT / math.tan(math.radians(FOV_Y_DEG) / 2)
+    u = f * pc[0] / pc[2] + WIDTH / 2
+    v = f * pc[1] / pc[2] + HEIGHT / 2
+    return np.array([u, v]) / 2
+
+
+def render(wiser: str, split: str, category: str, folder: str) -> np.ndarray:
+    out = os.path.join(folder, f"{split}-{category}")
+    subprocess.run([wiser, "render", "--category", category, "--split", split, "--out", out,
+                    "--picture-cache", os.path.join(folder, "pictures")],
+                   check=True, capture_output=True)
+    import matplotlib.image
+    img = matplotlib.image.imread(os.path.join(out, "main.png"))
+    img = (img[..., :3] * 255).round().astype(np.uint8) if img.dtype != np.uint8 else img[..., :3]
+    return img
+
+
+def main(argv: List[str]) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--weights", default=os.path.join(HERE, "weights", "wiser-mini.pt"))
+    p.add_argument("--wiser", default=os.path.join(ROOT, "build", "wiser"))
+    p.add_argument("--catalog", default=os.path.join(ROOT, "tasks", "catalog.json"))
+    p.add_argument("--out", default="")
+    p.add_argument("--manifest", default="",
+                   help="also write the headline figures into this manifest's zero_shot")
+    args = p.parse_args(argv)
+    torch.set_num_threads(2)
+    m = torch.jit.load(args.weights).eval()
+    with open(args.catalog) as f:
+        catalog = json.load(f)
+    pictures, scene_of_picture, cube_items = [], [], []
+    frames = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for cat in catalog["categories"]:
+            for split in ("train", "test"):
+                img = render(args.wiser, split, cat["name"], tmp)
+                frames.append(img)
+                scene = cat[split]
+                for j, pic in enumerate(scene["pictures"]):
+                    pictures.append({"id": f"{split}/{cat['name']}/{pic['id']}", "literal": pic["literal"],
+                                     "knowledge": pic["knowledge"], "frame": len(frames) - 1,
+                                     "px": project(np.array([PICTURE_X, PICTURE_Y[j], PICTURE_Z]))})
+                    scene_of_picture.append(len(frames) - 1)
+                for i, colour in enumerate(scene["cubes"]):
+                    cube_items.append({"colour": colour, "frame": len(frames) - 1,
+                                       "px": project(np.array([CUBE_X, CUBE_Y[i], CUBE_Z]))})
+    x = torch.from_numpy(np.stack(frames)).permute(0, 3, 1, 2).float() / 255.0
+    x = torch.nn.functional.avg_pool2d(x, 2)
+    with torch.no_grad():
+        pf = x[[q["frame"] for q in pictures]]
+        pc = torch.tensor(np.array([q["px"] for q in pictures]), dtype=torch.float32)
+        pic_emb = m.picture_tower(model_lib.glimpse(pf, pc, (56.0, 104.0), (28, 52)))
+        cf = x[[q["frame"] for q in cube_items]]
+        cc = torch.tensor(np.array([q["px"] for q in cube_items]), dtype=torch.float32)
+        cube_emb = m.colour_tower(model_lib.glimpse(cf, cc, (20.0, 20.0), (16, 16)))
+        results: Dict[str, object] = {"pictures": len(pictures)}
+        for kind in ("literal", "knowledge"):
+            texts = [q[kind] for q in pictures]
+            _, tp, _, gates = m.text.parts(m.text.ids(texts))
+            sim = tp @ pic_emb.t()
+            rank = (sim > sim.diag().unsqueeze(1)).sum(1)
+            in_scene = []
+            for a in range(len(pictures)):
+                same = [b for b in range(len(pictures)) if scene_of_picture[b] == scene_of_picture[a]]
+                in_scene.append(same[int(sim[a, same].argmax())] == a)
+            results[kind] = {"top1_of_144": float((rank == 0).float().mean()),
+                             "top5_of_144": float((rank < 5).float().mean()),
+                             "in_scene_of_3": float(np.mean(in_scene)),
+                             "picture_gate_mean": float(gates[:, 1].mean())}
+            for split in ("train", "test"):
+                idx = [a for a, q in enumerate(pictures) if q["id"].startswith(split)]
+                results[kind][f"in_scene_of_3_{split}"] = float(np.mean([in_scene[a] for a in idx]))
+            per_category = {}
+            for a, q in enumerate(pictures):
+                per_category.setdefault(q["id"].split("/")[1], []).append(in_scene[a])
+            results[kind]["in_scene_of_3_per_category"] = {
+                c: round(float(np.mean(v)), 3) for c, v in per_category.items()}
+        names = sorted(catalog["colours"])
+        _, _, _, _ = m.text.parts(m.text.ids(names))
+        tc = m.text.parts(m.text.ids([f"the {c} cube" for c in names]))[0]
+        sim = cube_emb @ tc.t()
+        truth = torch.tensor([names.index(q["colour"]) for q in cube_items])
+        results["colours"] = {"top1_of_8": float((sim.argmax(1) == truth).float().mean())}
+        in_scene = []
+        for f_ in sorted(set(q["frame"] for q in cube_items)):
+            idx = [a for a, q in enumerate(cube_items) if q["frame"] == f_]
+            cols = [names.index(cube_items[a]["colour"]) for a in idx]
+            for k, a in enumerate(idx):  # the word of cube a against the scene's 4 cubes
+                in_scene.append(int(sim[idx, cols[k]].argmax()) == k)
+        results["colours"]["in_scene_of_4"] = float(np.mean(in_scene))
+        results["colours"]["per_colour_top1"] = {
+            n: float((sim.argmax(1)[truth == i] == i).float().mean()) for i, n in enumerate(names)}
+    text = json.dumps(results, indent=2)
+    print(text)
+    if args.out:
+        with open(args.out + ".tmp", "w") as f:
+            f.write(text + "\n")
+        os.replace(args.out + ".tmp", args.out)
+    if args.manifest:
+        with open(args.manifest) as f:
+            manifest = json.load(f)
+        manifest["zero_shot"] = {
+            "colours_in_scene_of_4": round(results["colours"]["in_scene_of_4"], 4),
+            "colours_top1_of_8": round(results["colours"]["top1_of_8"], 4),
+            "pictures_literal_in_scene_of_3": round(results["literal"]["in_scene_of_3"], 4),
+            "pictures_knowledge_in_scene_of_3": round(results["knowledge"]["in_scene_of_3"], 4),
+            "pictures_literal_top1_of_144": round(results["literal"]["top1_of_144"], 4),
+            "pictures_knowledge_top1_of_144": round(results["knowledge"]["top1_of_144"], 4),
+        }
+        with open(args.manifest + ".tmp", "w") as f:
+            json.dump(manifest, f, indent=2)
+            f.write("\n")
+        os.replace(args.manifest + ".tmp", args.manifest)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,405 @@
+"""Pretrain wiser-mini on the corpus and export it for the C++ `mini` backend.
+
+    /usr/bin/python3 mini/train.py --corpus DIR --knowledge K.json --out mini/weights
+
+writes OUT/wiser-mini.pt (TorchScript, what `wiser eval --backend mini`
+loads), OUT/manifest.json (sources and their Debian versions, corpus and
+knowledge digests, seed, revision, wall time, losses, the command),
+OUT/train_log.jsonl and OUT/loss.png. Deterministic from --seed on a given
+thread count (--threads, default 2).
+
+Every step draws, from the training scenes (all but the last --val-scenes):
+  - locator: frames with their TCP and ground-point pixels (cross-entropy over
+    heatmap cells plus a small L1 on the expected points);
+  - colour: glimpses of cubes (at rest, or held at the TCP) against colour
+    captions, a symmetric contrastive loss (same colour name = positive);
+  - picture: glimpses of pictures (at their centre, or at the ground point
+    under a held cube) against knowledge captions, the same loss;
+  - position: the slot of the cube a reaching gripper is over, from the
+    ground point, and from position captions (cross-entropy over 4 slots);
+  - gates: whether each caption speaks of a colour, a picture, a position.
+Validation (the held-out scenes, same kinds of frames) is the retrieval a
+planner needs: among a scene's 4 cubes / 3 pictures / 4 slots, which caption
+matches the frame, through the full model (located glimpses).
+"""
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import random
+import subprocess
+import sys
+import time
+from typing import Dict, List
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import corpus as corpus_lib  # noqa: E402
+import model as model_lib  # noqa: E402
+
+
+def sha256_file(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def build_vocab(pictures: Dict[str, dict], colours: Dict[str, list], max_words: int) -> Dict[str, int]:
+    counts: Dict[str, int] = {}
+    texts: List[str] = []
+    for p in pictures.values():
+        texts += p["texts"] + [p["name"]]
+    texts += list(colours)
+    for templates in (corpus_lib.COLOUR_TEMPLATES, corpus_lib.PICTURE_TEMPLATES,
+                      corpus_lib.POSITION_TEMPLATES, corpus_lib.BOTH_TEMPLATES):
+        texts += [t.replace("{c}", "").replace("{t}", "").replace("{p}", "") for t in templates]
+    for slot in range(4):
+        texts += corpus_lib.position_phrases(slot)
+    for t in texts:
+        for w in model_lib.tokenize(t):
+            counts[w] = counts.get(w, 0) + 1
+    words = sorted(counts, key=lambda w: (-counts[w], w))[:max_words]
+    return {w: i + 1 for i, w in enumerate(sorted(words))}
+
+
+def contrastive(a: torch.Tensor, b: torch.Tensor, labels: List[str], scale: torch.Tensor) -> torch.Tensor:
+    """Symmetric InfoNCE; rows with the same label are all positives."""
+    logits = scale * a @ b.t()
+    same = torch.tensor([[x == y for y in labels] for x in labels], dtype=torch.float32)
+    target = same / same.sum(dim=1, keepdim=True)
+    return 0.5 * (-(target * F.log_softmax(logits, 1)).sum(1).mean()
+                  - (target * F.log_softmax(logits.t(), 1)).sum(1).mean())
+
+
+class Trainer:
+    def __init__(self, args, corpus: corpus_lib.Corpus, pictures, colours, vocab):
+        self.args = args
+        self.c = corpus
+        self.pictures = pictures
+        self.colours = colours
+        self.rng = np.random.default_rng(args.seed)
+        self.text_rng = random.Random(args.seed)
+        n_scenes = len(corpus.scenes)
+        self.val_from = n_scenes - args.val_scenes
+        rows = np.arange(len(corpus))
+        self.train_rows = rows[corpus.scene_of < self.val_from]
+        self.val_rows = rows[corpus.scene_of >= self.val_from]
+        self.frames = torch.from_numpy(corpus.frames)  # uint8 (N, 112, 224, 3)
+        self.model = model_lib.WiserMini(vocab, args.locator_width, args.colour_width,
+                                         args.picture_width, args.text_width)
+        # Word tables: a word's row only learns on the steps its word is drawn, so
+        # they get a larger step (and no weight decay).
+        tables = [self.model.text.words.weight, self.model.text.attend.weight,
+                  self.model.text.gate.weight]
+        others = [q for q in self.model.parameters() if all(q is not t for t in tables)]
+        self.opt = torch.optim.AdamW([{"params": others},
+                                      {"params": tables, "lr": args.lr * args.table_lr_scale,
+                                       "weight_decay": 0.0}], lr=args.lr, weight_decay=1e-4)
+        self.reach_rows = self.train_rows[[corpus.mode[r] == "reach" for r in self.train_rows]]
+        self.under_rows = self.train_rows[corpus.under[self.train_rows] >= 0]
+        self.held_rows = self.train_rows[corpus.held[self.train_rows] >= 0]
+
+    def float_frames(self, rows: np.ndarray) -> torch.Tensor:
+        return self.frames[torch.from_numpy(rows)].permute(0, 3, 1, 2).float() / 255.0
+
+    def local_glimpse(self, rows: np.ndarray, centres: torch.Tensor, size, samples) -> torch.Tensor:
+        """model.glimpse on the frames `rows`, reading only a window around each centre."""
+        wh, ww = int(size[0]) + 8, int(size[1]) + 8
+        windows = torch.zeros(len(rows), wh, ww, 3, dtype=torch.uint8)
+        local = torch.zeros_like(centres)
+        fh, fw = self.frames.shape[1], self.frames.shape[2]
+        for k, r in enumerate(rows):
+            x0 = int(round(float(centres[k, 0]))) - ww // 2
+            y0 = int(round(float(centres[k, 1]))) - wh // 2
+            xa, xb, ya, yb = max(x0, 0), min(x0 + ww, fw), max(y0, 0), min(y0 + wh, fh)
+            if xa < xb and ya < yb:
+                windows[k, ya - y0:yb - y0, xa - x0:xb - x0] = self.frames[r, ya:yb, xa:xb]
+            local[k, 0] = centres[k, 0] - x0
+            local[k, 1] = centres[k, 1] - y0
+        x = windows.permute(0, 3, 1, 2).float() / 255.0
+        return model_lib.glimpse(x, local, size, samples)
+
+    def slot_of_nearest(self, r: int) -> int:
+        px = self.c.cubes_px[r]
+        nearest = int(np.argmin(np.abs(px[:, 0] - self.c.ground[r, 0]) + np.abs(px[:, 1] - self.c.ground[r, 1])))
+        return self.c.slot_order(int(self.c.scene_of[r])).index(nearest)
+
+    def colour_batch(self, n: int):
+        rows, centres, names = [], [], []
+        for _ in range(n):
+            if self.rng.random() < 0.5 and len(self.held_rows):
+                r = int(self.rng.choice(self.held_rows))
+                i, px = int(self.c.held[r]), self.c.tcp[r]
+            else:
+                r = int(self.rng.choice(self.train_rows))
+                i = int(self.rng.integers(4))
+                if self.c.held[r] == i:
+                    px = self.c.tcp[r]
+                else:
+                    px = self.c.cubes_px[r, i]
+            rows.append(r)
+            centres.append(px + self.rng.normal(0, 1.5, 2))
+            names.append(self.c.scenes[self.c.scene_of[r]]["cubes"][i]["colour"])
+        return np.array(rows), torch.tensor(np.array(centres), dtype=torch.float32), names
+
+    def picture_batch(self, n: int):
+        rows, centres, ids = [], [], []
+        for _ in range(n):
+            if self.rng.random() < 0.5 and len(self.under_rows):
+                r = int(self.rng.choice(self.under_rows))
+                j, px = int(self.c.under[r]), self.c.ground[r] + self.rng.normal(0, 2.0, 2)
+            else:
+                r = int(self.rng.choice(self.train_rows))
+                j = int(self.rng.integers(3))
+                px = np.array(self.c.scenes[self.c.scene_of[r]]["pictures"][j]["centre_px"])
+                px = px + self.rng.normal(0, 4.0, 2)
+            rows.append(r)
+            centres.append(px)
+            ids.append(self.c.scenes[self.c.scene_of[r]]["pictures"][j]["id"])
+        return np.array(rows), torch.tensor(np.array(centres), dtype=torch.float32), ids
+
+    def step(self) -> Dict[str, float]:
+        a, m, t = self.args, self.model, self.text_rng
+        m.train()
+        losses = {}
+        # Locator.
+        rows = self.rng.choice(self.train_rows, a.locator_batch)
+        heat = m.locator(self.float_frames(rows))
+        targets = torch.tensor(np.stack([self.c.tcp[rows], self.c.ground[rows]], 1))  # (B, 2, 2)
+        cu = (targets[..., 0] / (model_lib.FRAME_W / model_lib.HEAT_W)).long().clamp(0, model_lib.HEAT_W - 1)
+        cv = (targets[..., 1] / (model_lib.FRAME_H / model_lib.HEAT_H)).long().clamp(0, model_lib.HEAT_H - 1)
+        # Soft targets: a Gaussian of one cell around each true point.
+        gu = torch.arange(model_lib.HEAT_W, dtype=torch.float32) + 0.5
+        gv = torch.arange(model_lib.HEAT_H, dtype=torch.float32) + 0.5
+        tu = (targets[..., 0] / (model_lib.FRAME_W / model_lib.HEAT_W)).unsqueeze(-1)
+        tv = (targets[..., 1] / (model_lib.FRAME_H / model_lib.HEAT_H)).unsqueeze(-1)
+        g = torch.exp(-0.5 * ((gv - tv) ** 2).unsqueeze(-1) - 0.5 * ((gu - tu) ** 2).unsqueeze(-2))
+        g = g / g.sum(dim=(2, 3), keepdim=True).clamp(min=1e-12)
+        inside = ((cu == cu.clamp(1, model_lib.HEAT_W - 2)) & (cv == cv.clamp(1, model_lib.HEAT_H - 2))).float()
+        logp = F.log_softmax(heat.flatten(2), dim=2).reshape_as(heat)
+        losses["locator"] = -((g * logp).sum(dim=(2, 3)) * inside).sum() / inside.sum().clamp(min=1.0)
+        points = model_lib.heat_to_points(heat)
+        losses["locator_px"] = 0.05 * ((points - targets).abs().sum(2) * inside).sum() / inside.sum().clamp(min=1.0)
+        # Colour.
+        rows, centres, names = self.colour_batch(a.batch)
+        crops = self.local_glimpse(rows, centres, model_lib.COLOUR_GLIMPSE, model_lib.COLOUR_SAMPLES)
+        img = m.colour_tower(crops)
+        texts = [corpus_lib.colour_caption(t, n) for n in names]
+        tc, _, _, tg_c = m.text.parts(m.text.ids(texts))
+        scale = m.logit_scale.exp().clamp(max=100.0)
+        losses["colour"] = contrastive(img, tc, names, scale)
+        # Picture.
+        rows, centres, ids = self.picture_batch(a.batch)
+        crops = self.local_glimpse(rows, centres, model_lib.PICTURE_GLIMPSE,
+                                   model_lib.PICTURE_SAMPLES)
+        img = m.picture_tower(crops)
+        texts = [corpus_lib.picture_caption(t, self.pictures[i]) for i in ids]
+        _, tp, _, tg_p = m.text.parts(m.text.ids(texts))
+        losses["picture"] = contrastive(img, tp, ids, scale)
+        # Position.
+        rows = self.rng.choice(self.reach_rows, a.batch // 2)
+        slots = torch.tensor([self.slot_of_nearest(int(r)) for r in rows])
+        ground = torch.tensor(self.c.ground[rows]) + torch.randn(len(rows), 2) * 1.5
+        losses["position_image"] = F.cross_entropy(m.position_head(ground), slots)
+        texts = [corpus_lib.position_caption(t, int(s)) for s in slots]
+        _, _, ts, tg_s = m.text.parts(m.text.ids(texts))
+        losses["position_text"] = F.cross_entropy(ts, slots)
+        # Gates: colour, picture and position captions, and captions of both.
+        both = []
+        for _ in range(a.batch // 4):
+            scene = self.c.scenes[int(self.rng.integers(self.val_from))]
+            pic = self.pictures[scene["pictures"][int(self.rng.integers(3))]["id"]]
+            both.append(t.choice(corpus_lib.BOTH_TEMPLATES).format(
+                c=scene["cubes"][int(self.rng.integers(4))]["colour"], t=t.choice(pic["texts"])))
+        tg_b = m.text.parts(m.text.ids(both))[3]
+        gates = torch.cat([tg_c, tg_p, tg_s, tg_b]).clamp(1e-6, 1 - 1e-6)
+        want = torch.cat([torch.tensor([[1.0, 0, 0]]).expand(len(tg_c), 3),
+                          torch.tensor([[0, 1.0, 0]]).expand(len(tg_p), 3),
+                          torch.tensor([[0, 0, 1.0]]).expand(len(tg_s), 3),
+                          torch.tensor([[1.0, 1.0, 0]]).expand(len(tg_b), 3)])
+        losses["gates"] = F.binary_cross_entropy(gates, want)
+        total = sum(losses.values())
+        self.opt.zero_grad()
+        total.backward()
+        self.opt.step()
+        out = {k: float(v) for k, v in losses.items()}
+        out["total"] = float(total)
+        return out
+
+    @torch.no_grad()
+    def validate(self) -> Dict[str, float]:
+        """Retrieval through the full model on the held-out scenes' frames."""
+        m = self.model
+        m.eval()
+        rows = self.val_rows
+        colour, picture, slots, points = [], [], [], []
+        for i in range(0, len(rows), 64):
+            c, p, s, pt = m.frame_parts(self.float_frames(rows[i:i + 64]))
+            colour.append(c), picture.append(p), slots.append(s), points.append(pt)
+        colour, picture, slots, points = (torch.cat(x) for x in (colour, picture, slots, points))
+        truth = torch.tensor(np.stack([self.c.tcp[rows], self.c.ground[rows]], 1))
+        err = (points - truth).norm(dim=2)
+        out = {"tcp_px_error": float(err[:, 0].median()), "ground_px_error": float(err[:, 1].median())}
+        hits = {"colour": [], "picture": [], "position": []}
+        for k, r in enumerate(rows):
+            scene = self.c.scenes[self.c.scene_of[r]]
+            held, under = int(self.c.held[r]), int(self.c.under[r])
+            if held >= 0:
+                names = [f"the {c['colour']} cube" for c in scene["cubes"]]
+                tc = m.text.parts(m.text.ids(names))[0]
+                hits["colour"].append(int((tc @ colour[k]).argmax()) == held)
+            if under >= 0 and self.c.mode[r] == "over":
+                names = [f"the image of {self.pictures[p['id']]['name']}" for p in scene["pictures"]]
+                tp = m.text.parts(m.text.ids(names))[1]
+                hits["picture"].append(int((tp @ picture[k]).argmax()) == under)
+            if self.c.mode[r] == "reach":
+                ts = m.text.parts(m.text.ids([corpus_lib.position_phrases(s)[0] for s in range(4)]))[2]
+                p_img = torch.softmax(slots[k], 0)
+                p_txt = torch.softmax(ts, 1)
+                hits["position"].append(int((p_txt.sqrt() @ p_img.sqrt()).argmax()) == self.slot_of_nearest(int(r)))
+        for k, v in hits.items():
+            out[f"val_{k}_accuracy"] = float(np.mean(v)) if v else float("nan")
+            out[f"val_{k}_n"] = len(v)
+        return out
+
+
+def git_revision() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=os.path.dirname(os.path.abspath(__file__)), check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def plot(log: List[dict], path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    steps = [e["step"] for e in log if "total" in e]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for key in ("total", "locator", "colour", "picture", "position_image", "position_text", "gates"):
+        ax[0].plot(steps, [e[key] for e in log if "total" in e], label=key)
+    ax[0].set_yscale("log"), ax[0].set_xlabel("step"), ax[0].set_title("training losses (smoothed)")
+    ax[0].legend(fontsize=7)
+    vals = [e for e in log if "val_colour_accuracy" in e]
+    for key in ("val_colour_accuracy", "val_picture_accuracy", "val_position_accuracy"):
+        ax[1].plot([e["step"] for e in vals], [e[key] for e in vals], marker="o", label=key)
+    ax[1].set_ylim(0, 1), ax[1].set_xlabel("step"), ax[1].set_title("held-out corpus scenes")
+    ax[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path + ".tmp.png", dpi=90)
+    os.replace(path + ".tmp.png", path)
+
+
+def main(argv: List[str]) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--corpus", required=True)
+    p.add_argument("--knowledge", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--steps", type=int, default=4000)
+    p.add_argument("--batch", type=int, default=128)
+    p.add_argument("--locator-batch", type=int, default=16)
+    p.add_argument("--lr", type=float, default=2e-3)
+    p.add_argument("--table-lr-scale", type=float, default=10.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--max-scenes", type=int, default=0)
+    p.add_argument("--val-scenes", type=int, default=100)
+    p.add_argument("--eval-every", type=int, default=500)
+    p.add_argument("--max-words", type=int, default=16000)
+    p.add_argument("--locator-width", type=int, default=16)
+    p.add_argument("--colour-width", type=int, default=16)
+    p.add_argument("--picture-width", type=int, default=16)
+    p.add_argument("--text-width", type=int, default=128)
+    args = p.parse_args(argv)
+    started = time.time()
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(args.threads)
+    os.makedirs(args.out, exist_ok=True)
+    pictures, colours = corpus_lib.load_knowledge(args.knowledge)
+    corpus = corpus_lib.Corpus(args.corpus, args.max_scenes)
+    if len(corpus.scenes) <= args.val_scenes:
+        raise SystemExit(f"--val-scenes {args.val_scenes}: the corpus has only {len(corpus.scenes)} scenes")
+    vocab = build_vocab(pictures, colours, args.max_words)
+    trainer = Trainer(args, corpus, pictures, colours, vocab)
+    print(f"train: {len(trainer.train_rows)} frames of {trainer.val_from} scenes, "
+          f"validation {len(trainer.val_rows)} frames; vocabulary {len(vocab)} words; "
+          f"{sum(x.numel() for x in trainer.model.parameters())} parameters", file=sys.stderr)
+    schedule = torch.optim.lr_scheduler.LambdaLR(
+        trainer.opt, lambda s: min(1.0, (s + 1) / 200) * 0.5 * (1 + math.cos(math.pi * min(s, args.steps) / args.steps)))
+    log: List[dict] = []
+    smooth: Dict[str, float] = {}
+    try:
+        from tqdm import tqdm
+        bar = tqdm(range(args.steps), desc="wiser-mini", file=sys.stderr, mininterval=5.0)
+    except ImportError:
+        bar = range(args.steps)
+    train_started = time.time()
+    for s in bar:
+        losses = trainer.step()
+        schedule.step()
+        for k, v in losses.items():
+            smooth[k] = v if k not in smooth else 0.95 * smooth[k] + 0.05 * v
+        if (s + 1) % 50 == 0:
+            log.append({"step": s + 1, **{k: round(v, 5) for k, v in smooth.items()}})
+        if (s + 1) % args.eval_every == 0 or s + 1 == args.steps:
+            v = trainer.validate()
+            v["step"] = s + 1
+            v["elapsed_s"] = round(time.time() - train_started, 1)
+            log.append(v)
+            print(json.dumps(v), file=sys.stderr)
+    train_s = time.time() - train_started
+    model = trainer.model.eval()
+    scripted = torch.jit.script(model)
+    pt = os.path.join(args.out, "wiser-mini.pt")
+    scripted.save(pt + ".tmp")
+    os.replace(pt + ".tmp", pt)
+    with open(os.path.join(args.out, "train_log.jsonl.tmp"), "w") as f:
+        for e in log:
+            f.write(json.dumps(e) + "\n")
+    os.replace(os.path.join(args.out, "train_log.jsonl.tmp"), os.path.join(args.out, "train_log.jsonl"))
+    plot(log, os.path.join(args.out, "loss.png"))
+    with open(args.knowledge) as f:
+        knowledge = json.load(f)
+    final = [e for e in log if "val_colour_accuracy" in e][-1]
+    manifest = {
+        "model": "wiser-mini",
+        "weights": "wiser-mini.pt",
+        "weights_sha256": sha256_file(pt),
+        "embedding_dim": model_lib.EMBED_DIM,
+        "parameters": sum(x.numel() for x in model.parameters()),
+        "vocabulary_words": len(vocab),
+        "seed": args.seed,
+        "revision": git_revision(),
+        "command": "/usr/bin/python3 mini/train.py " + " ".join(argv),
+        "threads": args.threads,
+        "torch": torch.__version__,
+        "knowledge_sha256": sha256_file(args.knowledge),
+        "knowledge_sources": knowledge.get("sources", []),
+        "corpus": {**corpus.header, "scenes_used": len(corpus.scenes),
+                   "validation_scenes": args.val_scenes},
+        "hyperparameters": {k: v for k, v in vars(args).items() if k not in ("corpus", "knowledge", "out")},
+        "wall_time_s": round(time.time() - started, 1),
+        "train_time_s": round(train_s, 1),
+        "steps_per_s": round(args.steps / train_s, 2),
+        "final_losses": {k: v for k, v in log[-2].items() if k != "step"} if len(log) > 1 else {},
+        "final_validation": final,
+    }
+    with open(os.path.join(args.out, "manifest.json.tmp"), "w") as f:
+        json.dump(manifest, f, indent=2)
+        f.write("\n")
+    os.replace(os.path.join(args.out, "manifest.json.tmp"), os.path.join(args.out, "manifest.json"))
+    print(f"wrote {pt} ({os.path.getsize(pt) / 1e6:.1f} MB), manifest.json, train_log.jsonl, loss.png "
+          f"in {time.time() - started:.0f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,159 @@
+"""wiser-mini in miniature: the knowledge table, the corpus, a tiny training run.
+
+    /usr/bin/python3 tests/mini/mini_test.py <wiser binary> <work folder>
+
+Checks:
+  1. the corpus does not depend on the task catalog: `wiser corpus` run with
+     the bundled catalog and with a changed one (WISER_CATALOG; every picture
+     drawn differently) writes byte-identical folders, while `wiser render
+     --category` shows that the changed catalog was in effect;
+  2. the corpus is deterministic and resumable (a removed scene is re-made
+     byte-identically);
+  3. a tiny configuration trains (< 2 min), its loss falls, and the exported
+     TorchScript module loads and embeds texts and clips into unit vectors of
+     the documented shape;
+  4. the grounded world model (mini/gwm.py) trains on a few training-split
+     demonstrations on top of it, its loss falls, its manifest holds both
+     digests, and `wiser eval --policy gwm-mpc --backend mini` runs an episode
+     with it, recording the GWM's digest in run.json.
+"""
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+PY = "/usr/bin/python3"
+
+
+def digest_tree(folder):
+    h = hashlib.sha256()
+    for base, dirs, files in os.walk(folder):
+        dirs.sort()
+        for name in sorted(files):
+            path = os.path.join(base, name)
+            h.update(os.path.relpath(path, folder).encode() + b"\0")
+            with open(path, "rb") as f:
+                h.update(f.read())
+    return h.hexdigest()
+
+
+def run(cmd, env=None, timeout=600):
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    if r.returncode != 0:
+        raise SystemExit(f"FAIL: {' '.join(cmd)} exited {r.returncode}\n{r.stdout}\n{r.stderr}")
+    return r
+
+
+def main():
+    wiser, work = sys.argv[1], sys.argv[2]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    knowledge = os.path.join(work, "knowledge.json")
+    run([PY, os.path.join(ROOT, "mini", "knowledge.py"), "--out", knowledge])
+
+    # 1. Catalog independence.
+    with open(os.path.join(ROOT, "tasks", "catalog.json")) as f:
+        catalog = json.load(f)
+    changed = json.loads(json.dumps(catalog))
+    number = 100
+    for cat in changed["categories"]:
+        for split in ("train", "test"):
+            scene = cat[split]
+            for p in scene["pictures"]:
+                p["source"] = {"text": str(number)}  # every picture drawn differently
+                number += 1
+    changed_path = os.path.join(work, "changed_catalog.json")
+    with open(changed_path, "w") as f:
+        json.dump(changed, f)
+    outputs = {}
+    for name, path in (("bundled", os.path.join(ROOT, "tasks", "catalog.json")),
+                       ("changed", changed_path)):
+        env = dict(os.environ, WISER_CATALOG=path)
+        out = os.path.join(work, f"corpus-{name}")
+        run([wiser, "corpus", "--knowledge", knowledge, "--out", out, "--scenes", "6",
+             "--frames", "4", "--seed", "3"], env=env)
+        outputs[name] = digest_tree(out)
+        render = run([wiser, "render", "--category", "animal", "--split", "test", "--out",
+                      os.path.join(work, f"render-{name}"),
+                      "--picture-cache", os.path.join(work, f"render-pictures-{name}")], env=env)
+        outputs[name + "-render"] = hashlib.sha256(
+            open(os.path.join(work, f"render-{name}", "main.png"), "rb").read()).hexdigest()
+    assert outputs["bundled-render"] != outputs["changed-render"], \
+        "the changed catalog did not reach `wiser render` (WISER_CATALOG ignored?)"
+    assert outputs["bundled"] == outputs["changed"], \
+        f"the corpus changed with the catalog: {outputs['bundled']} != {outputs['changed']}"
+    print(f"ok: corpus identical under a changed catalog ({outputs['bundled'][:16]}), "
+          "render differs")
+
+    # 2. Resume re-makes a removed scene byte-identically.
+    corpus = os.path.join(work, "corpus-bundled")
+    os.remove(os.path.join(corpus, "scenes", "000002.rgb"))
+    run([wiser, "corpus", "--knowledge", knowledge, "--out", corpus, "--scenes", "6",
+         "--frames", "4", "--seed", "3"])
+    assert digest_tree(corpus) == outputs["bundled"], "resumed corpus differs"
+    print("ok: resume re-makes the removed scene identically")
+
+    # 3. A tiny training run.
+    weights = os.path.join(work, "weights")
+    env = dict(os.environ, OMP_WAIT_POLICY="PASSIVE")
+    run([PY, os.path.join(ROOT, "mini", "train.py"), "--corpus", corpus, "--knowledge", knowledge,
+         "--out", weights, "--steps", "100", "--batch", "32", "--locator-batch", "8",
+         "--val-scenes", "1", "--eval-every", "100", "--locator-width", "8", "--colour-width", "8",
+         "--picture-width", "8", "--text-width", "32", "--max-words", "3000"], env=env, timeout=300)
+    log = [json.loads(line) for line in open(os.path.join(weights, "train_log.jsonl"))]
+    totals = [e["total"] for e in log if "total" in e]
+    assert len(totals) >= 2 and totals[-1] < totals[0], f"loss did not fall: {totals}"
+    print(f"ok: loss fell {totals[0]:.3f} -> {totals[-1]:.3f}")
+    manifest = json.load(open(os.path.join(weights, "manifest.json")))
+    for key in ("weights_sha256", "seed", "revision", "knowledge_sources", "wall_time_s",
+                "final_losses", "command"):
+        assert key in manifest, f"manifest lacks {key}"
+    assert os.path.getsize(os.path.join(weights, "loss.png")) > 1000
+    check = (
+        "import torch,sys\n"
+        "m=torch.jit.load(sys.argv[1])\n"
+        "t=m.encode_text(['Pick up the red cube from the table','a picture of a dog'])\n"
+        "c=m.encode_clips(torch.zeros(3,6,224,448,3,dtype=torch.uint8))\n"
+        "assert t.shape==(2,196) and c.shape==(3,196), (t.shape,c.shape)\n"
+        "assert torch.allclose(t.norm(dim=1),torch.ones(2),atol=1e-4)\n"
+        "assert torch.allclose(c.norm(dim=1),torch.ones(3),atol=1e-4)\n"
+        "print('ok')\n")
+    run([PY, "-c", check, os.path.join(weights, "wiser-mini.pt")], env=env)
+    print("ok: the exported module embeds texts and clips")
+
+    # 4. The world model on a few demonstrations.
+    demos = os.path.join(work, "demos")
+    run([wiser, "demos", "--out", demos, "--split", "train", "--categories", "animal",
+         "--filter", "animal/(0|7)$", "--jobs", "2",
+         "--picture-cache", os.path.join(work, "pictures")], timeout=300)
+    gwm_out = os.path.join(work, "gwm")
+    run([PY, os.path.join(ROOT, "mini", "gwm.py"), "--demos", demos, "--mini",
+         os.path.join(weights, "wiser-mini.pt"), "--out", gwm_out, "--steps", "50", "--batch", "16",
+         "--val-categories", "0"], env=env, timeout=300)
+    log = [json.loads(line) for line in open(os.path.join(gwm_out, "train_log.jsonl"))]
+    totals = [e["total"] for e in log if "total" in e]
+    assert len(totals) >= 2 and totals[-1] < totals[0], f"GWM loss did not fall: {totals}"
+    manifest = json.load(open(os.path.join(gwm_out, "manifest.json")))
+    assert manifest["mini_weights_sha256"] and manifest["demos_sha256"], manifest
+    print(f"ok: GWM loss fell {totals[0]:.3f} -> {totals[-1]:.3f}")
+    run_dir = os.path.join(work, "gwm-run")
+    run([wiser, "eval", "--policy", "gwm-mpc", "--backend", "mini", "--backend-weights",
+         os.path.join(gwm_out, "wiser-gwm.pt"), "--split", "test", "--filter", "animal/4$",
+         "--run-dir", run_dir, "--frames=false", "--picture-cache", os.path.join(work, "pictures")],
+        env=env, timeout=300)
+    header = json.load(open(os.path.join(run_dir, "run.json")))
+    backend = header["context"]["policy"]["parameters"]["backend"]
+    assert backend["backend"] == "mini" and backend["privileged"] is False, backend
+    assert backend["weights_sha256"].endswith(manifest["weights_sha256"]), backend
+    assert header["context"]["policy"]["parameters"]["compares_with"] == "GWM-MPC"
+    print("ok: gwm-mpc ran an episode with the world model; run.json names its digest")
+    print("PASS")
+
+
+if __name__ == "__main__":
+    main()
