@@ -271,9 +271,14 @@ class Trainer:
 
 
 def git_revision() -> str:
+    """HEAD, with "+dirty" when the working tree has uncommitted changes."""
+    here = os.path.dirname(os.path.abspath(__file__))
     try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                              cwd=os.path.dirname(os.path.abspath(__file__)), check=True).stdout.strip()
+        head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=here, check=True).stdout.strip()
+        status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                                capture_output=True, text=True, cwd=here, check=True).stdout
+        return head + ("+dirty" if status.strip() else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
 
