@@ -40,6 +40,10 @@ if $wiser eval --help | grep -- "--backend" >/dev/null; then
   eval_policy gwm-mpc-oracle --policy gwm-mpc --backend oracle
   eval_policy gt-mpc-oracle --policy gt-mpc --backend oracle
   eval_policy gwm-mpc-uniform --policy gwm-mpc --backend uniform
+  # wiser-mini's committed weights in the harness: a replan's time, the scorer's share of it.
+  # Its full-split runs are logged baselines (baselines/*-mini), replayed below.
+  part mini-scorer $wiser bench gwm --policy gt-mpc --backend mini --repeats 2 \
+    --picture-cache "$pictures"
 fi
 # Baselines delivered as run logs: the leaderboard replays them to verify.
 for logged in baselines/*/; do
