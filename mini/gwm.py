@@ -56,7 +56,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import model as model_lib  # noqa: E402
 import probe  # noqa: E402  (camera projection)
-from train import git_revision, sha256_file  # noqa: E402
+from train import git_revision, sha256_file, state_sha256  # noqa: E402
 
 HORIZON_LAST = 59  # the last keyframe offset of the default planner (60 steps, 6 keyframes)
 
@@ -282,6 +282,7 @@ def main(argv: List[str]) -> int:
         "model": "wiser-mini GWM (z-direct)",
         "weights": "wiser-gwm.pt",
         "weights_sha256": sha256_file(pt),
+        "state_sha256": state_sha256(gwm),
         "mini_weights_sha256": sha256_file(args.mini),
         "demos_sha256": demos_digest,
         "demos_files": n_files,

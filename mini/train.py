@@ -51,6 +51,19 @@ def sha256_file(path: str) -> str:
     return h.hexdigest()
 
 
+def state_sha256(module: torch.nn.Module) -> str:
+    """Digest of a module's parameters and buffers (names, dtypes, shapes, bytes), in order.
+
+    What determinism is checked by: the TorchScript file itself also holds generated code whose
+    bytes can differ between two exports of equal weights."""
+    h = hashlib.sha256()
+    for name, t in module.state_dict().items():
+        t = t.detach().contiguous().cpu()
+        h.update(f"{name}:{t.dtype}:{tuple(t.shape)}".encode())
+        h.update(t.numpy().tobytes() if t.dtype != torch.bfloat16 else t.float().numpy().tobytes())
+    return h.hexdigest()
+
+
 def build_vocab(pictures: Dict[str, dict], colours: Dict[str, list], max_words: int) -> Dict[str, int]:
     counts: Dict[str, int] = {}
     texts: List[str] = []
@@ -378,6 +391,7 @@ def main(argv: List[str]) -> int:
         "model": "wiser-mini",
         "weights": "wiser-mini.pt",
         "weights_sha256": sha256_file(pt),
+        "state_sha256": state_sha256(model),
         "embedding_dim": model_lib.EMBED_DIM,
         "parameters": sum(x.numel() for x in model.parameters()),
         "vocabulary_words": len(vocab),

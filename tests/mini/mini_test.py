@@ -101,10 +101,15 @@ def main():
     # 3. A tiny training run.
     weights = os.path.join(work, "weights")
     env = dict(os.environ, OMP_WAIT_POLICY="PASSIVE")
-    run([PY, os.path.join(ROOT, "mini", "train.py"), "--corpus", corpus, "--knowledge", knowledge,
-         "--out", weights, "--steps", "100", "--batch", "32", "--locator-batch", "8",
-         "--val-scenes", "1", "--eval-every", "100", "--locator-width", "8", "--colour-width", "8",
-         "--picture-width", "8", "--text-width", "32", "--max-words", "3000"], env=env, timeout=300)
+    tiny = ["--corpus", corpus, "--knowledge", knowledge, "--steps", "100", "--batch", "32",
+            "--locator-batch", "8", "--val-scenes", "1", "--eval-every", "100", "--locator-width", "8",
+            "--colour-width", "8", "--picture-width", "8", "--text-width", "32", "--max-words", "3000"]
+    for out in (weights, weights + "-again"):
+        run([PY, os.path.join(ROOT, "mini", "train.py"), "--out", out] + tiny, env=env, timeout=300)
+    states = [json.load(open(os.path.join(out, "manifest.json")))["state_sha256"]
+              for out in (weights, weights + "-again")]
+    assert states[0] == states[1], f"two runs with one seed gave different weights: {states}"
+    print(f"ok: deterministic from the seed (weights {states[0][:16]} twice)")
     log = [json.loads(line) for line in open(os.path.join(weights, "train_log.jsonl"))]
     totals = [e["total"] for e in log if "total" in e]
     assert len(totals) >= 2 and totals[-1] < totals[0], f"loss did not fall: {totals}"
