@@ -56,7 +56,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import model as model_lib  # noqa: E402
 import probe  # noqa: E402  (camera projection)
-from train import git_revision, sha256_file, state_sha256  # noqa: E402
+from train import export, git_revision, sha256_file, state_sha256  # noqa: E402
 
 HORIZON_LAST = 59  # the last keyframe offset of the default planner (60 steps, 6 keyframes)
 
@@ -255,14 +255,7 @@ def main(argv: List[str]) -> int:
     train_s = time.time() - train_started
     gwm.eval()
     os.makedirs(args.out, exist_ok=True)
-    scripted = torch.jit.script(gwm)
-    pt = os.path.join(args.out, "wiser-gwm.pt")
-    scripted.save(pt + ".tmp")
-    os.replace(pt + ".tmp", pt)
-    with open(os.path.join(args.out, "train_log.jsonl.tmp"), "w") as f:
-        for e in log:
-            f.write(json.dumps(e) + "\n")
-    os.replace(os.path.join(args.out, "train_log.jsonl.tmp"), os.path.join(args.out, "train_log.jsonl"))
+    pt = export(gwm, args.out, "wiser-gwm.pt", log)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -283,6 +283,19 @@ class Trainer:
         return out
 
 
+def export(module: torch.nn.Module, out: str, name: str, log: List[dict]) -> str:
+    """Scripts `module` into OUT/NAME and writes OUT/train_log.jsonl, each atomically; the path."""
+    pt = os.path.join(out, name)
+    torch.jit.script(module).save(pt + ".tmp")
+    os.replace(pt + ".tmp", pt)
+    path = os.path.join(out, "train_log.jsonl")
+    with open(path + ".tmp", "w") as f:
+        for e in log:
+            f.write(json.dumps(e) + "\n")
+    os.replace(path + ".tmp", path)
+    return pt
+
+
 def git_revision() -> str:
     """HEAD, with "+dirty" when the working tree has uncommitted changes."""
     here = os.path.dirname(os.path.abspath(__file__))
@@ -375,14 +388,7 @@ def main(argv: List[str]) -> int:
             print(json.dumps(v), file=sys.stderr)
     train_s = time.time() - train_started
     model = trainer.model.eval()
-    scripted = torch.jit.script(model)
-    pt = os.path.join(args.out, "wiser-mini.pt")
-    scripted.save(pt + ".tmp")
-    os.replace(pt + ".tmp", pt)
-    with open(os.path.join(args.out, "train_log.jsonl.tmp"), "w") as f:
-        for e in log:
-            f.write(json.dumps(e) + "\n")
-    os.replace(os.path.join(args.out, "train_log.jsonl.tmp"), os.path.join(args.out, "train_log.jsonl"))
+    pt = export(model, args.out, "wiser-mini.pt", log)
     plot(log, os.path.join(args.out, "loss.png"))
     with open(args.knowledge) as f:
         knowledge = json.load(f)

@@ -10,6 +10,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "tests/support/solid_image.h"
 #include <nlohmann/json.hpp>
 
 #include "tests/policies/scoring/fake_server.h"
@@ -26,17 +28,7 @@ using ::testing::Not;
 constexpr const char* kPick = "Pick up the red cube from the table";
 constexpr const char* kPlace = "Place the grasped object to the left of the dog on the table";
 
-scenes::ImageRgb8 Solid(int width, int height, int r, int g, int b) {
-  scenes::ImageRgb8 image;
-  image.width = width;
-  image.height = height;
-  for (int i = 0; i < width * height; ++i) {
-    image.data.push_back(static_cast<std::uint8_t>(r));
-    image.data.push_back(static_cast<std::uint8_t>(g));
-    image.data.push_back(static_cast<std::uint8_t>(b));
-  }
-  return image;
-}
+using test_support::Solid;
 
 // Candidate i's clip: the current frame, then five frames of colour (10 + i, 0, 0):
 // the fake server's key for it is "rgb:<10 + i>,0,0".

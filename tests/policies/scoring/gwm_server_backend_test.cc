@@ -7,6 +7,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "tests/support/solid_image.h"
 #include <nlohmann/json.hpp>
 
 #include "tests/policies/scoring/fake_server.h"
@@ -19,17 +21,7 @@ using std::chrono::milliseconds;
 using testing::FakeServer;
 using ::testing::HasSubstr;
 
-scenes::ImageRgb8 Solid(int width, int height, int r, int g, int b) {
-  scenes::ImageRgb8 image;
-  image.width = width;
-  image.height = height;
-  for (int i = 0; i < width * height; ++i) {
-    image.data.push_back(static_cast<std::uint8_t>(r));
-    image.data.push_back(static_cast<std::uint8_t>(g));
-    image.data.push_back(static_cast<std::uint8_t>(b));
-  }
-  return image;
-}
+using test_support::Solid;
 
 ScoringRequest MakeRequest(int candidates) {
   ScoringRequest request;

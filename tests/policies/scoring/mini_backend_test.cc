@@ -16,6 +16,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "tests/support/solid_image.h"
 #include <nlohmann/json.hpp>
 
 #include "common/digest.h"
@@ -52,17 +54,7 @@ MiniBackend Load(const std::string& name) {
   return MiniBackend(options);
 }
 
-scenes::ImageRgb8 Solid(int width, int height, int r, int g, int b) {
-  scenes::ImageRgb8 image;
-  image.width = width;
-  image.height = height;
-  for (int i = 0; i < width * height; ++i) {
-    image.data.push_back(static_cast<std::uint8_t>(r));
-    image.data.push_back(static_cast<std::uint8_t>(g));
-    image.data.push_back(static_cast<std::uint8_t>(b));
-  }
-  return image;
-}
+using test_support::Solid;
 
 struct Rgb {
   int r, g, b;
