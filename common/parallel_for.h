@@ -1,4 +1,4 @@
-// The one worker pool of wiser (eval, replay, expert, demos and their
+// The thread worker pool of wiser (eval, replay, expert and their
 // benches), on a boost::asio::thread_pool.
 //
 // ParallelFor hands out items in index order to `jobs` workers; each takes the

@@ -7,7 +7,6 @@
 #include <iostream>
 #include <limits>
 #include <map>
-#include <mutex>
 
 #include <unistd.h>
 
@@ -20,7 +19,7 @@
 #include "benchmark/progress.h"
 #include "common/file_io.h"
 #include "common/numeric.h"
-#include "common/parallel_for.h"
+#include "common/process_pool.h"
 #include "common/stopwatch.h"
 #include "scenes/render/renderer.h"
 #include "tasks/scene_setup.h"
@@ -77,8 +76,9 @@ bool IsComplete(const std::string& path, const std::vector<std::string>& groups)
   if (!std::filesystem::exists(path)) return false;
   try {
     return tasks::ListDemoTrajectories(path) == groups &&
-           (groups.empty() || tasks::ReadDemoTrajectory(path, groups.front(), false)
-                                      .physics_version == scenes::kLatestPhysicsVersion);
+           (groups.empty() ||
+            tasks::ReadDemoTrajectory(path, groups.front(), false).physics_version ==
+                scenes::kLatestPhysicsVersion);
   } catch (const std::exception&) {
     return false;
   }
@@ -99,7 +99,7 @@ int DemosCommand(const std::vector<std::string>& args) {
                    "kept, unfinished ones redone.");
   flags.AddString("out", &out_dir, "output folder (required)");
   task_flags.Register(flags);
-  flags.AddInt("jobs", &jobs, "worker threads, each with its own simulator and renderer", 1, 64);
+  flags.AddInt("jobs", &jobs, "worker processes, each with its own simulator and renderer", 1, 64);
   flags.AddInt("seed", &seed, "seed of the start noise", 0, 1 << 30);
   flags.AddInt("wrist-size", &wrist_size, "wrist camera width and height", 16, 2048);
   if (!flags.Parse(args)) {
@@ -152,15 +152,18 @@ int DemosCommand(const std::vector<std::string>& args) {
   std::fprintf(stderr, "demos: %zu trajectories in %zu files; %zu already done, %zu to record\n",
                total, files.size(), kept, total - kept);
 
-  std::mutex hdf5_mutex;   // guards every HDF5 call (Debian's HDF5 is not thread-safe)
-  std::mutex queue_mutex;  // guards done and failures
   size_t done = 0;
   int failures = 0;
   const common::Stopwatch wall;
   Progress progress("demos", total, kept);
-  // One per worker: its ~100 MB of image buffers are allocated once and reused.
+  // Workers are processes, not threads: llvmpipe rasterizes the OSMesa
+  // contexts of one process one at a time (process_pool.h), and Debian's HDF5
+  // is not thread-safe. Each writes whole files and reports each trajectory
+  // ("t <0|1 success> <task id> <start>") and each finished file ("f"); the
+  // index is written here, by the one process that reads the files.
+  // One buffer per worker: its ~100 MB of images are allocated once and reused.
   std::vector<tasks::DemoTrajectory> buffers(static_cast<size_t>(std::max(1, jobs)));
-  common::ParallelFor(todo.size(), jobs, [&](int worker, size_t item) {
+  const auto record_file = [&](int worker, size_t item, const common::PostMessage& post) {
     const FileJob& job = files[todo[item]];
     tasks::DemoTrajectory& trajectory = buffers[static_cast<size_t>(worker)];
     scenes::SceneDescription d = tasks::DescribeScene(*job.scene, task_flags.picture_cache);
@@ -168,42 +171,41 @@ int DemosCommand(const std::vector<std::string>& args) {
     const auto world = scenes::World::Build(d);
     scenes::Simulation sim(world);
     scenes::Renderer renderer(world->visuals());
-    std::unique_ptr<tasks::DemoFileWriter> writer;
-    {
-      std::lock_guard<std::mutex> lock(hdf5_mutex);
-      writer = std::make_unique<tasks::DemoFileWriter>(
-          job.path, tasks::DemoFileInfo{job.scene->category, job.scene->split, catalog.version,
-                                        SegmentsJson(*world)});
-    }
+    tasks::DemoFileWriter writer(
+        job.path, tasks::DemoFileInfo{job.scene->category, job.scene->split, catalog.version,
+                                      SegmentsJson(*world)});
     for (const tasks::Task* t : job.tasks) {
       for (int e = 0; e < DemosPerTask(t->id.split); ++e) {
         RecordDemo(sim, renderer, world, *t, e, static_cast<std::uint64_t>(seed), &trajectory);
-        // Compression needs no HDF5, so it runs here in parallel; the
-        // lock covers only the writes of the finished chunks.
-        const tasks::CompressedDemoImages images = tasks::CompressDemoImages(trajectory);
-        {
-          std::lock_guard<std::mutex> lock(hdf5_mutex);
-          writer->Add(trajectory, images);
-        }
-        std::lock_guard<std::mutex> lock(queue_mutex);
-        ++done;
-        if (!trajectory.success) {
-          ++failures;
-          progress.Message("demos: " + t->id.ToString() + " start " + std::to_string(e) +
-                           " did not succeed");
-        }
-        progress.Update(done, failures > 0 ? std::to_string(failures) + " not successful" : "");
+        writer.Add(trajectory, tasks::CompressDemoImages(trajectory));
+        post(std::string("t ") + (trajectory.success ? "1 " : "0 ") + t->id.ToString() + " " +
+             std::to_string(e));
       }
     }
-    std::lock_guard<std::mutex> lock(hdf5_mutex);
-    writer->Commit();
-    writer.reset();
-    WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
-  });
-  {
-    std::lock_guard<std::mutex> lock(hdf5_mutex);
-    WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
-  }
+    writer.Commit();
+    post("f");
+  };
+  const auto on_message = [&](int, const std::string& message) {
+    if (message == "f") {
+      WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
+      return;
+    }
+    char success = '0';
+    char id[128] = {0};
+    int start = 0;
+    if (std::sscanf(message.c_str(), "t %c %127s %d", &success, id, &start) != 3) {
+      throw std::logic_error("demos: unexpected worker message '" + message + "'");
+    }
+    ++done;
+    if (success != '1') {
+      ++failures;
+      progress.Message(std::string("demos: ") + id + " start " + std::to_string(start) +
+                       " did not succeed");
+    }
+    progress.Update(done, failures > 0 ? std::to_string(failures) + " not successful" : "");
+  };
+  common::ProcessParallelFor(todo.size(), jobs, record_file, on_message);
+  WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
   const double wall_s = wall.seconds();
   progress.Finish();
   std::printf(

@@ -5,7 +5,9 @@ an uninterrupted run.
 demos: two HDF5 files (two test categories, one task each), killed once while the first file is
 being written and once while the second is (the first finished, index.json listing it). After the
 resume every file opens with h5py and holds exactly the datasets and attributes of the uninterrupted
-run, no .partial is left, and index.json is byte-identical.
+run, no .partial is left, and index.json is byte-identical. With two worker processes
+(`--jobs 2`) the files and index equal the one-worker run's; killing the command with -9 leaves
+no worker running, and the resumed run again equals it.
 
 replay: a run folder of three expert episodes. A replay killed before it ends leaves no replay.json;
 one killed while an earlier replay.json exists leaves that file whole and unchanged. The resumed
@@ -154,6 +156,59 @@ for name in files:
 with open(os.path.join(killed, "index.json"), "rb") as a, \
         open(os.path.join(reference, "index.json"), "rb") as b:
     check(a.read() == b.read(), "demos: index.json is byte-identical to the uninterrupted run's")
+
+
+# ---- demos in two worker processes ------------------------------------------------------------------
+def same_as_reference(out, what):
+    for name in files:
+        got, want = h5_contents(os.path.join(out, name)), h5_contents(os.path.join(reference, name))
+        differing = sorted(k for k in set(got) | set(want)
+                           if k not in got or k not in want or not same(got[k], want[k]))
+        check(not differing, f"{what}: {name} equals the one-worker run's", ", ".join(differing[:10]))
+    with open(os.path.join(out, "index.json"), "rb") as a, \
+            open(os.path.join(reference, "index.json"), "rb") as b:
+        check(a.read() == b.read(), f"{what}: index.json equals the one-worker run's")
+
+
+def processes_naming(text):
+    """Pids of live processes whose command line holds `text` (a zombie's reads empty)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                if text.encode() in f.read():
+                    pids.append(int(entry))
+        except OSError:
+            pass
+    return pids
+
+
+def demos_jobs2_cmd(out):
+    return [wiser, "demos", "--out", out, "--picture-cache", cache, "--jobs", "2", *SELECTION]
+
+
+parallel = os.path.join(work, "demos_jobs2")
+code, stderr, _ = run(demos_jobs2_cmd(parallel), BOUND_S)
+check(code == 0, "demos --jobs 2: exits 0", stderr[-800:])
+same_as_reference(parallel, "demos --jobs 2")
+
+parallel_killed = os.path.join(work, "demos_jobs2_killed")
+log = os.path.join(work, "demos_jobs2_kill.log")
+proc = start(demos_jobs2_cmd(parallel_killed), log)
+check(wait_until(proc, lambda: len(processes_naming(parallel_killed)) == 3, 60),
+      "demos --jobs 2: the command and its two worker processes run", tail(log))
+check(wait_until(proc, lambda: any(n.endswith(".partial") for n in os.listdir(parallel_killed)), 60)
+      and kill9(proc), "demos --jobs 2: killed with -9 while writing", tail(log))
+deadline = time.monotonic() + 10
+while processes_naming(parallel_killed) and time.monotonic() < deadline:
+    time.sleep(0.02)
+check(not processes_naming(parallel_killed), "demos --jobs 2: no worker outlives the killed command",
+      str(processes_naming(parallel_killed)))
+code, stderr, _ = run(demos_jobs2_cmd(parallel_killed), BOUND_S)
+check(code == 0, "demos --jobs 2: the resumed run exits 0", stderr[-800:])
+same_as_reference(parallel_killed, "demos --jobs 2 resumed")
 
 # ---- replay ---------------------------------------------------------------------------------------
 run_dir = os.path.join(work, "run")
