@@ -30,6 +30,7 @@ class Handle {
   ~Handle() {
     if (id_ >= 0) close_(id_);
   }
+  Handle(Handle&& other) noexcept : id_(other.id_), close_(other.close_) { other.id_ = -1; }
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
   hid_t get() const { return id_; }
@@ -44,6 +45,15 @@ void SilenceHdf5() {
   // Our own messages name the file and the dataset; HDF5's stack dump on
   // stderr would only repeat them.
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
+
+// Creation properties of a group or dataset without the modification and
+// access times HDF5 records by default, so the same trajectories give the
+// same file bytes (and file digests name contents, not the hour).
+Handle UntimedCreation(hid_t property_class) {
+  Handle properties(H5Pcreate(property_class), H5Pclose);
+  H5Pset_obj_track_times(properties.get(), 0);
+  return properties;
 }
 
 // Variable-length UTF-8 strings: h5py reads them as Python str.
@@ -83,9 +93,10 @@ void WriteDataset(hid_t group, const std::string& name, hid_t type, const std::v
                    std::to_string(count) + " cells");
   }
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  Handle dataset(
-      H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-      H5Dclose);
+  const Handle properties = UntimedCreation(H5P_DATASET_CREATE);
+  Handle dataset(H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, properties.get(),
+                            H5P_DEFAULT),
+                 H5Dclose);
   if (!dataset.ok() || (count > 0 && H5Dwrite(dataset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT,
                                               data.data()) < 0)) {
     Fail(path, "cannot write dataset '" + name + "'");
@@ -103,7 +114,7 @@ void WriteCompressedDataset(hid_t group, const std::string& name, hid_t type,
                    " compressed frames for " + std::to_string(dims[0]));
   }
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  Handle properties(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  const Handle properties = UntimedCreation(H5P_DATASET_CREATE);
   if (dims[0] > 0) {
     std::vector<hsize_t> chunk = dims;
     chunk[0] = 1;
@@ -234,7 +245,12 @@ DemoFileWriter::DemoFileWriter(const std::string& path, const DemoFileInfo& info
     : path_(path), partial_(path + ".partial") {
   SilenceHdf5();
   std::filesystem::remove(partial_);
-  file_ = H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  {
+    // The root group too is created without times (a file creation list is
+    // a group creation list).
+    const Handle properties = UntimedCreation(H5P_FILE_CREATE);
+    file_ = H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, properties.get(), H5P_DEFAULT);
+  }
   if (file_ < 0) Fail(partial_, "cannot create the file");
   const int schema = kSchemaVersion;
   WriteNumberAttribute(file_, "schema_version", H5T_NATIVE_INT, &schema, 1, partial_);
@@ -254,7 +270,8 @@ DemoFileWriter::~DemoFileWriter() {
 
 void DemoFileWriter::Add(const DemoTrajectory& t, const CompressedDemoImages& images) {
   const std::string where = partial_ + ":" + t.GroupName();
-  Handle group(H5Gcreate2(file_, t.GroupName().c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  const Handle properties = UntimedCreation(H5P_GROUP_CREATE);
+  Handle group(H5Gcreate2(file_, t.GroupName().c_str(), H5P_DEFAULT, properties.get(), H5P_DEFAULT),
                H5Gclose);
   if (!group.ok()) Fail(where, "cannot create the group (duplicate trajectory?)");
   const hid_t g = group.get();

@@ -6,8 +6,9 @@ demos: two HDF5 files (two test categories, one task each), killed once while th
 being written and once while the second is (the first finished, index.json listing it). After the
 resume every file opens with h5py and holds exactly the datasets and attributes of the uninterrupted
 run, no .partial is left, and index.json is byte-identical. With two worker processes
-(`--jobs 2`) the files and index equal the one-worker run's; killing the command with -9 leaves
-no worker running, and the resumed run again equals it.
+(`--jobs 2`) the files are byte-identical to the one-worker run's (HDF5 records no object times)
+and the index equal; killing the command with -9 leaves no worker running, and the resumed run
+again equals it.
 
 replay: a run folder of three expert episodes. A replay killed before it ends leaves no replay.json;
 one killed while an earlier replay.json exists leaves that file whole and unchanged. The resumed
@@ -165,6 +166,8 @@ def same_as_reference(out, what):
         differing = sorted(k for k in set(got) | set(want)
                            if k not in got or k not in want or not same(got[k], want[k]))
         check(not differing, f"{what}: {name} equals the one-worker run's", ", ".join(differing[:10]))
+        with open(os.path.join(out, name), "rb") as a, open(os.path.join(reference, name), "rb") as b:
+            check(a.read() == b.read(), f"{what}: {name} is byte-identical to the one-worker run's")
     with open(os.path.join(out, "index.json"), "rb") as a, \
             open(os.path.join(reference, "index.json"), "rb") as b:
         check(a.read() == b.read(), f"{what}: index.json equals the one-worker run's")
