@@ -28,6 +28,9 @@ packages=(
   # lists, WordNet, X11 colour names; matplotlib draws its loss curve.
   unicode-cldr-core unicode-data wordnet-base x11-common fontconfig python3-matplotlib
   slurm-wlm munge
+  # The yardstick of `wiser bench sim --peer mujoco`, so the suite runs it too: a build that finds
+  # its headers compiles the peer, which loads libmujoco.so at run time; evaluations never use it.
+  libmujoco-dev
   "$@"
 )
 
