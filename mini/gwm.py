@@ -102,7 +102,7 @@ def load_demos(folder: str, steps: List[int], half: bool):
                 future.append(half_size(np.stack([main[t + HORIZON_LAST] for t in idx])))
                 future_robot.append(half_size(np.stack([robot[t + HORIZON_LAST] for t in idx])))
                 for t in idx:
-                    p = tcp[t + HORIZON_LAST - 1, :3]
+                    p = tcp[t + HORIZON_LAST, :3]  # the TCP of that future frame (tcp_pose[t]: frame t's)
                     labels.append(np.concatenate([probe.project(p), probe.project(np.array([p[0], p[1], 0.0]))]))
                     names.append(f"{os.path.basename(path)}:{group}:{t}")
     return (np.concatenate(now), np.concatenate(future_robot), np.concatenate(future),

@@ -198,7 +198,14 @@ PolicyFactory MakeBuiltinPolicy(const std::string& name, const BuiltinOptions& o
     throw std::invalid_argument("--policy '" + name +
                                 "' is not a built-in policy; valid: " + BuiltinPolicyNames());
   }
-  if (!libraries) libraries = std::make_shared<DemoLibraryCache>(catalog, picture_cache);
+  if (!libraries) {
+    libraries = std::make_shared<DemoLibraryCache>(catalog, picture_cache, options.physics_version);
+  } else if (libraries->physics_version() != options.physics_version) {
+    throw std::invalid_argument(
+        "policy '" + name + "': the shared demo libraries are recorded with physics version " +
+        std::to_string(libraries->physics_version()) + ", the run's is " +
+        std::to_string(options.physics_version) + "; valid: libraries of the run's version");
+  }
   return entry->make(BuiltinContext{options, catalog, picture_cache, libraries});
 }
 

@@ -42,6 +42,9 @@ struct BuiltinOptions {
   std::string backend_model;       // embeddings; "" = the backend's default
   std::string backend_weights;     // mini: TorchScript file; "" = mini/weights/wiser-mini.pt
   std::string library_category;    // "" = the catalog's first category
+  // The run's physics version (--physics-version): the libraries are recorded
+  // with it.
+  int physics_version = scenes::kLatestPhysicsVersion;
   // k, max_distance, horizon, keyframes, temperature, render_clips, and the
   // replan_steps the planner declares (the run's --replan-steps, if given).
   MpcOptions mpc;
@@ -94,7 +97,8 @@ std::string ScoringBackendNames();
 // (an HTTP backend's URL, the mini backend's missing weights file).
 // `libraries`: share recorded libraries between factories (sweeps, benches);
 // null makes a cache for this factory alone. It must have been made for the
-// same catalog and picture cache.
+// same catalog and picture cache, and for options.physics_version (else
+// std::invalid_argument).
 PolicyFactory MakeBuiltinPolicy(const std::string& name, const BuiltinOptions& options,
                                 const tasks::Catalog& catalog, const std::string& picture_cache,
                                 std::shared_ptr<DemoLibraryCache> libraries = nullptr);

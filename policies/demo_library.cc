@@ -20,9 +20,11 @@ const std::vector<double>& LibraryEpisode::ActionAt(int frame) const {
 
 std::shared_ptr<const DemoLibrary> DemoLibrary::Record(const tasks::Scene& scene,
                                                        const std::string& picture_cache,
+                                                       int physics_version,
                                                        const tasks::ExpertOptions& expert) {
-  const std::shared_ptr<const scenes::World> world =
-      scenes::World::Build(tasks::DescribeScene(scene, picture_cache));
+  scenes::SceneDescription description = tasks::DescribeScene(scene, picture_cache);
+  description.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+  const std::shared_ptr<const scenes::World> world = scenes::World::Build(description);
   scenes::Simulation sim(world);
   std::vector<LibraryEpisode> episodes;
   for (const tasks::Task& task : scene.tasks) {
@@ -175,8 +177,11 @@ int DemoLibrary::FindMotion(int motion) const {
 }
 
 DemoLibraryCache::DemoLibraryCache(const tasks::Catalog& catalog, std::string picture_cache,
-                                   tasks::ExpertOptions expert)
-    : catalog_(catalog), picture_cache_(std::move(picture_cache)), expert_(expert) {}
+                                   int physics_version, tasks::ExpertOptions expert)
+    : catalog_(catalog),
+      picture_cache_(std::move(picture_cache)),
+      physics_version_(physics_version),
+      expert_(expert) {}
 
 std::shared_ptr<const DemoLibrary> DemoLibraryCache::Get(tasks::Split split,
                                                          const std::string& category) {
@@ -189,7 +194,9 @@ std::shared_ptr<const DemoLibrary> DemoLibraryCache::Get(tasks::Split split,
     entry = slot;
   }
   std::lock_guard<std::mutex> lock(entry->mutex);
-  if (!entry->library) entry->library = DemoLibrary::Record(scene, picture_cache_, expert_);
+  if (!entry->library) {
+    entry->library = DemoLibrary::Record(scene, picture_cache_, physics_version_, expert_);
+  }
   return entry->library;
 }
 

@@ -69,11 +69,15 @@ class DemoLibrary {
  public:
   // Records the 12 clean demonstrations of `scene` with the privileged expert
   // (tasks::PlanExpert from the reset pose, stepped in a simulator of the
-  // scene) and keeps the scene's World for rendering. Takes about 0.4 s per
-  // demonstration. Throws std::runtime_error if a demonstration fails (the
-  // library must hold all 12 motions) and whatever building the scene throws.
+  // scene with physics `physics_version`: the run's, so that a planner plans
+  // from trajectories of the physics it is evaluated in) and keeps the
+  // scene's World for rendering. Takes about 0.4 s per demonstration. Throws
+  // std::runtime_error if a demonstration fails (the library must hold all 12
+  // motions), std::invalid_argument for an unknown physics version, and
+  // whatever building the scene throws.
   static std::shared_ptr<const DemoLibrary> Record(const tasks::Scene& scene,
                                                    const std::string& picture_cache,
+                                                   int physics_version,
                                                    const tasks::ExpertOptions& expert = {});
 
   // A library of given episodes (`world` may be null: no rendering). `name`
@@ -117,11 +121,13 @@ class DemoLibrary {
 
 // Libraries of catalog scenes, recorded on first use and shared. Get() is
 // thread-safe; concurrent requests for the same scene wait for one recording.
-// The catalog must outlive the cache.
+// The catalog must outlive the cache. Every library is recorded with physics
+// `physics_version` (DemoLibrary::Record).
 class DemoLibraryCache {
  public:
-  DemoLibraryCache(const tasks::Catalog& catalog, std::string picture_cache,
+  DemoLibraryCache(const tasks::Catalog& catalog, std::string picture_cache, int physics_version,
                    tasks::ExpertOptions expert = {});
+  int physics_version() const { return physics_version_; }
   // Throws std::out_of_range for an unknown category (listing valid ones) and
   // what DemoLibrary::Record throws.
   std::shared_ptr<const DemoLibrary> Get(tasks::Split split, const std::string& category);
@@ -133,6 +139,7 @@ class DemoLibraryCache {
   };
   const tasks::Catalog& catalog_;
   std::string picture_cache_;
+  int physics_version_;
   tasks::ExpertOptions expert_;
   std::mutex mutex_;  // guards entries_ (not the entries' contents)
   std::map<std::string, std::shared_ptr<Entry>> entries_;

@@ -11,7 +11,8 @@
 //   joint_positions     float64 [T, 9]
 //   joint_velocities    float64 [T, 9]
 //   actions             float64 [T, 8]            exactly what was executed
-//   tcp_pose            float64 [T, 7]            x, y, z, qw, qx, qy, qz (after the step)
+//   tcp_pose            float64 [T, 7]            x, y, z, qw, qx, qy, qz (before the step:
+//                                                 the TCP of joint_positions[t], shown in frame t)
 //   grasp, reach, success  uint8 [T]              metrics after each step
 // and attributes task_id, instruction, seed, episode, outcome ("success" /
 // "failure"), start_joint_positions (float64[9]), final_state_hash (hex),

@@ -59,7 +59,8 @@ int BenchGwm(const std::vector<std::string>& args) {
   const scenes::CameraSpec main = world->main_camera();
   const Eigen::Isometry3d X_WMain = world->X_WMainCamera();
 
-  const auto libraries = std::make_shared<policies::DemoLibraryCache>(catalog, tasks.picture_cache);
+  const auto libraries = std::make_shared<policies::DemoLibraryCache>(
+      catalog, tasks.picture_cache, builtin.options.physics_version);
   // Per replan (in episode order) of every measured episode.
   struct Measured {
     std::vector<double> proposal, render, score, select, overhead, fps;

@@ -158,7 +158,8 @@ int SweepCommand(const std::vector<std::string>& args) {
   std::vector<std::string> command_line = {"wiser", "sweep"};
   command_line.insert(command_line.end(), args.begin(), args.end());
   // Every configuration plans over the same libraries: record each once.
-  const auto libraries = std::make_shared<policies::DemoLibraryCache>(catalog, tasks.picture_cache);
+  const auto libraries = std::make_shared<policies::DemoLibraryCache>(
+      catalog, tasks.picture_cache, builtin.options.physics_version);
   int errors = 0;
   for (size_t i = 0; i < points.size(); ++i) {
     const SweepPoint& p = points[i];

@@ -35,7 +35,7 @@ const tasks::Catalog& Catalog() {
 // One cache for the whole binary (CTest runs it as one process), so each
 // library is recorded once.
 DemoLibraryCache& Libraries() {
-  static DemoLibraryCache cache(Catalog(), PictureCache());
+  static DemoLibraryCache cache(Catalog(), PictureCache(), scenes::kLatestPhysicsVersion);
   return cache;
 }
 
@@ -217,6 +217,31 @@ TEST(DemoLibrary, RecordsTheTwelveCleanMotions) {
   const auto near = library->Nearest(scenes::JointVector(scenes::kResetJoints), 12, 0.04);
   ASSERT_EQ(near.size(), 12u);
   for (int i = 0; i < 12; ++i) EXPECT_EQ(near[i], (LibraryMatch{i, 0, 0.0}));  // exact
+}
+
+// A planner run with --physics-version 1 plans from demonstrations simulated
+// in version 1: a fresh version-1 simulator stepping the recorded actions
+// reproduces the library's states bitwise, and they differ from version 2's.
+TEST(DemoLibrary, RecordsWithTheRunsPhysicsVersion) {
+  const tasks::Scene& scene = Catalog().Find(tasks::Split::kTrain, Catalog().CategoryNames()[0]);
+  const auto v1 = DemoLibrary::Record(scene, PictureCache(), 1);
+  EXPECT_EQ(v1->world()->description().physics.Canonical(),
+            scenes::PhysicsOptions::ForVersion(1).Canonical());
+  scenes::SceneDescription description = tasks::DescribeScene(scene, PictureCache());
+  description.physics = scenes::PhysicsOptions::ForVersion(1);
+  scenes::Simulation sim(scenes::World::Build(description));
+  const auto v2 = TrainLibrary();
+  ASSERT_EQ(v1->size(), v2->size());
+  for (const int i : {0, 7}) {
+    const LibraryEpisode& e = v1->episodes()[i];
+    sim.Reset(scenes::JointVector(scenes::kResetJoints));
+    for (int t = 0; t < e.frames(); ++t) {
+      ASSERT_EQ(sim.Robot().q, e.joints[t]) << e.task.ToString() << " frame " << t;
+      sim.Step(e.actions[t]);
+    }
+    EXPECT_EQ(sim.Robot().q, e.joints.back()) << e.task.ToString();
+    EXPECT_NE(e.joints.back(), v2->episodes()[i].joints.back()) << e.task.ToString();
+  }
 }
 
 // ---------------------------------------------------------------- planner pieces
@@ -570,6 +595,12 @@ TEST(Baselines, CliFactoryValidatesNamesAndCategories) {
         << e.what();
   }
   flags.options.library_category.clear();
+  // Shared libraries must be of the run's physics version.
+  flags.options.physics_version = 1;
+  EXPECT_THROW(flags.Factory("gt-mpc", Catalog(), PictureCache(),
+                             std::make_shared<DemoLibraryCache>(Catalog(), PictureCache(), 2)),
+               benchmark::UsageError);
+  flags.options.physics_version = scenes::kLatestPhysicsVersion;
   flags.options.mpc.horizon = 30;
   EXPECT_EQ(flags.DefaultLabel("gt-mpc"), "GT-MPC (oracle, horizon 30)");
   EXPECT_EQ(flags.DefaultLabel("random-skill"), "random-skill");
