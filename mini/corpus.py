@@ -6,10 +6,11 @@ cubes and the pictures are in the image, which cube is held, which picture is
 under the gripper. This module loads them and makes the captions: template
 sentences about what is where, what is held, what is placed on what, what
 the picture shows and what is known about it (the knowledge table,
-mini/knowledge.py), and about where a cube is in the row.
+mini/knowledge.py), and about where a cube is in the row; the phrases come
+from mini/language.py.
 
-Nothing here reads the task catalog. The templates are general language about
-table-top scenes.
+Nothing here reads the task catalog. The language is general English about
+table-top scenes, written from grammar and the knowledge table.
 
     /usr/bin/python3 mini/corpus.py captions --corpus DIR --knowledge K.json
         writes DIR/captions.jsonl: one caption per frame (for reading the corpus)
@@ -24,57 +25,14 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-ORDINALS = ["first", "second", "third", "fourth"]
-NUMBER_WORDS = ["no", "one", "two", "three"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import language  # noqa: E402
 
-COLOUR_TEMPLATES = [
-    "the {c} cube", "a {c} cube", "the {c} block", "a {c} block", "the {c} one", "{c}",
-    "the cube that is {c}", "the {c} box", "pick up the {c} cube", "grab the {c} block",
-    "the robot picks up the {c} cube from the table", "lift the {c} cube off the table",
-    "take the {c} cube", "the gripper holds the {c} cube", "the {c} cube in the gripper",
-    "a small {c} cube on the table",
-]
-PICTURE_TEMPLATES = [
-    "{t}", "a picture of {t}", "the picture of {t}", "an image of {t}", "the image of {t}",
-    "a card showing {t}", "the card with {t} on it", "put the cube on {t}",
-    "place the block onto the picture of {t}", "the cube is placed on {t}",
-    "set the object down on the image of {t}", "move the held cube to {t}",
-    "the robot puts the block on the card that shows {t}", "drop it onto {t} on the table",
-]
-POSITION_TEMPLATES = [
-    "{p}", "pick up {p}", "grab {p} from the table", "the robot lifts {p}", "take {p}",
-]
 BOTH_TEMPLATES = [
     "the {c} cube is held over {t}", "the robot holds the {c} block above a picture of {t}",
     "the {c} cube sits on the image of {t}", "a {c} cube placed on {t}",
+    "pick up the {c} cube and put it on {t}", "move the {c} block onto the card showing {t}",
 ]
-
-
-def position_phrases(slot: int, count: int = 4) -> List[str]:
-    """General ways to name the cube at `slot` (0 = leftmost) in a row of `count`."""
-    left, right = slot, count - 1 - slot
-    out = [
-        f"the {ORDINALS[left]} cube from the left", f"the {ORDINALS[right]} cube from the right",
-        f"the {ORDINALS[left]} one counting from the left",
-        f"the {ORDINALS[right]} one counting from the right",
-        f"cube number {left + 1} from the left", f"cube number {right + 1} from the right",
-        f"the cube in position {left + 1} from the left",
-        f"the cube in position {right + 1} from the right",
-        f"the {left + 1}st cube from the left".replace("2st", "2nd").replace("3st", "3rd")
-        .replace("4st", "4th"),
-    ]
-    for n, side in ((left, "left"), (right, "right")):
-        noun = "cube" if n == 1 else "cubes"
-        out += [f"the cube with {NUMBER_WORDS[n]} {noun} to its {side}",
-                f"the cube that has {NUMBER_WORDS[n]} {noun} on its {side}",
-                f"the cube with {n} {noun} to the {side} of it"]
-    if left == 0:
-        out += ["the leftmost cube", "the cube on the far left", "the cube at the left end",
-                "the last cube from the right", "the left end of the row"]
-    if right == 0:
-        out += ["the rightmost cube", "the cube on the far right", "the cube at the right end",
-                "the last cube from the left", "the right end of the row"]
-    return out
 
 
 def load_knowledge(path: str) -> Tuple[Dict[str, dict], Dict[str, List[int]]]:
@@ -134,15 +92,16 @@ class Corpus:
 
 
 def colour_caption(rng: random.Random, colour: str) -> str:
-    return rng.choice(COLOUR_TEMPLATES).format(c=colour)
+    return language.pick_prompt(rng, language.colour_phrase(rng, colour))
 
 
-def picture_caption(rng: random.Random, picture: dict) -> str:
-    return rng.choice(PICTURE_TEMPLATES).format(t=rng.choice(picture["texts"]))
+def picture_caption(rng: random.Random, picture: dict, facts: Dict[int, List[str]]) -> str:
+    return language.place_prompt(rng, language.picture_phrase(
+        rng, language.picture_text(rng, picture, facts)))
 
 
 def position_caption(rng: random.Random, slot: int) -> str:
-    return rng.choice(POSITION_TEMPLATES).format(p=rng.choice(position_phrases(slot)))
+    return language.pick_prompt(rng, language.position_phrase(rng, slot))
 
 
 def frame_caption(rng: random.Random, corpus: Corpus, pictures: Dict[str, dict], r: int) -> str:
@@ -163,7 +122,7 @@ def frame_caption(rng: random.Random, corpus: Corpus, pictures: Dict[str, dict],
         slot = corpus.slot_order(int(corpus.scene_of[r])).index(nearest)
         colour = scene["cubes"][nearest]["colour"]
         parts.append(f"the gripper reaches for the {colour} cube, "
-                     f"{rng.choice(position_phrases(slot))}")
+                     f"{language.position_phrase(rng, slot)}")
     else:
         parts.append("the robot arm is raised and holds nothing")
     names = [pictures[p["id"]]["name"] for p in scene["pictures"]]

@@ -16,10 +16,14 @@ normalised and the three are concatenated and divided by sqrt(3). A clip is
 embedded by its last frame: where the candidate ends up is what its sub-task
 is about.
 
-Text side (`encode_text`): lower-case words (letters and digits), a learned
-vector per word, one attention pooling per part, and one gate per part (how
-much the text talks about colour, pictures or positions: the largest of its
-words' gate logits). The text embedding is the gated parts, normalised.
+Text side (`encode_text`): lower-case words (letters and digits, and the
+arithmetic symbols), each read as the mean of its pieces' vectors (the word
+and its character 3- to 5-grams, fastText's scheme, so a word never seen in
+training is read from the n-grams it shares with known words, and no word is
+dropped), one attention pooling per part (the position part over two
+transformer layers, for word order), and one gate per part (how much the text talks about colour, pictures
+or positions: the largest over its words). The text embedding is the gated
+parts, normalised.
 
 Both sides are TorchScript-compatible; `export.py` writes the module that the
 C++ `mini` backend loads (methods `encode_text(List[str])` and
@@ -129,68 +133,158 @@ class PositionHead(nn.Module):
         return self.mlp(4.0 * x)
 
 
+SYMBOLS = "+*/=#×÷"
+
+
 def tokenize(text: str) -> List[str]:
-    """Lower-case runs of letters and digits ("T-shirt's" -> ["t", "shirt", "s"])."""
+    """Lower-case runs of letters and digits, and arithmetic symbols as tokens of their own.
+
+    "T-shirt's" -> ["t", "shirt", "s"]; "2 + 6" -> ["2", "+", "6"]; a "-" between a space or a
+    digit and a space or a digit is a minus sign ("8 - 1", "8-1"), elsewhere it joins words."""
     words: List[str] = []
     current = ""
-    for ch in text.lower():
+    chars = list(text.lower())
+    for i, ch in enumerate(chars):
+        minus = False
+        if ch == "-":
+            before = chars[i - 1] if i > 0 else " "
+            after = chars[i + 1] if i + 1 < len(chars) else " "
+            minus = (before == " " or before.isdigit()) and (after == " " or after.isdigit())
         if ch.isalnum():
             current += ch
-        elif current != "":
+            continue
+        if current != "":
             words.append(current)
             current = ""
+        if minus or "+*/=#×÷".find(ch) >= 0:  # SYMBOLS (TorchScript reads no globals)
+            words.append(ch)
     if current != "":
         words.append(current)
     return words
 
 
-class TextEncoder(nn.Module):
-    def __init__(self, vocab: Dict[str, int], width: int = 128):
+def word_pieces(word: str, min_n: int = 3, max_n: int = 5) -> List[str]:
+    """The pieces a word is read by: the word itself and its character n-grams (fastText's),
+    with "<" and ">" marking the word's ends ("cube" -> "<cube>", "<cu", "cub", ...)."""
+    marked = "<" + word + ">"
+    pieces = [marked]
+    for n in range(min_n, max_n + 1):
+        for i in range(0, len(marked) - n + 1):
+            g = marked[i:i + n]
+            if g != marked:
+                pieces.append(g)
+    return pieces
+
+
+class Block(nn.Module):
+    """One pre-norm transformer layer over the words of a text."""
+
+    def __init__(self, width: int, heads: int):
         super().__init__()
-        self.vocab = vocab
-        n = len(vocab) + 1  # index 0: padding
-        self.words = nn.Embedding(n, width, padding_idx=0)
-        self.attend = nn.Embedding(n, 3, padding_idx=0)  # attention logit per part
-        self.gate = nn.Embedding(n, 3, padding_idx=0)    # gate logit per part
-        nn.init.normal_(self.words.weight, std=0.3)
-        nn.init.zeros_(self.attend.weight)
-        nn.init.constant_(self.gate.weight, -2.0)
+        self.norm1 = nn.LayerNorm(width)
+        self.attn = nn.MultiheadAttention(width, heads, batch_first=True)
+        self.norm2 = nn.LayerNorm(width)
+        self.ff = nn.Sequential(nn.Linear(width, 2 * width), nn.GELU(), nn.Linear(2 * width, width))
+
+    def forward(self, x: torch.Tensor, pad: torch.Tensor) -> torch.Tensor:
+        y = self.norm1(x)
+        y, _ = self.attn(y, y, y, key_padding_mask=pad, need_weights=False)
+        x = x + y
+        return x + self.ff(self.norm2(x))
+
+
+class TextEncoder(nn.Module):
+    """Words read through their pieces (so no word is unknown: an unseen word is the mean of
+    its known n-grams), one attention pooling and one gate per part. The colour and picture
+    parts pool the word vectors themselves (what is named does not depend on word order); the
+    position part pools the output of a small transformer over them, since there order is the
+    meaning ("just left of the rightmost" is not "just right of the leftmost")."""
+
+    def __init__(self, pieces: Dict[str, int], width: int = 128, layers: int = 2, heads: int = 4,
+                 max_words: int = 48):
+        super().__init__()
+        self.pieces = pieces
+        self.max_words = max_words
+        n = len(pieces) + 1  # index 0: padding
+        # The mean of a word's known pieces, without materialising (B, L, G, width).
+        # Sparse gradients: a step touches a few thousand of the rows.
+        self.table = nn.EmbeddingBag(n, width, mode="mean", padding_idx=0, sparse=True)
+        nn.init.normal_(self.table.weight, std=0.3)
         with torch.no_grad():
-            self.words.weight[0].zero_()
-            self.gate.weight[0].fill_(-30.0)
+            self.table.weight[0].zero_()
+        self.place = nn.Embedding(max_words, width)
+        nn.init.normal_(self.place.weight, std=0.02)
+        self.blocks = nn.ModuleList([Block(width, heads) for _ in range(layers)])
+        self.norm = nn.LayerNorm(width)
+        self.attend = nn.Linear(width, 2)           # colour, picture: over the words
+        self.attend_position = nn.Linear(width, 1)  # position: over the transformer's output
+        self.gate = nn.Linear(width, 3)
+        for lin in (self.attend, self.attend_position):
+            nn.init.zeros_(lin.weight)
+            nn.init.zeros_(lin.bias)
+        nn.init.zeros_(self.gate.weight)
+        nn.init.constant_(self.gate.bias, -2.0)
         self.colour = nn.Sequential(nn.Linear(width, width), nn.ReLU(), nn.Linear(width, COLOUR_DIM))
         self.picture = nn.Sequential(nn.Linear(width, 2 * width), nn.ReLU(),
                                      nn.Linear(2 * width, PICTURE_DIM))
         self.position = nn.Sequential(nn.Linear(width, width), nn.ReLU(), nn.Linear(width, SLOTS))
 
-    def ids(self, texts: List[str]) -> torch.Tensor:
-        rows: List[List[int]] = []
-        longest = 1
-        for t in texts:
-            row: List[int] = []
-            for w in tokenize(t):
-                if w in self.vocab:
-                    row.append(self.vocab[w])
-            rows.append(row)
-            longest = max(longest, len(row))
-        out = torch.zeros(len(texts), longest, dtype=torch.long)
-        for i, row in enumerate(rows):
-            for j, v in enumerate(row):
-                out[i, j] = v
+    def word_ids(self, word: str) -> List[int]:
+        out: List[int] = []
+        for p in word_pieces(word):
+            if p in self.pieces:
+                out.append(self.pieces[p])
         return out
 
-    def parts(self, ids: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor,
-                                                torch.Tensor]:
-        """ids (B, L) -> colour (B, 64) unit, picture (B, 128) unit, slot logits (B, 4), gates (B, 3)."""
-        mask = ids > 0
-        e = self.words(ids)
-        a = self.attend(ids).masked_fill(~mask.unsqueeze(2), -1e4)
-        w = torch.softmax(a, dim=1) * mask.unsqueeze(2).to(e.dtype)
-        pooled = torch.einsum("blp,bld->bpd", w, e)  # (B, 3, width)
+    def ids(self, texts: List[str]) -> torch.Tensor:
+        """Texts -> piece ids (B, L, G): L words (at most max_words), G pieces per word, 0 pads.
+        A word none of whose pieces is known keeps its place (-1; its vector is zero)."""
+        rows: List[List[List[int]]] = []
+        longest = 1
+        most = 1
+        for t in texts:
+            row: List[List[int]] = []
+            for w in tokenize(t)[:self.max_words]:
+                ids = self.word_ids(w)
+                row.append(ids)
+                most = max(most, len(ids))
+            rows.append(row)
+            longest = max(longest, len(row))
+        out = torch.zeros(len(texts), longest, most, dtype=torch.long)
+        for i, row in enumerate(rows):
+            for j, ids in enumerate(row):
+                if len(ids) == 0:
+                    out[i, j, 0] = -1
+                for k, v in enumerate(ids):
+                    out[i, j, k] = v
+        return out
+
+    def parts(self, ids: torch.Tensor, with_position: bool = True) -> Tuple[
+            torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """ids (B, L, G) -> colour (B, 64) unit, picture (B, 128) unit, slot logits (B, 4),
+        gates (B, 3). with_position=False skips the transformer (slot logits are zeros): for
+        training steps that do not read them."""
+        present = (ids != 0).any(dim=2)                       # (B, L) a word is there
+        known = ids.clamp(min=0)
+        b, length, g = known.shape
+        words = self.table(known.reshape(b * length, g)).reshape(b, length, -1)
+        mask = present.unsqueeze(2)
+        a = self.attend(words).masked_fill(~mask, -1e4)
+        w = torch.softmax(a, dim=1) * mask.to(words.dtype)
+        pooled = torch.einsum("blp,bld->bpd", w, words)       # (B, 2, width)
         colour = F.normalize(self.colour(pooled[:, 0]), dim=1)
         picture = F.normalize(self.picture(pooled[:, 1]), dim=1)
-        slots = self.position(pooled[:, 2])
-        gates = torch.sigmoid(self.gate(ids).amax(dim=1))
+        gates = torch.sigmoid(self.gate(words).masked_fill(~mask, -30.0).amax(dim=1))
+        if not with_position:
+            return colour, picture, torch.zeros(b, 4, dtype=words.dtype), gates  # 4: SLOTS
+        x = words + self.place(torch.arange(length, device=ids.device)).unsqueeze(0)
+        pad = ~present
+        for block in self.blocks:
+            x = block(x, pad)
+        h = self.norm(x)
+        ap = self.attend_position(h).masked_fill(~mask, -1e4)
+        wp = torch.softmax(ap, dim=1) * mask.to(h.dtype)
+        slots = self.position((wp * h).sum(dim=1))
         return colour, picture, slots, gates
 
 
@@ -204,14 +298,14 @@ def combine(colour: torch.Tensor, picture: torch.Tensor, slot_logits: torch.Tens
 
 
 class WiserMini(nn.Module):
-    def __init__(self, vocab: Dict[str, int], locator_width: int = 16, colour_width: int = 16,
-                 picture_width: int = 16, text_width: int = 128):
+    def __init__(self, pieces: Dict[str, int], locator_width: int = 16, colour_width: int = 16,
+                 picture_width: int = 16, text_width: int = 128, text_layers: int = 2):
         super().__init__()
         self.locator = Locator(locator_width)
         self.colour_tower = Tower(COLOUR_DIM, colour_width, 2)
         self.picture_tower = Tower(PICTURE_DIM, picture_width, 3)
         self.position_head = PositionHead()
-        self.text = TextEncoder(vocab, text_width)
+        self.text = TextEncoder(pieces, text_width, text_layers)
         self.logit_scale = nn.Parameter(torch.tensor(math.log(10.0)))
 
     def frame_parts(self, frames: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor,

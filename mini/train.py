@@ -40,6 +40,7 @@ import torch.nn.functional as F
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import corpus as corpus_lib  # noqa: E402
+import language  # noqa: E402
 import model as model_lib  # noqa: E402
 
 
@@ -64,22 +65,34 @@ def state_sha256(module: torch.nn.Module) -> str:
     return h.hexdigest()
 
 
-def build_vocab(pictures: Dict[str, dict], colours: Dict[str, list], max_words: int) -> Dict[str, int]:
-    counts: Dict[str, int] = {}
+def vocabulary_texts(pictures: Dict[str, dict], colours: Dict[str, list], seed: int) -> List[str]:
+    """The texts the piece vocabulary is counted on: the knowledge table and a large sample of
+    the corpus language (mini/language.py), never the catalog."""
     texts: List[str] = []
     for p in pictures.values():
         texts += p["texts"] + [p["name"]]
     texts += list(colours)
-    for templates in (corpus_lib.COLOUR_TEMPLATES, corpus_lib.PICTURE_TEMPLATES,
-                      corpus_lib.POSITION_TEMPLATES, corpus_lib.BOTH_TEMPLATES):
-        texts += [t.replace("{c}", "").replace("{t}", "").replace("{p}", "") for t in templates]
-    for slot in range(4):
-        texts += corpus_lib.position_phrases(slot)
+    sample = language.sample_phrases(list(pictures.values()), list(colours), 20000, seed)
+    rng = random.Random(seed)
+    texts += [language.pick_prompt(rng, t) for t in sample["position"] + sample["colour"]]
+    texts += [language.place_prompt(rng, t) for t in sample["picture"]]
+    texts += [t.replace("{c}", "").replace("{t}", "") for t in corpus_lib.BOTH_TEMPLATES]
+    return texts
+
+
+def build_pieces(texts: List[str], max_pieces: int, min_count: int) -> Dict[str, int]:
+    """Piece -> id (from 1): every whole word, and the character n-grams seen at least
+    `min_count` times, the most frequent first, at most `max_pieces` in all."""
+    counts: Dict[str, int] = {}
+    words = set()
     for t in texts:
         for w in model_lib.tokenize(t):
-            counts[w] = counts.get(w, 0) + 1
-    words = sorted(counts, key=lambda w: (-counts[w], w))[:max_words]
-    return {w: i + 1 for i, w in enumerate(sorted(words))}
+            words.add("<" + w + ">")
+            for p in model_lib.word_pieces(w):
+                counts[p] = counts.get(p, 0) + 1
+    keep = [p for p in counts if p in words or counts[p] >= min_count]
+    keep = sorted(keep, key=lambda p: (-counts[p], p))[:max_pieces]
+    return {p: i + 1 for i, p in enumerate(sorted(keep))}
 
 
 def contrastive(a: torch.Tensor, b: torch.Tensor, labels: List[str], scale: torch.Tensor) -> torch.Tensor:
@@ -92,7 +105,7 @@ def contrastive(a: torch.Tensor, b: torch.Tensor, labels: List[str], scale: torc
 
 
 class Trainer:
-    def __init__(self, args, corpus: corpus_lib.Corpus, pictures, colours, vocab):
+    def __init__(self, args, corpus: corpus_lib.Corpus, pictures, colours, pieces):
         self.args = args
         self.c = corpus
         self.pictures = pictures
@@ -105,19 +118,46 @@ class Trainer:
         self.train_rows = rows[corpus.scene_of < self.val_from]
         self.val_rows = rows[corpus.scene_of >= self.val_from]
         self.frames = torch.from_numpy(corpus.frames)  # uint8 (N, 112, 224, 3)
-        self.model = model_lib.WiserMini(vocab, args.locator_width, args.colour_width,
-                                         args.picture_width, args.text_width)
-        # Word tables: a word's row only learns on the steps its word is drawn, so
-        # they get a larger step (and no weight decay).
-        tables = [self.model.text.words.weight, self.model.text.attend.weight,
-                  self.model.text.gate.weight]
+        self.model = model_lib.WiserMini(pieces, args.locator_width, args.colour_width,
+                                         args.picture_width, args.text_width, args.text_layers)
+        self.facts = language.count_facts(pictures.values())
+        self.id_cache: Dict[str, torch.Tensor] = {}
+        self.word_cache: Dict[str, List[int]] = {}
+        # The piece table: a piece's row only learns on the steps its word is drawn, so
+        # it gets a larger step (and no weight decay).
+        tables = [self.model.text.table.weight]
         others = [q for q in self.model.parameters() if all(q is not t for t in tables)]
-        self.opt = torch.optim.AdamW([{"params": others},
-                                      {"params": tables, "lr": args.lr * args.table_lr_scale,
-                                       "weight_decay": 0.0}], lr=args.lr, weight_decay=1e-4)
+        self.opt = torch.optim.AdamW(others, lr=args.lr, weight_decay=1e-4)
+        self.opt_table = torch.optim.SparseAdam(tables, lr=args.lr * args.table_lr_scale)
         self.reach_rows = self.train_rows[[corpus.mode[r] == "reach" for r in self.train_rows]]
         self.under_rows = self.train_rows[corpus.under[self.train_rows] >= 0]
         self.held_rows = self.train_rows[corpus.held[self.train_rows] >= 0]
+
+    def text_ids(self, texts: List[str]) -> torch.Tensor:
+        """model.text.ids with a cache per text (captions repeat), padded to one tensor."""
+        rows = []
+        for t in texts:
+            ids = self.id_cache.get(t)
+            if ids is None:
+                # model.text.ids([t])[0], with the pieces of each word looked up once.
+                words = []
+                for w in model_lib.tokenize(t)[:self.model.text.max_words]:
+                    if w not in self.word_cache:
+                        self.word_cache[w] = self.model.text.word_ids(w) or [-1]
+                    words.append(self.word_cache[w])
+                ids = torch.zeros(max(1, len(words)), max([1] + [len(w) for w in words]),
+                                  dtype=torch.long)
+                for j, w in enumerate(words):
+                    ids[j, :len(w)] = torch.tensor(w)
+                if len(self.id_cache) < 400000:
+                    self.id_cache[t] = ids
+            rows.append(ids)
+        length = max(r.shape[0] for r in rows)
+        most = max(r.shape[1] for r in rows)
+        out = torch.zeros(len(rows), length, most, dtype=torch.long)
+        for i, r in enumerate(rows):
+            out[i, :r.shape[0], :r.shape[1]] = r
+        return out
 
     def float_frames(self, rows: np.ndarray) -> torch.Tensor:
         return self.frames[torch.from_numpy(rows)].permute(0, 3, 1, 2).float() / 255.0
@@ -205,7 +245,7 @@ class Trainer:
         crops = self.local_glimpse(rows, centres, model_lib.COLOUR_GLIMPSE, model_lib.COLOUR_SAMPLES)
         img = m.colour_tower(crops)
         texts = [corpus_lib.colour_caption(t, n) for n in names]
-        tc, _, _, tg_c = m.text.parts(m.text.ids(texts))
+        tc, _, _, tg_c = m.text.parts(self.text_ids(texts), False)
         scale = m.logit_scale.exp().clamp(max=100.0)
         losses["colour"] = contrastive(img, tc, names, scale)
         # Picture.
@@ -213,25 +253,28 @@ class Trainer:
         crops = self.local_glimpse(rows, centres, model_lib.PICTURE_GLIMPSE,
                                    model_lib.PICTURE_SAMPLES)
         img = m.picture_tower(crops)
-        texts = [corpus_lib.picture_caption(t, self.pictures[i]) for i in ids]
-        _, tp, _, tg_p = m.text.parts(m.text.ids(texts))
+        texts = [corpus_lib.picture_caption(t, self.pictures[i], self.facts) for i in ids]
+        _, tp, _, tg_p = m.text.parts(self.text_ids(texts), False)
         losses["picture"] = contrastive(img, tp, ids, scale)
         # Position.
         rows = self.rng.choice(self.reach_rows, a.batch // 2)
         slots = torch.tensor([self.slot_of_nearest(int(r)) for r in rows])
         ground = torch.tensor(self.c.ground[rows]) + torch.randn(len(rows), 2) * 1.5
         losses["position_image"] = F.cross_entropy(m.position_head(ground), slots)
-        texts = [corpus_lib.position_caption(t, int(s)) for s in slots]
-        _, _, ts, tg_s = m.text.parts(m.text.ids(texts))
-        losses["position_text"] = F.cross_entropy(ts, slots)
+        # The position language is the richest part of the corpus: its own, larger batch.
+        text_slots = torch.from_numpy(self.rng.integers(0, model_lib.SLOTS, a.position_text_batch))
+        texts = [corpus_lib.position_caption(t, int(s)) for s in text_slots]
+        _, _, ts, tg_s = m.text.parts(self.text_ids(texts))
+        losses["position_text"] = F.cross_entropy(ts, text_slots)
         # Gates: colour, picture and position captions, and captions of both.
         both = []
         for _ in range(a.batch // 4):
             scene = self.c.scenes[int(self.rng.integers(self.val_from))]
             pic = self.pictures[scene["pictures"][int(self.rng.integers(3))]["id"]]
             both.append(t.choice(corpus_lib.BOTH_TEMPLATES).format(
-                c=scene["cubes"][int(self.rng.integers(4))]["colour"], t=t.choice(pic["texts"])))
-        tg_b = m.text.parts(m.text.ids(both))[3]
+                c=scene["cubes"][int(self.rng.integers(4))]["colour"],
+                t=language.picture_text(t, pic, self.facts)))
+        tg_b = m.text.parts(self.text_ids(both), False)[3]
         gates = torch.cat([tg_c, tg_p, tg_s, tg_b]).clamp(1e-6, 1 - 1e-6)
         want = torch.cat([torch.tensor([[1.0, 0, 0]]).expand(len(tg_c), 3),
                           torch.tensor([[0, 1.0, 0]]).expand(len(tg_p), 3),
@@ -240,17 +283,30 @@ class Trainer:
         losses["gates"] = F.binary_cross_entropy(gates, want)
         total = sum(losses.values())
         self.opt.zero_grad()
+        self.opt_table.zero_grad()
         total.backward()
         self.opt.step()
+        self.opt_table.step()
         out = {k: float(v) for k, v in losses.items()}
         out["total"] = float(total)
         return out
 
     @torch.no_grad()
     def validate(self) -> Dict[str, float]:
-        """Retrieval through the full model on the held-out scenes' frames."""
+        """Retrieval through the full model on the held-out scenes' frames; and the text side
+        alone on phrases drawn with a seed of their own (the slot a position phrase names, the
+        colour and picture a phrase names among four and three)."""
         m = self.model
         m.eval()
+        vrng = random.Random(12345)
+        self.val_position_slots = m.text.parts(m.text.ids(
+            ["the cube " + ["at the left end", "second from the left", "second from the right",
+                            "at the right end"][s] for s in range(4)]))[2]
+        text_hits = []
+        for _ in range(200):
+            slot = vrng.randrange(4)
+            phrase = corpus_lib.position_caption(vrng, slot)
+            text_hits.append(int(m.text.parts(m.text.ids([phrase]))[2].argmax()) == slot)
         rows = self.val_rows
         colour, picture, slots, points = [], [], [], []
         for i in range(0, len(rows), 64):
@@ -273,10 +329,10 @@ class Trainer:
                 tp = m.text.parts(m.text.ids(names))[1]
                 hits["picture"].append(int((tp @ picture[k]).argmax()) == under)
             if self.c.mode[r] == "reach":
-                ts = m.text.parts(m.text.ids([corpus_lib.position_phrases(s)[0] for s in range(4)]))[2]
                 p_img = torch.softmax(slots[k], 0)
-                p_txt = torch.softmax(ts, 1)
+                p_txt = torch.softmax(self.val_position_slots, 1)
                 hits["position"].append(int((p_txt.sqrt() @ p_img.sqrt()).argmax()) == self.slot_of_nearest(int(r)))
+        out["val_position_text_accuracy"] = float(np.mean(text_hits))
         for k, v in hits.items():
             out[f"val_{k}_accuracy"] = float(np.mean(v)) if v else float("nan")
             out[f"val_{k}_n"] = len(v)
@@ -337,6 +393,7 @@ def main(argv: List[str]) -> int:
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--batch", type=int, default=128)
     p.add_argument("--locator-batch", type=int, default=16)
+    p.add_argument("--position-text-batch", type=int, default=128)
     p.add_argument("--lr", type=float, default=2e-3)
     p.add_argument("--table-lr-scale", type=float, default=10.0)
     p.add_argument("--seed", type=int, default=0)
@@ -344,7 +401,9 @@ def main(argv: List[str]) -> int:
     p.add_argument("--max-scenes", type=int, default=0)
     p.add_argument("--val-scenes", type=int, default=100)
     p.add_argument("--eval-every", type=int, default=500)
-    p.add_argument("--max-words", type=int, default=16000)
+    p.add_argument("--max-pieces", type=int, default=40000)
+    p.add_argument("--min-piece-count", type=int, default=3)
+    p.add_argument("--text-layers", type=int, default=2)
     p.add_argument("--locator-width", type=int, default=16)
     p.add_argument("--colour-width", type=int, default=16)
     p.add_argument("--picture-width", type=int, default=16)
@@ -358,13 +417,16 @@ def main(argv: List[str]) -> int:
     corpus = corpus_lib.Corpus(args.corpus, args.max_scenes)
     if len(corpus.scenes) <= args.val_scenes:
         raise SystemExit(f"--val-scenes {args.val_scenes}: the corpus has only {len(corpus.scenes)} scenes")
-    vocab = build_vocab(pictures, colours, args.max_words)
-    trainer = Trainer(args, corpus, pictures, colours, vocab)
+    pieces = build_pieces(vocabulary_texts(pictures, colours, args.seed), args.max_pieces,
+                          args.min_piece_count)
+    trainer = Trainer(args, corpus, pictures, colours, pieces)
     print(f"train: {len(trainer.train_rows)} frames of {trainer.val_from} scenes, "
-          f"validation {len(trainer.val_rows)} frames; vocabulary {len(vocab)} words; "
+          f"validation {len(trainer.val_rows)} frames; {len(pieces)} word pieces; "
           f"{sum(x.numel() for x in trainer.model.parameters())} parameters", file=sys.stderr)
-    schedule = torch.optim.lr_scheduler.LambdaLR(
-        trainer.opt, lambda s: min(1.0, (s + 1) / 200) * 0.5 * (1 + math.cos(math.pi * min(s, args.steps) / args.steps)))
+    def warm_cosine(s: int) -> float:
+        return min(1.0, (s + 1) / 200) * 0.5 * (1 + math.cos(math.pi * min(s, args.steps) / args.steps))
+    schedules = [torch.optim.lr_scheduler.LambdaLR(o, warm_cosine)
+                 for o in (trainer.opt, trainer.opt_table)]
     log: List[dict] = []
     smooth: Dict[str, float] = {}
     try:
@@ -375,7 +437,8 @@ def main(argv: List[str]) -> int:
     train_started = time.time()
     for s in bar:
         losses = trainer.step()
-        schedule.step()
+        for schedule in schedules:
+            schedule.step()
         for k, v in losses.items():
             smooth[k] = v if k not in smooth else 0.95 * smooth[k] + 0.05 * v
         if (s + 1) % 50 == 0:
@@ -400,7 +463,7 @@ def main(argv: List[str]) -> int:
         "state_sha256": state_sha256(model),
         "embedding_dim": model_lib.EMBED_DIM,
         "parameters": sum(x.numel() for x in model.parameters()),
-        "vocabulary_words": len(vocab),
+        "word_pieces": len(pieces),
         "seed": args.seed,
         "revision": git_revision(),
         "command": "/usr/bin/python3 mini/train.py " + " ".join(argv),

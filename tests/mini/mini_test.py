@@ -11,7 +11,8 @@ Checks:
      byte-identically);
   3. a tiny configuration trains (< 2 min), its loss falls, and the exported
      TorchScript module loads and embeds texts and clips into unit vectors of
-     the documented shape;
+     the documented shape, and reads a word it never saw (no word dropped);
+     the contamination report runs on the test split;
   4. the grounded world model (mini/gwm.py) trains on a few training-split
      demonstrations on top of it, its loss falls, its manifest holds both
      digests, and `wiser eval --policy gwm-mpc --backend mini` runs an episode
@@ -103,7 +104,8 @@ def main():
     env = dict(os.environ, OMP_WAIT_POLICY="PASSIVE")
     tiny = ["--corpus", corpus, "--knowledge", knowledge, "--steps", "100", "--batch", "32",
             "--locator-batch", "8", "--val-scenes", "1", "--eval-every", "100", "--locator-width", "8",
-            "--colour-width", "8", "--picture-width", "8", "--text-width", "32", "--max-words", "3000"]
+            "--colour-width", "8", "--picture-width", "8", "--text-width", "32", "--text-layers", "1",
+            "--max-pieces", "3000"]
     for out in (weights, weights + "-again"):
         run([PY, os.path.join(ROOT, "mini", "train.py"), "--out", out] + tiny, env=env, timeout=300)
     states = [json.load(open(os.path.join(out, "manifest.json")))["state_sha256"]
@@ -123,6 +125,8 @@ def main():
         "import torch,sys\n"
         "m=torch.jit.load(sys.argv[1])\n"
         "t=m.encode_text(['Pick up the red cube from the table','a picture of a dog'])\n"
+        "u=m.encode_text(['Pick up the qzxv cube from the table'])\n"
+        "assert not torch.allclose(u, m.encode_text(['Pick up the cube from the table'])), 'a word was dropped'\n"
         "c=m.encode_clips(torch.zeros(3,6,224,448,3,dtype=torch.uint8))\n"
         "assert t.shape==(2,196) and c.shape==(3,196), (t.shape,c.shape)\n"
         "assert torch.allclose(t.norm(dim=1),torch.ones(2),atol=1e-4)\n"
@@ -130,6 +134,17 @@ def main():
         "print('ok')\n")
     run([PY, "-c", check, os.path.join(weights, "wiser-mini.pt")], env=env)
     print("ok: the exported module embeds texts and clips")
+
+    # The contamination report on the committed corpus configuration (a smaller sample).
+    report = os.path.join(work, "contamination.json")
+    out = run([PY, os.path.join(ROOT, "mini", "contamination.py"), "--knowledge", knowledge,
+               "--samples", "3000", "--out", report], timeout=300).stdout
+    rows = json.load(open(report))["phrases"]
+    kinds = {r["kind"] for r in rows}
+    assert kinds == {"cube_colour", "cube_position", "picture_literal", "picture_knowledge"}, kinds
+    assert all(r["distance"] >= 0 and isinstance(r["unknown_words"], list) for r in rows)
+    assert "cube_position" in out, out
+    print(f"ok: contamination report on {len(rows)} test phrases")
 
     # 4. The world model on a few demonstrations.
     demos = os.path.join(work, "demos")

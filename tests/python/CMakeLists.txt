@@ -49,3 +49,8 @@ add_test(NAME mini_pretraining
                  $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/mini_work)
 set_tests_properties(mini_pretraining PROPERTIES TIMEOUT 600 LABELS python
                      ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
+# The corpus language's logical forms, arithmetic and counting facts (mini/language.py).
+add_test(NAME mini_language
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/mini/language_test.py)
+set_tests_properties(mini_language PROPERTIES LABELS python ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
