@@ -11,6 +11,8 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   nlohmann-json3-dev libyaml-cpp-dev
   libfreetype-dev fonts-noto-color-emoji fonts-dejavu-core
+  # HarfBuzz shapes emoji sequences (flags, keycaps, ZWJ sequences) into one glyph for pictures.
+  libharfbuzz-dev
   libhdf5-dev libdeflate-dev
   libboost-dev libmsgpack-cxx-dev libssl-dev
   libpcl-dev
@@ -25,8 +27,8 @@ packages=(
   # weights (docs/scoring.md).
   libtorch-dev
   # wiser-mini's public knowledge (mini/knowledge.py): CLDR emoji and country names, emoji
-  # lists, WordNet, X11 colour names; matplotlib draws its loss curve.
-  unicode-cldr-core unicode-data wordnet-base x11-common fontconfig python3-matplotlib
+  # lists, WordNet, GCIDE definitions, X11 colour names; matplotlib draws its loss curve.
+  unicode-cldr-core unicode-data wordnet-base dict-gcide x11-common fontconfig python3-matplotlib
   slurm-wlm munge
   # The yardstick of `wiser bench sim --peer mujoco`, so the suite runs it too: a build that finds
   # its headers compiles the peer, which loads libmujoco.so at run time; evaluations never use it.

@@ -10,6 +10,8 @@
 
 #include <ft2build.h>
 #include FT_FREETYPE_H
+#include <hb-ft.h>
+#include <hb.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -278,6 +280,98 @@ cv::Mat Resize(const cv::Mat& src, int w, int h) {
   return dst;
 }
 
+// The colour bitmaps come in one strike (136 x 128 in Noto): it must be
+// selected; FT_Set_Pixel_Sizes fails on a bitmap-only font.
+void SelectColourStrike(FT_Face face, const FontFile& font) {
+  if (face->num_fixed_sizes < 1 || FT_Select_Size(face, 0) != 0) {
+    throw std::runtime_error("picture: font '" + font.path +
+                             "' has no colour bitmap strike; reinstall " + font.package);
+  }
+}
+
+// Glyph `index` of `face` (its colour strike selected) as the emoji card;
+// `name` ("U+1F992", "U+1F1EB U+1F1F7") names it in errors.
+scenes::ImageRgb8 DrawColourGlyph(FT_Face face, FT_UInt index, const std::string& name, int size_px,
+                                  const FontFile& font) {
+  if (FT_Load_Glyph(face, index, FT_LOAD_COLOR) != 0 ||
+      face->glyph->bitmap.pixel_mode != FT_PIXEL_MODE_BGRA) {
+    throw std::runtime_error("picture: cannot load emoji " + name + " as a colour bitmap from '" +
+                             font.path + "'");
+  }
+  const FT_Bitmap& b = face->glyph->bitmap;
+  // FreeType gives premultiplied BGRA; keep it premultiplied through the
+  // resize so transparent pixels' colour does not bleed into the edges.
+  cv::Mat bgra(static_cast<int>(b.rows), static_cast<int>(b.width), CV_8UC4);
+  for (int r = 0; r < bgra.rows; ++r) {
+    std::copy_n(b.buffer + r * b.pitch, b.width * 4, bgra.ptr<std::uint8_t>(r));
+  }
+  cv::Mat alpha;
+  cv::extractChannel(bgra, alpha, 3);
+  const cv::Rect ink = cv::boundingRect(alpha);
+  if (ink.empty()) {
+    throw std::invalid_argument("picture: emoji " + name + " in " + FileName(font.path) +
+                                " has no visible pixels");
+  }
+  const double target = kFill * size_px;
+  const double scale = target / std::max(ink.width, ink.height);
+  const int w = std::max(1, static_cast<int>(std::lround(ink.width * scale)));
+  const int h = std::max(1, static_cast<int>(std::lround(ink.height * scale)));
+  const cv::Mat scaled = Resize(bgra(ink), w, h);
+  // Un-premultiplying (C = P / a) and compositing on white (C a + 255 (1 - a))
+  // together are P + 255 - a: done in one exact integer step.
+  cv::Mat rgb(h, w, CV_8UC3);
+  for (int r = 0; r < h; ++r) {
+    const auto* s = scaled.ptr<cv::Vec4b>(r);
+    auto* d = rgb.ptr<cv::Vec3b>(r);
+    for (int c = 0; c < w; ++c) {
+      const int a = s[c][3];
+      for (int k = 0; k < 3; ++k) {
+        d[c][k] = static_cast<std::uint8_t>(std::min(255, s[c][2 - k] + 255 - a));
+      }
+    }
+  }
+  return ToImage(CentreOnCard(rgb, size_px, cv::Scalar(255, 255, 255)));
+}
+
+// The one glyph HarfBuzz shapes `code_points` into with `face` (its strike
+// selected): the font's GSUB ligates flags, keycaps, skin tones and ZWJ
+// sequences; variation selectors and joiners it leaves over are removed, so
+// "2764 FE0F" is the heart. Throws std::invalid_argument if shaping gives
+// several glyphs or the font's missing glyph.
+FT_UInt ShapeToOneGlyph(FT_Face face, const std::u32string& code_points, const std::string& name,
+                        const FontFile& font) {
+  // hb_ft_font_create_referenced takes its own reference on the face; both
+  // HarfBuzz objects are gone before the caller's FtFace closes the library.
+  const std::unique_ptr<hb_font_t, decltype(&hb_font_destroy)> hb_font(
+      hb_ft_font_create_referenced(face), &hb_font_destroy);
+  const std::unique_ptr<hb_buffer_t, decltype(&hb_buffer_destroy)> buffer(hb_buffer_create(),
+                                                                          &hb_buffer_destroy);
+  static_assert(sizeof(char32_t) == sizeof(std::uint32_t));
+  hb_buffer_add_utf32(buffer.get(), reinterpret_cast<const std::uint32_t*>(code_points.data()),
+                      static_cast<int>(code_points.size()), 0,
+                      static_cast<int>(code_points.size()));
+  hb_buffer_guess_segment_properties(buffer.get());
+  hb_buffer_set_flags(buffer.get(), HB_BUFFER_FLAG_REMOVE_DEFAULT_IGNORABLES);
+  hb_shape(hb_font.get(), buffer.get(), nullptr, 0);
+  if (!hb_buffer_allocation_successful(buffer.get())) {
+    throw std::runtime_error("picture: HarfBuzz ran out of memory shaping emoji " + name);
+  }
+  unsigned int count = 0;
+  const hb_glyph_info_t* glyphs = hb_buffer_get_glyph_infos(buffer.get(), &count);
+  if (count != 1) {
+    throw std::invalid_argument("picture: emoji sequence " + name + " has no single glyph in " +
+                                FileName(font.path) + " (" + font.package + "): it shapes into " +
+                                std::to_string(count) +
+                                " glyphs; valid: a sequence the font draws as one emoji (a flag, "
+                                "keycap, skin tone, ZWJ sequence or FE0F variant)");
+  }
+  if (glyphs[0].codepoint == 0) {
+    throw std::invalid_argument("picture: emoji " + name + " is not in " + FileName(font.path) +
+                                " (" + font.package + ")");
+  }
+  return glyphs[0].codepoint;
+}
+
 // One glyph's coverage bitmap at integer card position (x, y) of its top-left.
 struct PlacedGlyph {
   int x = 0;
@@ -484,56 +578,26 @@ scenes::ImageRgb8 DrawFlag(const FlagSpec& flag, int size_px) {
 
 scenes::ImageRgb8 RenderEmoji(char32_t code_point, int size_px, const FontFile& font) {
   FtFace ft(font);
-  const FT_Face face = ft.face;
-  // The colour bitmaps come in one strike (136 x 128 in Noto): it must be
-  // selected; FT_Set_Pixel_Sizes fails on a bitmap-only font.
-  if (face->num_fixed_sizes < 1 || FT_Select_Size(face, 0) != 0) {
-    throw std::runtime_error("picture: font '" + font.path +
-                             "' has no colour bitmap strike; reinstall " + font.package);
-  }
-  const FT_UInt index = FT_Get_Char_Index(face, code_point);
+  SelectColourStrike(ft.face, font);
+  const FT_UInt index = FT_Get_Char_Index(ft.face, code_point);
   if (index == 0) {
     throw std::invalid_argument("picture: emoji " + Hex(code_point) + " is not in " +
                                 FileName(font.path) + " (" + font.package + ")");
   }
-  if (FT_Load_Glyph(face, index, FT_LOAD_COLOR) != 0 ||
-      face->glyph->bitmap.pixel_mode != FT_PIXEL_MODE_BGRA) {
-    throw std::runtime_error("picture: cannot load emoji " + Hex(code_point) +
-                             " as a colour bitmap from '" + font.path + "'");
+  return DrawColourGlyph(ft.face, index, Hex(code_point), size_px, font);
+}
+
+scenes::ImageRgb8 RenderEmojiSequence(const std::u32string& code_points, int size_px,
+                                      const FontFile& font) {
+  if (code_points.empty()) {
+    throw std::invalid_argument("picture: emoji sequence is empty; valid: one or more code points");
   }
-  const FT_Bitmap& b = face->glyph->bitmap;
-  // FreeType gives premultiplied BGRA; keep it premultiplied through the
-  // resize so transparent pixels' colour does not bleed into the edges.
-  cv::Mat bgra(static_cast<int>(b.rows), static_cast<int>(b.width), CV_8UC4);
-  for (int r = 0; r < bgra.rows; ++r) {
-    std::copy_n(b.buffer + r * b.pitch, b.width * 4, bgra.ptr<std::uint8_t>(r));
-  }
-  cv::Mat alpha;
-  cv::extractChannel(bgra, alpha, 3);
-  const cv::Rect ink = cv::boundingRect(alpha);
-  if (ink.empty()) {
-    throw std::invalid_argument("picture: emoji " + Hex(code_point) + " in " + FileName(font.path) +
-                                " has no visible pixels");
-  }
-  const double target = kFill * size_px;
-  const double scale = target / std::max(ink.width, ink.height);
-  const int w = std::max(1, static_cast<int>(std::lround(ink.width * scale)));
-  const int h = std::max(1, static_cast<int>(std::lround(ink.height * scale)));
-  const cv::Mat scaled = Resize(bgra(ink), w, h);
-  // Un-premultiplying (C = P / a) and compositing on white (C a + 255 (1 - a))
-  // together are P + 255 - a: done in one exact integer step.
-  cv::Mat rgb(h, w, CV_8UC3);
-  for (int r = 0; r < h; ++r) {
-    const auto* s = scaled.ptr<cv::Vec4b>(r);
-    auto* d = rgb.ptr<cv::Vec3b>(r);
-    for (int c = 0; c < w; ++c) {
-      const int a = s[c][3];
-      for (int k = 0; k < 3; ++k) {
-        d[c][k] = static_cast<std::uint8_t>(std::min(255, s[c][2 - k] + 255 - a));
-      }
-    }
-  }
-  return ToImage(CentreOnCard(rgb, size_px, cv::Scalar(255, 255, 255)));
+  FtFace ft(font);
+  SelectColourStrike(ft.face, font);
+  std::string name;
+  for (const char32_t cp : code_points) name += (name.empty() ? "" : " ") + Hex(cp);
+  const FT_UInt index = ShapeToOneGlyph(ft.face, code_points, name, font);
+  return DrawColourGlyph(ft.face, index, name, size_px, font);
 }
 
 scenes::ImageRgb8 RenderText(const std::vector<std::u32string>& lines, Rgb color, int size_px,

@@ -5,8 +5,9 @@
 //
 // All functions are pure (no state beyond reading font files), deterministic
 // (same inputs and library versions => identical bytes) and thread-safe: each
-// call opens its own FreeType library and face. Cards are size_px x size_px
-// RGB; callers check size_px (pictures.h allows 16..4096).
+// call opens its own FreeType library and face (and, for emoji sequences,
+// HarfBuzz font and buffer). Cards are size_px x size_px RGB; callers check
+// size_px (pictures.h allows 16..4096).
 #pragma once
 
 #include <cstdint>
@@ -101,6 +102,20 @@ scenes::ImageRgb8 DrawFlag(const FlagSpec& flag, int size_px);
 // "picture: emoji U+XXXX is not in <file> (<package>)" if it lacks the code
 // point.
 scenes::ImageRgb8 RenderEmoji(char32_t code_point, int size_px, const FontFile& font);
+
+// The colour emoji for a sequence of code points (a flag's two regional
+// indicators, a keycap, a skin tone, a ZWJ sequence, an FE0F variant): shaped
+// with HarfBuzz on `font`, whose GSUB ligates it, dropping the default
+// ignorables (ZWJ, variation selectors) that shaping leaves over; the one
+// glyph this gives is drawn as RenderEmoji draws a code point's. pictures.cc
+// calls it for two or more code points and RenderEmoji for one (for one code
+// point both give the same bytes; tested). Throws what RenderEmoji throws for
+// the font, and std::invalid_argument if `code_points` is empty, "picture:
+// emoji sequence U+1F992 U+1F992 has no single glyph in <file> (<package>):
+// ..." if shaping gives several glyphs, or "picture: emoji U+E000 U+FE0F is
+// not in <file> (<package>)" if it gives the font's missing glyph.
+scenes::ImageRgb8 RenderEmojiSequence(const std::u32string& code_points, int size_px,
+                                      const FontFile& font);
 
 // `lines` (code points, one entry per line, each centred) set in `font` with
 // greyscale antialiasing, the ink scaled to fit 80 % of the card both ways

@@ -50,7 +50,7 @@ bool IsKind(const std::string& key) {
 // Everything RenderPicture needs, checked without touching fonts or files.
 struct ParsedPicture {
   std::string kind;
-  char32_t code_point = 0;            // emoji
+  std::u32string code_points;         // emoji: one, or a sequence
   std::vector<std::u32string> lines;  // text
   Rgb color = kDefaultInk;            // text, shape
   std::string shape;                  // shape
@@ -124,18 +124,22 @@ Rgb ParseColor(const nlohmann::json& value, const std::string& field) {
           static_cast<std::uint8_t>(16 * v[4] + v[5])};
 }
 
-char32_t ParseCodePoint(const std::string& text) {
-  std::string hex = text;
+// One hex code point ("1F992", "U+1F992") of the emoji field `text`.
+char32_t ParseCodePoint(const std::string& item, const std::string& text) {
+  std::string hex = item;
   if (hex.size() >= 2 && (hex[0] == 'U' || hex[0] == 'u') && hex[1] == '+') hex = hex.substr(2);
-  if (hex.find_first_of(" ,-_+") != std::string::npos) {
-    throw std::invalid_argument(
-        "picture: emoji '" + text +
-        "' is a sequence of several code points; only a single code point is supported "
-        "(no flags, keycaps, skin tones, ZWJ sequences or FE0F; draw flags with {\"flag\": ...})");
+  if (hex.find_first_of(",-_+") != std::string::npos) {
+    throw std::invalid_argument("picture: emoji '" + text +
+                                "' separates code points with something other than single "
+                                "spaces; valid: hex code points separated by spaces, e.g. '1F992' "
+                                "or '1F1EB 1F1F7' (a flag)");
   }
   const auto bad = [&](const std::string& why) {
-    return std::invalid_argument("picture: emoji '" + text + "' " + why +
-                                 "; valid: one code point in hex, e.g. '1F992' or 'U+1F992'");
+    return std::invalid_argument(
+        "picture: emoji '" + text + "' " + (item == text ? "" : "has '" + item + "', which ") +
+        why +
+        "; valid: one code point in hex, e.g. '1F992' or 'U+1F992', or several separated by "
+        "spaces, e.g. '1F1EB 1F1F7'");
   };
   if (hex.empty() || hex.size() > 6) throw bad("is not a hex code point");
   std::uint32_t cp = 0;
@@ -146,6 +150,25 @@ char32_t ParseCodePoint(const std::string& text) {
   }
   if (cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) throw bad("is not a Unicode scalar value");
   return static_cast<char32_t>(cp);
+}
+
+// The emoji field: one code point, or several separated by single spaces (a
+// sequence: flag, keycap, skin tone, ZWJ sequence, FE0F variant).
+std::u32string ParseEmoji(const std::string& text) {
+  std::u32string code_points;
+  size_t start = 0;
+  while (true) {
+    const size_t end = text.find(' ', start);
+    const std::string item = text.substr(start, end == std::string::npos ? end : end - start);
+    if (item.empty() && text.find(' ') != std::string::npos) {
+      throw std::invalid_argument("picture: emoji '" + text +
+                                  "' has an empty code point; valid: hex code points separated "
+                                  "by single spaces, e.g. '1F1EB 1F1F7'");
+    }
+    code_points.push_back(ParseCodePoint(item, text));
+    if (end == std::string::npos) return code_points;
+    start = end + 1;
+  }
 }
 
 // Strict UTF-8 (no overlong forms, surrogates or values above U+10FFFF),
@@ -321,7 +344,7 @@ ParsedPicture Parse(const PictureSource& source) {
   const nlohmann::json& value = source[p.kind];
   if (source.contains("color")) p.color = ParseColor(source["color"], "color");
   if (p.kind == "emoji") {
-    p.code_point = ParseCodePoint(StringField(value, "emoji"));
+    p.code_points = ParseEmoji(StringField(value, "emoji"));
   } else if (p.kind == "text") {
     const std::string& text = StringField(value, "text");
     if (text.empty()) throw std::invalid_argument("picture: field 'text' is empty");
@@ -350,7 +373,14 @@ ParsedPicture Parse(const PictureSource& source) {
 }
 
 scenes::ImageRgb8 Draw(const ParsedPicture& p, int size_px) {
-  if (p.kind == "emoji") return internal::RenderEmoji(p.code_point, size_px, internal::EmojiFont());
+  if (p.kind == "emoji") {
+    // One code point keeps its own path (a cmap look-up, no shaping): its
+    // pictures, and the cached PNGs, stay the bytes they were before sequences.
+    if (p.code_points.size() == 1) {
+      return internal::RenderEmoji(p.code_points[0], size_px, internal::EmojiFont());
+    }
+    return internal::RenderEmojiSequence(p.code_points, size_px, internal::EmojiFont());
+  }
   if (p.kind == "text")
     return internal::RenderText(p.lines, p.color, size_px, internal::TextFont());
   if (p.kind == "shape") return internal::DrawShape(p.shape, p.color, p.outline, size_px);

@@ -1,8 +1,11 @@
 // Pictures for the WISER scenes, generated from Debian packages.
 //
 // A PictureSource (a small JSON object, see catalog.h) says how to make one:
-//   {"emoji": "1F992"}                       a colour emoji (fonts-noto-color-emoji),
-//                                             one code point, hex
+//   {"emoji": "1F992"}                       a colour emoji (fonts-noto-color-emoji):
+//   {"emoji": "1F1EB 1F1F7"}                 one code point in hex, or a sequence of
+//                                            them separated by spaces (a flag, keycap,
+//                                            skin tone, ZWJ sequence, FE0F variant)
+//                                            that HarfBuzz shapes into one glyph
 //   {"text": "7", "color": "#1A1A1A"}        text in DejaVu Sans Bold, fitted to the card
 //   {"shape": "triangle", "color": "#D02020"} a filled shape
 //   {"flag": {...}}                           a flag drawn from stripes / disc / cross
@@ -10,7 +13,8 @@
 // Every picture is square RGB on a white background. Rendering is
 // deterministic; CachedPicture stores PNGs under a cache folder named by a
 // hash of the source, so a picture is drawn once. Functions are thread-safe
-// (no shared state beyond the file system; FreeType faces are per call).
+// (no shared state beyond the file system; FreeType faces and HarfBuzz
+// fonts are per call).
 #pragma once
 
 #include <string>
@@ -22,9 +26,9 @@ namespace wiser::tasks {
 
 // Renders `source` as a size_px x size_px RGB image on white. Throws
 // std::invalid_argument naming the bad field and value (unknown kind, a code
-// point the emoji font lacks, a bad colour, an unknown shape), and
-// std::runtime_error if a font file is missing (naming the file and the
-// Debian package that provides it).
+// point the emoji font lacks, an emoji sequence it has no single glyph for, a
+// bad colour, an unknown shape), and std::runtime_error if a font file is
+// missing (naming the file and the Debian package that provides it).
 scenes::ImageRgb8 RenderPicture(const PictureSource& source, int size_px = 256);
 
 // The PNG file for `source`: for {"file": ...} the file itself (checked to

@@ -27,6 +27,7 @@
 #include <iostream>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -59,8 +60,22 @@ struct Colour {
 struct Knowledge {
   std::vector<nlohmann::json> pictures;  // entries whose source our renderer draws
   std::vector<Colour> colours;
-  int skipped_pictures = 0;  // sources it cannot draw (e.g. emoji sequences)
+  int skipped_pictures = 0;  // sources it cannot draw (other kinds, or refused)
 };
+
+// Whether the renderer draws `source`: tried once at the smallest size, so a
+// picture it refuses (an emoji sequence the font has no single glyph for, a
+// code point it lacks) is skipped at load, named on stderr, instead of ending
+// the corpus mid-way. A missing font (std::runtime_error) still ends it.
+bool Drawable(const nlohmann::json& id, const nlohmann::json& source) {
+  try {
+    tasks::RenderPicture(source, 16);
+    return true;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "corpus: skipping picture " << id.dump() << ": " << e.what() << "\n";
+    return false;
+  }
+}
 
 Knowledge LoadKnowledge(const std::string& path) {
   std::ifstream in(path);
@@ -78,7 +93,8 @@ Knowledge LoadKnowledge(const std::string& path) {
   Knowledge out;
   for (const auto& p : k["pictures"]) {
     const auto& s = p.at("source");
-    if (s.contains("emoji") || s.contains("text") || s.contains("shape")) {
+    if ((s.contains("emoji") || s.contains("text") || s.contains("shape")) &&
+        Drawable(p.value("id", nlohmann::json()), s)) {
       out.pictures.push_back(p);
     } else {
       ++out.skipped_pictures;

@@ -9,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "common/digest.h"
 #include "tasks/picture_shapes.h"
 
 namespace wiser::tasks {
@@ -123,6 +124,7 @@ constexpr int kFlagX0 = (kSize - kFlagW) / 2, kFlagY0 = (kSize - kFlagH) / 2;
 
 std::vector<json> OneOfEachKind() {
   return {json{{"emoji", "1F992"}},
+          json{{"emoji", "1F1EB 1F1F7"}},
           json{{"text", "7"}},
           json{{"text", "CAT\n3+4"}, {"color", "#2060D0"}},
           json{{"shape", "star"}, {"color", "#D02020"}},
@@ -301,14 +303,149 @@ TEST(Emoji, CodePointMissingFromTheFontIsRejected) {
   EXPECT_THAT(InvalidArgument({{"emoji", "E000"}}), HasSubstr("emoji U+E000 is not in"));
 }
 
-TEST(Emoji, SequencesAreRejected) {
-  for (const char* sequence : {"1F1EB 1F1F7", "1F468-200D-1F469", "1F44D_1F3FD", "0031,FE0F,20E3",
-                               "U+1F1EB U+1F1F7", "1F1EB+1F1F7"}) {
+TEST(Emoji, SequencesNeedSingleSpacesBetweenCodePoints) {
+  for (const char* sequence :
+       {"1F468-200D-1F469", "1F44D_1F3FD", "0031,FE0F,20E3", "1F1EB+1F1F7", "1F1EB,1F1F7"}) {
     EXPECT_THAT(InvalidArgument({{"emoji", sequence}}),
-                HasSubstr("is a sequence of several code points; only a single code point is "
-                          "supported"))
+                HasSubstr("' separates code points with something other than single spaces; "
+                          "valid: hex code points separated by spaces, e.g. '1F992' or "
+                          "'1F1EB 1F1F7' (a flag)"))
         << sequence;
   }
+  for (const char* sequence : {"1F1EB  1F1F7", " 1F1EB 1F1F7", "1F1EB 1F1F7 ", " 1F992", " "}) {
+    EXPECT_EQ(InvalidArgument({{"emoji", sequence}}),
+              "picture: emoji '" + std::string(sequence) +
+                  "' has an empty code point; valid: hex code points separated by single spaces, "
+                  "e.g. '1F1EB 1F1F7'")
+        << sequence;
+  }
+  EXPECT_THAT(InvalidArgument({{"emoji", "1F1EB 1F1FG"}}),
+              HasSubstr("picture: emoji '1F1EB 1F1FG' has '1F1FG', which is not a hex code "
+                        "point; valid: one code point in hex, e.g. '1F992' or 'U+1F992', or "
+                        "several separated by spaces, e.g. '1F1EB 1F1F7'"));
+  EXPECT_THAT(InvalidArgument({{"emoji", "1F1EB D800"}}),
+              HasSubstr("emoji '1F1EB D800' has 'D800', which is not a Unicode scalar value"));
+}
+
+// The share of the pixels in [x0, x1] x [y0, y1] (inclusive) of `image` for which `is` holds.
+template <typename Pred>
+double Share(const scenes::ImageRgb8& image, int x0, int x1, int y0, int y1, Pred is) {
+  int n = 0, yes = 0;
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x, ++n) yes += is(At(image, x, y));
+  }
+  return static_cast<double>(yes) / n;
+}
+
+TEST(EmojiSequence, FranceIsBlueWhiteRedFromHoistToFly) {
+  const scenes::ImageRgb8 image = RenderPicture({{"emoji", "1F1EB 1F1F7"}}, kSize);
+  ExpectWhiteCorners(image);
+  // The flag's visible extent is scaled to 80 % of the card (205 px) and
+  // centred, as for any emoji; it is wider than high.
+  const auto [x0, y0, x1, y1] = InkBox(image);
+  EXPECT_NEAR(x1 - x0 + 1, 205, 2);
+  EXPECT_NEAR(x0 + x1, kSize - 1, 2);
+  EXPECT_LT(y1 - y0 + 1, 180);
+  EXPECT_GT(y1 - y0 + 1, 110);
+  // The middle half of each third of the flag, over the middle half of its
+  // height (Noto's flags wave, so the stripes' edges are not straight).
+  const int third = (x1 - x0 + 1) / 3, band = (y1 - y0 + 1) / 4;
+  const int cy = (y0 + y1) / 2;
+  const auto part = [&](int k, auto is) {
+    const int left = x0 + k * third;
+    return Share(image, left + third / 4, left + 3 * third / 4, cy - band, cy + band, is);
+  };
+  const auto blue = [](const Rgb& p) { return p[2] > 120 && p[2] > p[0] + 80 && p[2] > p[1] + 40; };
+  const auto white = [](const Rgb& p) { return p[0] > 235 && p[1] > 235 && p[2] > 235; };
+  const auto red = [](const Rgb& p) { return p[0] > 160 && p[0] > p[1] + 100 && p[0] > p[2] + 60; };
+  EXPECT_GT(part(0, blue), 0.95);
+  EXPECT_GT(part(1, white), 0.95);
+  EXPECT_GT(part(2, red), 0.95);
+  EXPECT_LT(part(0, red) + part(0, white), 0.01);
+  EXPECT_LT(part(2, blue) + part(2, white), 0.01);
+}
+
+TEST(EmojiSequence, IsDeterministicAndEachFlagIsItsOwn) {
+  const json france = {{"emoji", "1F1EB 1F1F7"}};
+  const scenes::ImageRgb8 a = RenderPicture(france, kSize);
+  EXPECT_TRUE(RenderPicture(france, kSize) == a);
+  EXPECT_TRUE(RenderPicture({{"emoji", "U+1F1EB u+1f1f7"}}, kSize) == a);
+  EXPECT_FALSE(RenderPicture({{"emoji", "1F1E9 1F1EA"}}, kSize) == a);  // Germany
+  EXPECT_FALSE(RenderPicture({{"emoji", "1F1EF 1F1F5"}}, kSize) == a);  // Japan
+  // Not the regional indicator letter F on its own.
+  EXPECT_FALSE(RenderPicture({{"emoji", "1F1EB"}}, kSize) == a);
+}
+
+TEST(EmojiSequence, KeycapsSkinTonesZwjAndFe0fAreOneGlyph) {
+  for (const char* sequence : {"0023 FE0F 20E3", "1F44D 1F3FD", "1F468 200D 1F469 200D 1F467",
+                               "1F3F4 E0067 E0062 E0065 E006E E0067 E007F", "2764 FE0F"}) {
+    const scenes::ImageRgb8 image = RenderPicture({{"emoji", sequence}}, 64);
+    EXPECT_GT(CountNonWhite(image), 64 * 64 / 5) << sequence;
+  }
+  EXPECT_FALSE(RenderPicture({{"emoji", "1F44D 1F3FD"}}, 64) ==
+               RenderPicture({{"emoji", "1F44D"}}, 64));
+  // A variation selector the font does not ligate is dropped: the giraffe.
+  EXPECT_TRUE(RenderPicture({{"emoji", "1F992 FE0F"}}, 64) ==
+              RenderPicture({{"emoji", "1F992"}}, 64));
+}
+
+// A single code point keeps the path it had before sequences (a cmap look-up,
+// no shaping): the cached PNGs and the benchmark's pictures are these bytes.
+TEST(EmojiSequence, SingleCodePointsKeepTheirBytes) {
+  for (const char32_t cp : {U'\U0001F992', U'\U0001F34E', U'\u2764', U'#', U'\U0001F1EB'}) {
+    const scenes::ImageRgb8 single = internal::RenderEmoji(cp, 96, internal::EmojiFont());
+    const scenes::ImageRgb8 shaped =
+        internal::RenderEmojiSequence(std::u32string(1, cp), 96, internal::EmojiFont());
+    EXPECT_TRUE(shaped == single) << static_cast<unsigned>(cp);
+  }
+  EXPECT_TRUE(RenderPicture({{"emoji", "1F992"}}, kSize) ==
+              internal::RenderEmoji(0x1F992, kSize, internal::EmojiFont()));
+  // Pinned from the renderer before sequences, with Debian 12's
+  // fonts-noto-color-emoji 2.042, libfreetype6 2.12.1 and OpenCV 4.6. If a
+  // package update changes them, bump kRendererVersion (pictures.cc) so old
+  // cached PNGs are not reused, and pin the new digests.
+  const auto digest = [](const json& source, int size_px) {
+    const scenes::ImageRgb8 image = RenderPicture(source, size_px);
+    return common::Sha256Digest(std::string(image.data.begin(), image.data.end()));
+  };
+  EXPECT_EQ(digest({{"emoji", "1F992"}}, kSize),
+            "sha256:1a91d81bf07c466c17680223e57938fbac99bb957953dd8e047576ee14dff19b");
+  EXPECT_EQ(digest({{"emoji", "1F34E"}}, 64),
+            "sha256:2bf13258fcb40447153ce2fee0b7428a5a9b125c666a9d9c6363d20a95e07f14");
+}
+
+TEST(EmojiSequence, SequenceWithoutOneGlyphIsRejected) {
+  EXPECT_EQ(InvalidArgument({{"emoji", "1F992 1F992"}}),
+            "picture: emoji sequence U+1F992 U+1F992 has no single glyph in NotoColorEmoji.ttf "
+            "(fonts-noto-color-emoji): it shapes into 2 glyphs; valid: a sequence the font draws "
+            "as one emoji (a flag, keycap, skin tone, ZWJ sequence or FE0F variant)");
+  EXPECT_THAT(InvalidArgument({{"emoji", "1F992 200D 1F992"}}),
+              HasSubstr("emoji sequence U+1F992 U+200D U+1F992 has no single glyph in "
+                        "NotoColorEmoji.ttf (fonts-noto-color-emoji): it shapes into 2 glyphs"));
+  EXPECT_THAT(InvalidArgument({{"emoji", "E000 E001"}}),
+              HasSubstr("emoji sequence U+E000 U+E001 has no single glyph"));
+  EXPECT_EQ(InvalidArgument({{"emoji", "E000 FE0F"}}),
+            "picture: emoji U+E000 U+FE0F is not in NotoColorEmoji.ttf (fonts-noto-color-emoji)");
+  EXPECT_EQ(ErrorOf<std::invalid_argument>(
+                [] { internal::RenderEmojiSequence(U"", 64, internal::EmojiFont()); }),
+            "picture: emoji sequence is empty; valid: one or more code points");
+}
+
+TEST(EmojiSequence, CachedUnderItsOwnName) {
+  const fs::path dir = TestDir();
+  const json france = {{"emoji", "1F1EB 1F1F7"}};
+  const std::string path = CachedPicture(france, dir.string());
+  EXPECT_THAT(fs::path(path).filename().string(), MatchesRegex("emoji-[0-9a-f]{16}\\.png"));
+  EXPECT_NE(path, CachedPicture({{"emoji", "1F1EB"}}, dir.string()));
+  EXPECT_TRUE(scenes::ReadImageRgb(path) == RenderPicture(france, 256));
+}
+
+TEST(EmojiSequence, MissingFontNamesThePathAndPackage) {
+  const internal::FontFile font{"/nonexistent/NotoColorEmoji.ttf", "fonts-noto-color-emoji"};
+  EXPECT_EQ(ErrorOf<std::runtime_error>(
+                [&] { internal::RenderEmojiSequence(U"\U0001F1EB\U0001F1F7", 64, font); }),
+            "picture: font file '/nonexistent/NotoColorEmoji.ttf' is missing; install the Debian "
+            "package fonts-noto-color-emoji");
 }
 
 TEST(Emoji, MalformedCodePointsAreRejected) {
