@@ -16,6 +16,7 @@ Exit codes: 0 written, 1 a source is missing or malformed, 2 usage error.
 """
 
 import argparse
+import gzip
 import hashlib
 import json
 import os
@@ -26,7 +27,7 @@ import unicodedata
 import xml.etree.ElementTree as ET
 
 SCHEMA = "wiser-mini-knowledge-1"
-MAX_TEXTS = 25
+MAX_TEXTS = 30
 
 EMOJI_FONT = "/usr/share/fonts/truetype/noto/NotoColorEmoji.ttf"
 EMOJI_TEST = "/usr/share/unicode/emoji/emoji-test.txt"
@@ -268,6 +269,80 @@ class WordNet:
         return out
 
 
+# ------------------------------------------------------------------ gcide --
+
+GCIDE_INDEX = "/usr/share/dictd/gcide.index"
+GCIDE_DICT = "/usr/share/dictd/gcide.dict.dz"
+B64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/"
+
+
+class Gcide:
+    """Noun definitions from GCIDE (dict-gcide: the dictd index and its gzip'd text)."""
+
+    def __init__(self):
+        for path in (GCIDE_INDEX, GCIDE_DICT):
+            if not os.path.isfile(path):
+                Fail(f"knowledge: missing {path}; install Debian package dict-gcide")
+        self.files = [GCIDE_INDEX, GCIDE_DICT]
+        self.used = 0  # names that got a definition
+        self.index = {}
+        with open(GCIDE_INDEX, encoding="utf-8", errors="replace") as f:
+            for line in f:
+                fields = line.rstrip("\n").split("\t")
+                if len(fields) < 3 or fields[0].startswith("00-"):
+                    continue
+                self.index.setdefault(fields[0].lower(), []).append(
+                    (self.Number(fields[1]), self.Number(fields[2])))
+        with gzip.open(GCIDE_DICT) as f:
+            self.data = f.read()
+
+    @staticmethod
+    def Number(text):
+        value = 0
+        for ch in text:
+            value = value * 64 + B64.index(ch)
+        return value
+
+    @staticmethod
+    def Unnest(text, open_ch, close_ch):
+        """`text` without its (possibly nested) open_ch ... close_ch groups."""
+        out, depth = [], 0
+        for ch in text:
+            if ch == open_ch:
+                depth += 1
+            elif ch == close_ch and depth:
+                depth -= 1
+            elif depth == 0:
+                out.append(ch)
+        return "".join(out)
+
+    def Definitions(self, word, max_senses=1, max_words=30):
+        """The first sentences of the first noun senses of `word` (its longest entries
+        first: the main entry, not a compound's), cleaned of markup."""
+        out = []
+        entries = sorted(self.index.get(word.lower(), []), key=lambda e: -e[1])[:3]
+        for offset, length in entries:
+            text = " ".join(self.data[offset:offset + length].decode("utf-8", "replace").split())
+            text = re.sub(r"\\[^\\]*\\", " ", text)                # pronunciations
+            text = self.Unnest(self.Unnest(text, "[", "]"), "(", ")")  # sources, labels
+            pos = re.search(r",? n\.(?: pl\.[^.]*\.)?\s", text)
+            if not pos or pos.start() > 60:
+                continue
+            text = re.sub(r"[{}]", "", text[pos.end():])
+            text = re.sub(r"\s+", " ", text).strip()
+            for sense in re.split(r"(?:^|\s)\d+\.\s", text):
+                sense = sense.strip()
+                if not sense or sense.startswith(("Syn", "See", "Note", "--")):
+                    continue
+                first = re.split(r"(?<=[a-z])[.;:]\s", sense)[0].strip(" .;:,")
+                words = first.split()
+                if 3 <= len(words) <= max_words and Ascii(first) == first:
+                    out.append(first[0].lower() + first[1:])
+                if len(out) >= max_senses:
+                    return out
+        return out
+
+
 # ------------------------------------------------------------------ emoji --
 
 def FontCharset(path):
@@ -315,7 +390,7 @@ def CldrAnnotations():
     return out
 
 
-def EmojiPictures(wn, cldr, tests, charset):
+def EmojiPictures(wn, cldr, tests, charset, gcide):
     pictures = []
     for cps, test_name in sorted(tests.items()):
         base = [c for c in cps if c != 0xFE0F]
@@ -360,6 +435,12 @@ def EmojiPictures(wn, cldr, tests, charset):
                     for s in wn.Choose(wn.Lookup(k), context, max_senses=1):
                         texts += wn.Texts(s, k)
                     break
+        # GCIDE's definitions of the name (or, for "red apple", of its head noun) go first
+        # among the facts, so that Dedupe's limit keeps them.
+        definitions = gcide.Definitions(name) or (
+            gcide.Definitions(name.split()[-1], max_senses=1) if " " in name else [])
+        gcide.used += bool(definitions)
+        texts = texts[:n_plain] + definitions + texts[n_plain:]
         hexcp = f"{cp:04X}"
         pictures.append({"id": "emoji-" + hexcp, "source": {"emoji": hexcp}, "name": name,
                          "texts": Dedupe(texts)})
@@ -465,7 +546,7 @@ def FlagPictures(wn, cldr, tests, territories):
                     texts += [f"the capital of {country} is {capital}", m["gloss"]]
                     break
         pictures.append({"id": "flag-" + code,
-                         "source": {"emoji_sequence": [f"{c:04X}" for c in cps]},
+                         "source": {"emoji": " ".join(f"{c:04X}" for c in cps)},
                          "name": f"flag of {country}", "texts": Dedupe(texts)})
     return pictures, matched
 
@@ -614,9 +695,10 @@ def Build():
     tests = EmojiTest()
     cldr = CldrAnnotations()
     wn = WordNet()
+    gcide = Gcide()
     rgb_path = RgbPath()
 
-    emoji = EmojiPictures(wn, cldr, tests, charset)
+    emoji = EmojiPictures(wn, cldr, tests, charset, gcide)
     flags, flags_wn = FlagPictures(wn, cldr, tests, Territories())
     numbers = NumberPictures(wn)
     shapes = ShapePictures(wn)
@@ -631,12 +713,15 @@ def Build():
           f"{len(wn.cache)} synsets read", file=sys.stderr)
     print(f"knowledge: rules: {len(numbers)} numbers, {len(shapes)} shapes", file=sys.stderr)
     print(f"knowledge: x11-common: {len(colours)} colours", file=sys.stderr)
+    print(f"knowledge: dict-gcide: {gcide.used} emoji with "
+          f"definitions", file=sys.stderr)
 
     sources = [
         ("fonts-noto-color-emoji", [EMOJI_FONT]),
         ("unicode-cldr-core", [CLDR_ANNOTATIONS, CLDR_DERIVED, CLDR_MAIN]),
         ("unicode-data", [EMOJI_TEST]),
         ("wordnet-base", wn.files),
+        ("dict-gcide", gcide.files),
         ("x11-common", [rgb_path]),
     ]
     return {

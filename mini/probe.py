@@ -11,7 +11,9 @@ and measures:
     knowledge phrase against all 144 pictures (top-1 and top-5), and against
     the 3 pictures of its own scene (what a planner chooses between);
   - colours: each of the 8 colour words against the 8 colours' cubes, and
-    against the 4 cubes of each scene.
+    against the 4 cubes of each scene;
+  - positions: for each of the catalog's positional phrases (12 per split),
+    whether the text side alone names its slot (the argmax of its slot part).
 This reads the catalog; it is never training data. The model is used through
 the same TorchScript file the C++ backend loads, and its scripted submodules.
 """
@@ -142,6 +144,16 @@ def main(argv: List[str]) -> int:
         results["colours"]["in_scene_of_4"] = float(np.mean(in_scene))
         results["colours"]["per_colour_top1"] = {
             n: float((sim.argmax(1)[truth == i] == i).float().mean()) for i, n in enumerate(names)}
+        # Positional phrases, text side alone: the slot the phrase's pick prompt names.
+        results["positions"] = {}
+        for split in ("train", "test"):
+            phrases = [(slot, p) for slot, group in enumerate(catalog["positional_phrases"][split])
+                       for p in group]
+            prompts = [f"Pick up the {p[4:] if p.startswith('the ') else p} from the table"
+                       for _, p in phrases]
+            slots = m.text.parts(m.text.ids(prompts))[2].argmax(1)
+            results["positions"][f"slot_accuracy_{split}"] = float(np.mean(
+                [int(slots[k]) == slot for k, (slot, _) in enumerate(phrases)]))
     text = json.dumps(results, indent=2)
     print(text)
     if args.out:
@@ -158,6 +170,8 @@ def main(argv: List[str]) -> int:
             "pictures_knowledge_in_scene_of_3": round(results["knowledge"]["in_scene_of_3"], 4),
             "pictures_literal_top1_of_144": round(results["literal"]["top1_of_144"], 4),
             "pictures_knowledge_top1_of_144": round(results["knowledge"]["top1_of_144"], 4),
+            "positions_slot_accuracy_train": round(results["positions"]["slot_accuracy_train"], 4),
+            "positions_slot_accuracy_test": round(results["positions"]["slot_accuracy_test"], 4),
         }
         with open(args.manifest + ".tmp", "w") as f:
             json.dump(manifest, f, indent=2)
