@@ -33,6 +33,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import language  # noqa: E402
 import model as model_lib  # noqa: E402
+import train  # noqa: E402  (the vocabulary the piece table was counted on)
 
 # Words too common to find candidates by (they still count in the distance).
 COMMON = {"the", "a", "an", "of", "to", "on", "in", "it", "its", "and", "is", "that", "with"}
@@ -170,8 +171,6 @@ def main(argv: List[str]) -> int:
         [f"the image of {t}" for t in bare]
     finders = {"cube_position": Nearest(sample["position"]), "cube_colour": Nearest(sample["colour"]),
                "picture": Nearest(picture_set)}
-    sys.path.insert(0, HERE)
-    import train  # noqa: E402  (the vocabulary the piece table was counted on)
     vocab = {w for t in train.vocabulary_texts({q["id"]: q for q in pictures},
                                                {c: None for c in colours}, args.seed)
              for w in words(t)}
