@@ -288,6 +288,27 @@ class TextEncoder(nn.Module):
         return colour, picture, slots, gates
 
 
+def hop_phrase(text: str) -> str:
+    """The object phrase of the planner's sub-task prompts ("Pick up the X from the table",
+    "Place the grasped object to the Y on the table": policies/gwm_mpc_policy.h), so that the
+    frame's own words ("object", "table") do not search the knowledge table; other texts whole."""
+    t = text.strip()
+    low = t.lower()
+    for head, tail in [("place the grasped object to ", " on the table"), ("pick up ", " from the table")]:
+        if low.startswith(head) and low.endswith(tail) and len(low) > len(head) + len(tail):
+            return t[len(head):len(t) - len(tail)]
+    return t
+
+
+def hop_stem(word: str) -> str:
+    """A light suffix stripper for the second hop's index ("giraffes" -> "giraff", "striped" ->
+    "strip"): the same on both sides, so only consistency matters."""
+    for suffix in ["ies", "es", "s", "ing", "ed", "ly"]:
+        if len(word) > len(suffix) + 3 and word.endswith(suffix):
+            return word[:len(word) - len(suffix)]
+    return word
+
+
 def combine(colour: torch.Tensor, picture: torch.Tensor, slot_logits: torch.Tensor,
             weights: torch.Tensor) -> torch.Tensor:
     """The joint embedding: parts scaled by weights (B, 3), concatenated, normalised."""
@@ -298,6 +319,10 @@ def combine(colour: torch.Tensor, picture: torch.Tensor, slot_logits: torch.Tens
 
 
 class WiserMini(nn.Module):
+    hop_postings: Dict[str, List[int]]
+    hop_weights: Dict[str, List[float]]
+    hop_stop: Dict[str, int]
+
     def __init__(self, pieces: Dict[str, int], locator_width: int = 16, colour_width: int = 16,
                  picture_width: int = 16, text_width: int = 128, text_layers: int = 2):
         super().__init__()
@@ -307,6 +332,68 @@ class WiserMini(nn.Module):
         self.position_head = PositionHead()
         self.text = TextEncoder(pieces, text_width, text_layers)
         self.logit_scale = nn.Parameter(torch.tensor(math.log(10.0)))
+        # The knowledge second hop (mini/second_hop.py; off until set_second_hop): a BM25
+        # index of the knowledge table's texts, word -> (entries, term weights), and the text
+        # tower's picture part of each entry's name.
+        self.hop_postings: Dict[str, List[int]] = {}
+        self.hop_weights: Dict[str, List[float]] = {}
+        self.hop_stop: Dict[str, int] = {}
+        self.register_buffer("hop_names", torch.zeros(0, PICTURE_DIM))
+        self.hop_alpha = 1.0
+        self.hop_beta = 1.0
+        self.hop_gamma = 0.0
+        self.hop_recognised = 2.0
+
+    def set_second_hop(self, postings: Dict[str, List[int]], weights: Dict[str, List[float]],
+                       stop: List[str], names: torch.Tensor, alpha: float, beta: float,
+                       gamma: float, recognised: float) -> None:
+        self.hop_postings = postings
+        self.hop_weights = weights
+        self.hop_stop = {w: 1 for w in stop}
+        self.hop_names = names.detach().clone()
+        self.hop_alpha = float(alpha)
+        self.hop_beta = float(beta)
+        self.hop_gamma = float(gamma)
+        self.hop_recognised = float(recognised)
+
+    def second_hop(self, texts: List[str], picture: torch.Tensor) -> torch.Tensor:
+        """The picture part, read through the knowledge table: each entry's evidence is beta times
+        its BM25 score for the phrase's words plus gamma times the similarity of the text's own
+        picture part to the entry name's; the names' picture parts are mixed by the softmax of
+        that, with alpha of the text's own part. A text none of whose words is indexed keeps
+        its own part, and so does one the tower already recognises as a name: its own part
+        within cosine `recognised` of some entry name's."""
+        if self.hop_names.shape[0] == 0:
+            return picture
+        rows: List[torch.Tensor] = []
+        for i, t in enumerate(texts):
+            scores = torch.zeros(self.hop_names.shape[0], dtype=picture.dtype)
+            seen: Dict[str, int] = {}
+            for w in tokenize(hop_phrase(t)):
+                if w in self.hop_stop:
+                    continue
+                s = hop_stem(w)
+                if s in seen or s not in self.hop_postings:
+                    continue
+                seen[s] = 1
+                scores.index_add_(0, torch.tensor(self.hop_postings[s], dtype=torch.long),
+                                  torch.tensor(self.hop_weights[s], dtype=picture.dtype))
+            similarity = self.hop_names @ picture[i]
+            if len(seen) == 0 or float(similarity.max()) >= self.hop_recognised:
+                rows.append(picture[i])
+                continue
+            evidence = self.hop_beta * scores + self.hop_gamma * similarity
+            mix = torch.softmax(evidence, dim=0) @ self.hop_names
+            rows.append(F.normalize(self.hop_alpha * picture[i] + (1.0 - self.hop_alpha) * mix, dim=0))
+        return torch.stack(rows)
+
+    @torch.jit.export
+    def text_parts(self, texts: List[str]) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor,
+                                                    torch.Tensor]:
+        """Texts -> colour (N, 64), picture (N, 128), slot logits (N, 4), gates (N, 3): the text
+        tower's parts, the picture part through the second hop."""
+        colour, picture, slots, gates = self.text.parts(self.text.ids(texts))
+        return colour, self.second_hop(texts, picture), slots, gates
 
     def frame_parts(self, frames: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor,
                                                          torch.Tensor]:
@@ -334,7 +421,7 @@ class WiserMini(nn.Module):
     @torch.jit.export
     def encode_text(self, texts: List[str]) -> torch.Tensor:
         """Texts -> (N, 196) unit embeddings."""
-        colour, picture, slots, gates = self.text.parts(self.text.ids(texts))
+        colour, picture, slots, gates = self.text_parts(texts)
         return combine(colour, picture, slots, gates)
 
     @torch.jit.export

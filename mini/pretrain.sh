@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Re-makes wiser-mini's committed weights in one command: the knowledge table, the corpus, the
-# training and the catalog probe (mini/README.md, "Making it").
+# training, the knowledge second hop (chosen on the catalog's training split) and the catalog probe (mini/README.md, "Making it").
 #
 #   bash mini/pretrain.sh [WORK_DIR] [OUT_DIR]
 #
@@ -23,6 +23,8 @@ LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-openmp OMP_WAIT_POLICY=PASSIV
   /usr/bin/python3 mini/train.py --corpus "$work/corpus" --knowledge "$work/knowledge.json" \
   --out "$out" --steps "$steps" --seed "$seed" --val-scenes "$val" \
   --eval-every "$(( steps >= 1000 ? 1000 : steps ))"
+OMP_WAIT_POLICY=PASSIVE /usr/bin/python3 mini/second_hop.py --weights "$out/wiser-mini.pt" \
+  --knowledge "$work/knowledge.json"
 OMP_WAIT_POLICY=PASSIVE /usr/bin/python3 mini/probe.py --weights "$out/wiser-mini.pt" \
   --out "$out/probe.json" --manifest "$out/manifest.json"
 echo "pretrain: weights in $out (manifest.json has the figures)" >&2

@@ -69,6 +69,38 @@ def render(wiser: str, split: str, category: str, folder: str) -> np.ndarray:
     return img
 
 
+def picture_items(catalog: dict, wiser: str, splits: List[str], folder: str):
+    """The catalog's pictures of these splits with their scene frames: (items, frames (F, 224,
+    448, 3) uint8). Each item: id "split/category/picture", literal, knowledge, frame, px."""
+    items, frames = [], []
+    for cat in catalog["categories"]:
+        for split in splits:
+            frames.append(render(wiser, split, cat["name"], folder))
+            for j, pic in enumerate(cat[split]["pictures"]):
+                items.append({"id": f"{split}/{cat['name']}/{pic['id']}", "literal": pic["literal"],
+                              "knowledge": pic["knowledge"], "frame": len(frames) - 1,
+                              "px": project(np.array([PICTURE_X, PICTURE_Y[j], PICTURE_Z]))})
+    return items, np.stack(frames)
+
+
+def picture_embeddings(m, items: List[dict], frames: np.ndarray) -> torch.Tensor:
+    """The picture tower's embedding of each item's picture, a glimpse at its centre."""
+    x = torch.nn.functional.avg_pool2d(torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255.0, 2)
+    with torch.no_grad():
+        pf = x[[q["frame"] for q in items]]
+        pc = torch.tensor(np.array([q["px"] for q in items]), dtype=torch.float32)
+        return m.picture_tower(model_lib.glimpse(pf, pc, (56.0, 104.0), (28, 52)))
+
+
+def in_scene(sim: torch.Tensor, items: List[dict]) -> List[bool]:
+    """For each text a (row of sim), whether its own picture is the best of its scene's."""
+    out = []
+    for a in range(len(items)):
+        same = [b for b in range(len(items)) if items[b]["frame"] == items[a]["frame"]]
+        out.append(same[int(sim[a, same].argmax())] == a)
+    return out
+
+
 def main(argv: List[str]) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--weights", default=os.path.join(HERE, "weights", "wiser-mini.pt"))
@@ -82,66 +114,52 @@ def main(argv: List[str]) -> int:
     m = torch.jit.load(args.weights).eval()
     with open(args.catalog) as f:
         catalog = json.load(f)
-    pictures, scene_of_picture, cube_items = [], [], []
-    frames = []
     with tempfile.TemporaryDirectory() as tmp:
-        for cat in catalog["categories"]:
-            for split in ("train", "test"):
-                img = render(args.wiser, split, cat["name"], tmp)
-                frames.append(img)
-                scene = cat[split]
-                for j, pic in enumerate(scene["pictures"]):
-                    pictures.append({"id": f"{split}/{cat['name']}/{pic['id']}", "literal": pic["literal"],
-                                     "knowledge": pic["knowledge"], "frame": len(frames) - 1,
-                                     "px": project(np.array([PICTURE_X, PICTURE_Y[j], PICTURE_Z]))})
-                    scene_of_picture.append(len(frames) - 1)
-                for i, colour in enumerate(scene["cubes"]):
-                    cube_items.append({"colour": colour, "frame": len(frames) - 1,
-                                       "px": project(np.array([CUBE_X, CUBE_Y[i], CUBE_Z]))})
-    x = torch.from_numpy(np.stack(frames)).permute(0, 3, 1, 2).float() / 255.0
+        pictures, frames = picture_items(catalog, args.wiser, ["train", "test"], tmp)
+    cube_items = []
+    for ci, cat in enumerate(catalog["categories"]):
+        for s, split in enumerate(("train", "test")):  # frames in picture_items' order
+            for i, colour in enumerate(cat[split]["cubes"]):
+                cube_items.append({"colour": colour, "frame": 2 * ci + s,
+                                   "px": project(np.array([CUBE_X, CUBE_Y[i], CUBE_Z]))})
+    x = torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255.0
     x = torch.nn.functional.avg_pool2d(x, 2)
+    pic_emb = picture_embeddings(m, pictures, frames)
     with torch.no_grad():
-        pf = x[[q["frame"] for q in pictures]]
-        pc = torch.tensor(np.array([q["px"] for q in pictures]), dtype=torch.float32)
-        pic_emb = m.picture_tower(model_lib.glimpse(pf, pc, (56.0, 104.0), (28, 52)))
         cf = x[[q["frame"] for q in cube_items]]
         cc = torch.tensor(np.array([q["px"] for q in cube_items]), dtype=torch.float32)
         cube_emb = m.colour_tower(model_lib.glimpse(cf, cc, (20.0, 20.0), (16, 16)))
         results: Dict[str, object] = {"pictures": len(pictures)}
         for kind in ("literal", "knowledge"):
             texts = [q[kind] for q in pictures]
-            _, tp, _, gates = m.text.parts(m.text.ids(texts))
+            _, tp, _, gates = m.text_parts(texts)  # the picture part through the second hop, if set
             sim = tp @ pic_emb.t()
             rank = (sim > sim.diag().unsqueeze(1)).sum(1)
-            in_scene = []
-            for a in range(len(pictures)):
-                same = [b for b in range(len(pictures)) if scene_of_picture[b] == scene_of_picture[a]]
-                in_scene.append(same[int(sim[a, same].argmax())] == a)
+            hits = in_scene(sim, pictures)
             results[kind] = {"top1_of_144": float((rank == 0).float().mean()),
                              "top5_of_144": float((rank < 5).float().mean()),
-                             "in_scene_of_3": float(np.mean(in_scene)),
+                             "in_scene_of_3": float(np.mean(hits)),
                              "picture_gate_mean": float(gates[:, 1].mean())}
             for split in ("train", "test"):
                 idx = [a for a, q in enumerate(pictures) if q["id"].startswith(split)]
-                results[kind][f"in_scene_of_3_{split}"] = float(np.mean([in_scene[a] for a in idx]))
+                results[kind][f"in_scene_of_3_{split}"] = float(np.mean([hits[a] for a in idx]))
             per_category = {}
             for a, q in enumerate(pictures):
-                per_category.setdefault(q["id"].split("/")[1], []).append(in_scene[a])
+                per_category.setdefault(q["id"].split("/")[1], []).append(hits[a])
             results[kind]["in_scene_of_3_per_category"] = {
                 c: round(float(np.mean(v)), 3) for c, v in per_category.items()}
         names = sorted(catalog["colours"])
-        _, _, _, _ = m.text.parts(m.text.ids(names))
         tc = m.text.parts(m.text.ids([f"the {c} cube" for c in names]))[0]
         sim = cube_emb @ tc.t()
         truth = torch.tensor([names.index(q["colour"]) for q in cube_items])
         results["colours"] = {"top1_of_8": float((sim.argmax(1) == truth).float().mean())}
-        in_scene = []
+        cube_hits = []
         for f_ in sorted(set(q["frame"] for q in cube_items)):
             idx = [a for a, q in enumerate(cube_items) if q["frame"] == f_]
             cols = [names.index(cube_items[a]["colour"]) for a in idx]
             for k, a in enumerate(idx):  # the word of cube a against the scene's 4 cubes
-                in_scene.append(int(sim[idx, cols[k]].argmax()) == k)
-        results["colours"]["in_scene_of_4"] = float(np.mean(in_scene))
+                cube_hits.append(int(sim[idx, cols[k]].argmax()) == k)
+        results["colours"]["in_scene_of_4"] = float(np.mean(cube_hits))
         results["colours"]["per_colour_top1"] = {
             n: float((sim.argmax(1)[truth == i] == i).float().mean()) for i, n in enumerate(names)}
         # Positional phrases, text side alone: the slot the phrase's pick prompt names.

@@ -12,7 +12,9 @@ Checks:
   3. a tiny configuration trains (< 2 min), its loss falls, and the exported
      TorchScript module loads and embeds texts and clips into unit vectors of
      the documented shape, and reads a word it never saw (no word dropped);
-     the contamination report runs on the test split;
+     the contamination report runs on the test split; the knowledge second hop
+     (mini/second_hop.py) is set in the weights and finds an entry from its own
+     gloss;
   4. the grounded world model (mini/gwm.py) trains on a few training-split
      demonstrations on top of it, its loss falls, its manifest holds both
      digests, and `wiser eval --policy gwm-mpc --backend mini` runs an episode
@@ -134,6 +136,35 @@ def main():
         "print('ok')\n")
     run([PY, "-c", check, os.path.join(weights, "wiser-mini.pt")], env=env)
     print("ok: the exported module embeds texts and clips")
+
+    # The knowledge second hop: chosen on the training split, set in the weights in place.
+    run([PY, os.path.join(ROOT, "mini", "second_hop.py"), "--weights", os.path.join(weights, "wiser-mini.pt"),
+         "--knowledge", knowledge, "--wiser", wiser], env=env, timeout=300)
+    hop = json.load(open(os.path.join(weights, "manifest.json")))["second_hop"]
+    assert hop["entries"] > 1000 and len(hop["grid"]) > 1 and 0.0 <= hop["alpha"] <= 1.0, hop
+    assert any(r["alpha"] == 1.0 for r in hop["grid"]), "the grid lacks the text tower alone"
+    assert json.load(open(os.path.join(weights, "manifest.json")))["weights_sha256"] == hashlib.sha256(
+        open(os.path.join(weights, "wiser-mini.pt"), "rb").read()).hexdigest()
+    check_hop = (
+        "import json,sys,torch\n"
+        "m=torch.jit.load(sys.argv[1])\n"
+        "m.hop_alpha=0.0\n"
+        "m.hop_gamma=0.0\n"
+        "m.hop_recognised=2.0\n"
+        "k=json.load(open(sys.argv[2]))['pictures']\n"
+        "found=0\n"
+        "tried=[i for i,p in enumerate(k) if max(len(t) for t in p['texts'])>60][::40]\n"
+        "for i in tried:\n"
+        "    gloss=max(k[i]['texts'],key=len)\n"
+        "    part=m.text_parts(['Place the grasped object to the '+gloss+' on the table'])[1][0]\n"
+        "    best=int((m.hop_names@part).argmax())\n"
+        "    found+=int(best==i or gloss in k[best]['texts'])\n"
+        "assert found>=0.8*len(tried),(found,len(tried))\n"
+        "assert torch.allclose(m.encode_text(['qzxv']),m.encode_text(['qzxv'])), 'nondeterministic'\n"
+        "print(found,len(tried))\n")
+    out = run([PY, "-c", check_hop, os.path.join(weights, "wiser-mini.pt"), knowledge], env=env).stdout.split()
+    print(f"ok: second hop set (alpha {hop['alpha']}, beta {hop['beta']}); an entry's own longest "
+          f"gloss finds it {out[0]} of {out[1]} times")
 
     # The contamination report on the committed corpus configuration (a smaller sample).
     report = os.path.join(work, "contamination.json")
