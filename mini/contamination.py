@@ -16,8 +16,9 @@ With --runs, each run's episodes of the split are divided by whether their cube 
 corpus language, and success is printed for each part: how much of a result near-template
 phrases carry.
 
-This is the one mini/ script besides probe.py that reads the catalog, and it only reports:
-nothing it computes goes back into the corpus. Prints a summary table; --out writes JSON.
+One of three mini/ scripts that read the catalog (with probe.py, which reports, and
+second_hop.py, which reads the training split's picture phrases to choose its numbers); it
+only reports: nothing it computes goes back into the corpus. Prints a summary table; --out writes JSON.
 """
 
 import argparse
