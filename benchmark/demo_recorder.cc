@@ -5,7 +5,7 @@
 
 #include "common/text.h"
 #include "tasks/expert.h"
-#include "tasks/metrics.h"
+#include "tasks/rollout.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
@@ -24,6 +24,89 @@ DemoTrajectory RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   return t;
 }
 
+namespace {
+
+// Writes every frame of a demonstration into its trajectory: the images and
+// robot state before each step, the action and the metrics after it.
+class TrajectoryWriter : public tasks::RolloutObserver {
+ public:
+  TrajectoryWriter(scenes::Renderer& renderer, const scenes::World& world, DemoTrajectory* out)
+      : renderer_(renderer),
+        t_(*out),
+        main_(world.main_camera()),
+        wrist_(world.wrist_camera()),
+        X_WMain_(world.X_WMainCamera()),
+        main_pixels_(static_cast<size_t>(main_.width) * main_.height),
+        wrist_pixels_(static_cast<size_t>(wrist_.width) * wrist_.height) {
+    main_request_.segmentation = true;
+    robot_request_.mode = scenes::RenderMode::kRobotOnly;
+  }
+
+  // Sizes the trajectory for `frames` frames; resize() keeps the buffers
+  // (and does nothing) when the previous trajectory had the same size.
+  void Prepare(int frames) {
+    t_.frames = frames;
+    t_.main_width = main_.width;
+    t_.main_height = main_.height;
+    t_.wrist_width = wrist_.width;
+    t_.wrist_height = wrist_.height;
+    t_.main_rgb.resize(t_.frames * main_pixels_ * 3);
+    t_.main_robot_only_rgb.resize(t_.frames * main_pixels_ * 3);
+    t_.main_segmentation.resize(t_.frames * main_pixels_);
+    t_.wrist_rgb.resize(t_.frames * wrist_pixels_ * 3);
+    for (auto* v : {&t_.joint_positions, &t_.joint_velocities, &t_.actions, &t_.tcp_pose}) {
+      v->clear();
+    }
+    for (auto* v : {&t_.grasp, &t_.reach, &t_.success_flags}) v->clear();
+  }
+
+  // Images are rendered straight into their frame's slot.
+  void BeforeStep(int step, bool, const scenes::Simulation& sim) override {
+    const size_t frame = static_cast<size_t>(step);
+    const auto poses = sim.VisualPoses();
+    scenes::RenderTargets main_to;
+    main_to.rgb = t_.main_rgb.data() + frame * main_pixels_ * 3;
+    main_to.segmentation = t_.main_segmentation.data() + frame * main_pixels_;
+    renderer_.RenderInto(main_, X_WMain_, poses, main_request_, main_to);
+    scenes::RenderTargets robot_to;
+    robot_to.rgb = t_.main_robot_only_rgb.data() + frame * main_pixels_ * 3;
+    renderer_.RenderInto(main_, X_WMain_, poses, robot_request_, robot_to);
+    scenes::RenderTargets wrist_to;
+    wrist_to.rgb = t_.wrist_rgb.data() + frame * wrist_pixels_ * 3;
+    renderer_.RenderInto(wrist_, sim.WristCameraPose(), poses, wrist_request_, wrist_to);
+    const scenes::RobotObservation robot = sim.Robot();
+    Append(t_.joint_positions, robot.q);
+    Append(t_.joint_velocities, robot.qd);
+    const Eigen::Quaterniond q(robot.X_WTcp.linear());
+    const Eigen::Vector3d p = robot.X_WTcp.translation();
+    for (double v : {p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z()}) t_.tcp_pose.push_back(v);
+  }
+
+  void AfterStep(int, const std::vector<double>& action, const scenes::Simulation&,
+                 const tasks::StepMetrics& m) override {
+    Append(t_.actions, action);
+    t_.grasp.push_back(m.grasp);
+    t_.reach.push_back(m.reach);
+    t_.success_flags.push_back(m.success);
+  }
+
+ private:
+  template <typename To, typename From>
+  static void Append(To& to, const From& from) {
+    to.insert(to.end(), from.begin(), from.end());
+  }
+
+  scenes::Renderer& renderer_;
+  DemoTrajectory& t_;
+  const scenes::CameraSpec main_, wrist_;
+  const Eigen::Isometry3d X_WMain_;
+  const size_t main_pixels_, wrist_pixels_;
+  scenes::RenderRequest main_request_, robot_request_;
+  const scenes::RenderRequest wrist_request_;
+};
+
+}  // namespace
+
 void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
                 std::shared_ptr<const scenes::World> world, const Task& task, int episode,
                 std::uint64_t seed, DemoTrajectory* out) {
@@ -34,66 +117,14 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   t.instruction = task.instruction;
   const scenes::JointVector start = tasks::DemoStart(task.id, episode, seed);
   t.start_joint_positions.assign(start.begin(), start.end());
-  sim.Reset(start);
   const int cube = task.id.cube_slot(), picture = task.id.picture_slot();
-  const std::vector<std::vector<double>> actions =
-      tasks::PlanExpert(world, cube, picture, start, sim.CubePoses()[cube].translation());
-  const scenes::CameraSpec main = world->main_camera(), wrist = world->wrist_camera();
-  const Eigen::Isometry3d X_WMain = world->X_WMainCamera();
-  t.frames = static_cast<int>(actions.size());
-  t.main_width = main.width;
-  t.main_height = main.height;
-  t.wrist_width = wrist.width;
-  t.wrist_height = wrist.height;
-  const size_t main_pixels = static_cast<size_t>(main.width) * main.height;
-  const size_t wrist_pixels = static_cast<size_t>(wrist.width) * wrist.height;
-  // Images are rendered straight into their frame's slot; resize() keeps the
-  // buffers (and does nothing) when the previous trajectory had the same size.
-  t.main_rgb.resize(t.frames * main_pixels * 3);
-  t.main_robot_only_rgb.resize(t.frames * main_pixels * 3);
-  t.main_segmentation.resize(t.frames * main_pixels);
-  t.wrist_rgb.resize(t.frames * wrist_pixels * 3);
-  for (auto* v : {&t.joint_positions, &t.joint_velocities, &t.actions, &t.tcp_pose}) v->clear();
-  for (auto* v : {&t.grasp, &t.reach, &t.success_flags}) v->clear();
-
-  scenes::RenderRequest main_request;
-  main_request.segmentation = true;
-  scenes::RenderRequest robot_request;
-  robot_request.mode = scenes::RenderMode::kRobotOnly;
-  const scenes::RenderRequest wrist_request;
-  tasks::EpisodeMetricsAccumulator metrics(cube, picture);
-  const auto append = [](auto& to, const auto& from) {
-    to.insert(to.end(), from.begin(), from.end());
-  };
-  for (size_t frame = 0; frame < actions.size(); ++frame) {
-    const std::vector<double>& action = actions[frame];
-    const auto poses = sim.VisualPoses();
-    scenes::RenderTargets main_to;
-    main_to.rgb = t.main_rgb.data() + frame * main_pixels * 3;
-    main_to.segmentation = t.main_segmentation.data() + frame * main_pixels;
-    renderer.RenderInto(main, X_WMain, poses, main_request, main_to);
-    scenes::RenderTargets robot_to;
-    robot_to.rgb = t.main_robot_only_rgb.data() + frame * main_pixels * 3;
-    renderer.RenderInto(main, X_WMain, poses, robot_request, robot_to);
-    scenes::RenderTargets wrist_to;
-    wrist_to.rgb = t.wrist_rgb.data() + frame * wrist_pixels * 3;
-    renderer.RenderInto(wrist, sim.WristCameraPose(), poses, wrist_request, wrist_to);
-    const scenes::RobotObservation robot = sim.Robot();
-    append(t.joint_positions, robot.q);
-    append(t.joint_velocities, robot.qd);
-    const Eigen::Quaterniond q(robot.X_WTcp.linear());
-    const Eigen::Vector3d p = robot.X_WTcp.translation();
-    for (double v : {p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z()}) t.tcp_pose.push_back(v);
-    append(t.actions, action);
-
-    sim.Step(action);
-    metrics.Add(tasks::MetricInputFrom(sim));
-    const tasks::StepMetrics& m = metrics.result().per_step.back();
-    t.grasp.push_back(m.grasp);
-    t.reach.push_back(m.reach);
-    t.success_flags.push_back(m.success);
-  }
-  t.success = metrics.result().success;
+  const tasks::ExpertOptions expert;
+  tasks::ExpertActions planned(world, cube, picture, expert);
+  TrajectoryWriter writer(renderer, *world, &t);
+  writer.Prepare(expert.episode_steps);
+  tasks::Rollout rollout(sim, cube, picture);
+  rollout.Run(start, expert.episode_steps, planned, {&writer});
+  t.success = rollout.metrics().success;
   t.final_state_hash = common::Hex64(sim.StateHash());
   t.physics_version = world->description().physics.version;
 }

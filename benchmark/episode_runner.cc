@@ -13,6 +13,7 @@
 #include "common/file_io.h"
 #include "common/stopwatch.h"
 #include "common/text.h"
+#include "tasks/rollout.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
@@ -79,6 +80,133 @@ std::string FlagString(const std::vector<tasks::StepMetrics>& steps,
   s.reserve(steps.size());
   for (const auto& m : steps) s.push_back(m.*flag ? '1' : '0');
   return s;
+}
+
+// The policy as a rollout's action source, and the observer that renders its
+// observations (at query steps, and at every step for a video) and records
+// the executed actions and the queries into the episode record.
+class PolicyActions : public tasks::ActionSource, public tasks::RolloutObserver {
+ public:
+  PolicyActions(policies::Policy& policy, const policies::PolicyInfo& info,
+                const policies::EpisodeContext& context, const scenes::World& world,
+                scenes::Renderer& renderer, const RunnerOptions& options, Video* video,
+                runs::EpisodeRecord* record)
+      : policy_(policy),
+        want_(info.observations),
+        context_(context),
+        renderer_(renderer),
+        options_(options),
+        video_(video),
+        record_(*record),
+        main_(world.main_camera()),
+        wrist_(world.wrist_camera()),
+        X_WMain_(world.X_WMainCamera()) {}
+
+  void Begin(const scenes::JointVector&, const scenes::Simulation&) override {
+    const Stopwatch t;
+    policy_.BeginEpisode(context_);
+    policy_s_ += t.seconds();
+  }
+
+  void BeforeStep(int step, bool query, const scenes::Simulation& sim) override {
+    if (!video_ && !query) return;
+    frame_ = RenderMain(sim, query);
+    if (step == 0) first_rgb_ = frame_.rgb;
+    if (video_) video_->Add(frame_.rgb);
+  }
+
+  std::vector<std::vector<double>> Next(int step, int max_rows,
+                                        const scenes::Simulation& sim) override;
+
+  void OnStepFailed(int step, const std::exception& error) override {
+    throw policies::PolicyError(policies::ErrorReason::kSimulationFailed,
+                                "step " + std::to_string(step) + ": " + error.what());
+  }
+
+  void AfterStep(int, const std::vector<double>& action, const scenes::Simulation&,
+                 const tasks::StepMetrics&) override {
+    std::array<double, runs::kRecordActionSize> row{};
+    std::copy(action.begin(), action.end(), row.begin());
+    record_.actions.push_back(row);
+  }
+
+  // The main camera; with depth and segmentation as the policy asked when
+  // `extras`.
+  scenes::RenderOutput RenderMain(const scenes::Simulation& sim, bool extras) {
+    const Stopwatch t;
+    scenes::RenderRequest request;
+    request.depth = extras && (want_.depth || want_.point_cloud);
+    request.segmentation = extras && want_.segmentation;
+    scenes::RenderOutput out = renderer_.Render(main_, X_WMain_, sim.VisualPoses(), request);
+    render_s_ += t.seconds();
+    return out;
+  }
+
+  const scenes::ImageRgb8& first_rgb() const { return first_rgb_; }
+  double policy_seconds() const { return policy_s_; }
+  double render_seconds() const { return render_s_; }
+
+ private:
+  policies::Policy& policy_;
+  const policies::ObservationRequest& want_;
+  const policies::EpisodeContext& context_;
+  scenes::Renderer& renderer_;
+  const RunnerOptions& options_;
+  Video* video_;
+  runs::EpisodeRecord& record_;
+  const scenes::CameraSpec main_, wrist_;
+  const Eigen::Isometry3d X_WMain_;
+  scenes::RenderOutput frame_;  // main camera before the current step
+  scenes::ImageRgb8 first_rgb_;
+  double policy_s_ = 0, render_s_ = 0;
+};
+
+std::vector<std::vector<double>> PolicyActions::Next(int step, int max_rows,
+                                                     const scenes::Simulation& sim) {
+  using policies::ErrorReason;
+  using policies::PolicyError;
+  policies::Observation obs;
+  obs.step = step;
+  obs.episode = &context_;
+  const scenes::RobotObservation robot = sim.Robot();
+  obs.joint_positions = robot.q;
+  obs.X_WTcp = robot.X_WTcp;
+  obs.main_rgb = frame_.rgb;
+  obs.main_depth = std::move(frame_.depth);
+  obs.main_segmentation = std::move(frame_.segmentation);
+  if (want_.first_image) obs.first_rgb = first_rgb_;
+  const Stopwatch t;
+  if (want_.wrist_image) {
+    obs.wrist_rgb = renderer_.Render(wrist_, sim.WristCameraPose(), sim.VisualPoses(), {}).rgb;
+  }
+  if (want_.point_cloud) {
+    obs.point_cloud = scenes::BuildPointCloud(obs.main_depth, &obs.main_rgb, main_, X_WMain_,
+                                              options_.point_cloud);
+  }
+  render_s_ += t.seconds();
+  const Stopwatch t_policy;
+  policies::ActionChunk chunk = policy_.Infer(obs);
+  policy_s_ += t_policy.seconds();
+  const int rows = static_cast<int>(chunk.actions.size());
+  const int n = std::min({options_.replan_steps, rows, max_rows});
+  runs::QueryRecord q;
+  q.step = step;
+  q.rows = rows;
+  q.latency_ms = chunk.latency_ms;
+  if (!chunk.timing.empty()) q.timing = chunk.timing;
+  record_.queries.push_back(std::move(q));
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < scenes::kActionSize; ++c) {
+      if (!std::isfinite(chunk.actions[r][c])) {
+        throw PolicyError(ErrorReason::kNonFiniteAction,
+                          "action row " + std::to_string(r) + " (step " + std::to_string(step + r) +
+                              ") column " + std::to_string(c) + " is " +
+                              std::to_string(chunk.actions[r][c]) + "; actions must be finite");
+      }
+    }
+  }
+  chunk.actions.resize(n);
+  return std::move(chunk.actions);
 }
 
 }  // namespace
@@ -156,10 +284,11 @@ void EpisodeRunner::UseScene(const tasks::Task& task) {
   impl_->renderer.reset();
   impl_->sim.reset();
   impl_->world.reset();
-  scenes::SceneDescription description = tasks::DescribeScene(scene, impl_->options.picture_cache);
-  description.wrist_width = description.wrist_height = impl_->options.wrist_size;
-  description.physics = scenes::PhysicsOptions::ForVersion(impl_->options.physics_version);
-  impl_->world = scenes::World::Build(description);
+  tasks::WorldOptions world_options;
+  world_options.picture_cache = impl_->options.picture_cache;
+  world_options.physics = scenes::PhysicsOptions::ForVersion(impl_->options.physics_version);
+  world_options.wrist_size = impl_->options.wrist_size;
+  impl_->world = tasks::BuildWorld(scene, world_options);
   impl_->sim = std::make_unique<scenes::Simulation>(impl_->world);
   impl_->renderer = std::make_unique<scenes::Renderer>(impl_->world->visuals());
   impl_->scene = &scene;
@@ -172,21 +301,14 @@ std::string EpisodeRunner::GlRenderer(const tasks::Task& any_task) {
 
 runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies::PolicyInfo& info,
                                        const EpisodeJob& job) {
-  using policies::ErrorReason;
-  using policies::PolicyError;
   const tasks::Task& task = *job.task;
   UseScene(task);
   const RunnerOptions& opt = impl_->options;
   scenes::Simulation& sim = *impl_->sim;
-  scenes::Renderer& renderer = *impl_->renderer;
   const scenes::World& world = *impl_->world;
-  const scenes::CameraSpec main = world.main_camera(), wrist = world.wrist_camera();
-  const Eigen::Isometry3d X_WMain = world.X_WMainCamera();
-  const policies::ObservationRequest& want = info.observations;
 
   const Stopwatch episode_time;
   const scenes::JointVector start(scenes::kResetJoints);
-  sim.Reset(start);
   policies::EpisodeContext context;
   context.task = &task;
   context.episode = job.episode;
@@ -199,122 +321,33 @@ runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies:
   if (!opt.video_dir.empty()) {
     fs::create_directories(opt.video_dir);
     video = std::make_unique<Video>((fs::path(opt.video_dir) / (stem + ".mp4")).string(),
-                                    main.width, main.height);
+                                    world.main_camera().width, world.main_camera().height);
   }
 
-  tasks::EpisodeMetricsAccumulator metrics(task.id.cube_slot(), task.id.picture_slot());
   runs::EpisodeRecord record = EpisodeRecordHeader(job);
+  PolicyActions actions(policy, info, context, world, *impl_->renderer, opt, video.get(), &record);
+  tasks::Rollout rollout(sim, task.id.cube_slot(), task.id.picture_slot());
   bool errored = false;
-  double policy_s = 0, render_s = 0, physics_s = 0;
-  scenes::ImageRgb8 first_rgb, last_rgb;
-
-  const auto render_main = [&](bool extras) {
-    const Stopwatch t;
-    scenes::RenderRequest request;
-    request.depth = extras && (want.depth || want.point_cloud);
-    request.segmentation = extras && want.segmentation;
-    scenes::RenderOutput out = renderer.Render(main, X_WMain, sim.VisualPoses(), request);
-    render_s += t.seconds();
-    return out;
-  };
-
   try {
-    {
-      const Stopwatch t;
-      policy.BeginEpisode(context);
-      policy_s += t.seconds();
-    }
-    int step = 0;
-    std::vector<std::vector<double>> pending;  // rows of the current chunk still to execute
-    scenes::RenderOutput frame;                // main camera before the current step
-    bool have_frame = false;
-    while (step < opt.episode_steps) {
-      const bool query = pending.empty();
-      if (video || query) {
-        frame = render_main(query);
-        have_frame = true;
-        if (step == 0) first_rgb = frame.rgb;
-        if (video) video->Add(frame.rgb);
-      }
-      if (query) {
-        policies::Observation obs;
-        obs.step = step;
-        obs.episode = &context;
-        const scenes::RobotObservation robot = sim.Robot();
-        obs.joint_positions = robot.q;
-        obs.X_WTcp = robot.X_WTcp;
-        obs.main_rgb = frame.rgb;
-        obs.main_depth = std::move(frame.depth);
-        obs.main_segmentation = std::move(frame.segmentation);
-        if (want.first_image) obs.first_rgb = first_rgb;
-        const Stopwatch t;
-        if (want.wrist_image) {
-          obs.wrist_rgb = renderer.Render(wrist, sim.WristCameraPose(), sim.VisualPoses(), {}).rgb;
-        }
-        if (want.point_cloud) {
-          obs.point_cloud = scenes::BuildPointCloud(obs.main_depth, &obs.main_rgb, main, X_WMain,
-                                                    opt.point_cloud);
-        }
-        render_s += t.seconds();
-        const Stopwatch t_policy;
-        policies::ActionChunk chunk = policy.Infer(obs);
-        policy_s += t_policy.seconds();
-        const int rows = static_cast<int>(chunk.actions.size());
-        const int n = std::min({opt.replan_steps, rows, opt.episode_steps - step});
-        runs::QueryRecord q;
-        q.step = step;
-        q.rows = rows;
-        q.latency_ms = chunk.latency_ms;
-        if (!chunk.timing.empty()) q.timing = chunk.timing;
-        record.queries.push_back(std::move(q));
-        for (int r = 0; r < n; ++r) {
-          for (int c = 0; c < scenes::kActionSize; ++c) {
-            if (!std::isfinite(chunk.actions[r][c])) {
-              throw PolicyError(ErrorReason::kNonFiniteAction,
-                                "action row " + std::to_string(r) + " (step " +
-                                    std::to_string(step + r) + ") column " + std::to_string(c) +
-                                    " is " + std::to_string(chunk.actions[r][c]) +
-                                    "; actions must be finite");
-            }
-          }
-        }
-        pending.assign(chunk.actions.begin(), chunk.actions.begin() + n);
-        std::reverse(pending.begin(), pending.end());  // pop from the back
-      }
-      const std::vector<double> action = std::move(pending.back());
-      pending.pop_back();
-      const Stopwatch t;
-      try {
-        sim.Step(action);
-      } catch (const std::exception& e) {
-        throw PolicyError(ErrorReason::kSimulationFailed,
-                          "step " + std::to_string(step) + ": " + e.what());
-      }
-      metrics.Add(tasks::MetricInputFrom(sim));
-      physics_s += t.seconds();
-      std::array<double, runs::kRecordActionSize> row{};
-      std::copy(action.begin(), action.end(), row.begin());
-      record.actions.push_back(row);
-      ++step;
-      (void)have_frame;
-    }
-    record.outcome = metrics.result().success ? runs::Outcome::kSuccess : runs::Outcome::kFailure;
-  } catch (const PolicyError& e) {
+    rollout.Run(start, opt.episode_steps, actions, {&actions});
+    record.outcome = rollout.metrics().success ? runs::Outcome::kSuccess : runs::Outcome::kFailure;
+  } catch (const policies::PolicyError& e) {
     errored = true;
     record.outcome = runs::Outcome::kError;
     record.reason = policies::ErrorReasonName(e.reason());
     record.detail = e.what();
   }
   policy.EndEpisode(errored);
-  if (video || !opt.frames_dir.empty()) last_rgb = render_main(false).rgb;
+  scenes::ImageRgb8 last_rgb;
+  if (video || !opt.frames_dir.empty()) last_rgb = actions.RenderMain(sim, false).rgb;
   if (video) {
     video->Add(last_rgb);
     video->Finish();
   }
   if (!opt.frames_dir.empty()) {
     fs::create_directories(opt.frames_dir);
-    if (!first_rgb.data.empty()) {
-      WriteJpeg((fs::path(opt.frames_dir) / (stem + "_first.jpg")).string(), first_rgb);
+    if (!actions.first_rgb().data.empty()) {
+      WriteJpeg((fs::path(opt.frames_dir) / (stem + "_first.jpg")).string(), actions.first_rgb());
     }
     WriteJpeg((fs::path(opt.frames_dir) / (stem + "_last.jpg")).string(), last_rgb);
   }
@@ -322,10 +355,10 @@ runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies:
   const int steps = static_cast<int>(record.actions.size());
   record.replan_steps = opt.replan_steps;
   record.start_joints = std::vector<double>(start.begin(), start.end());
-  record.metrics = RecordMetricsOf(metrics.result(), sim);
+  record.metrics = RecordMetricsOf(rollout.metrics(), sim);
   record.final_state_hash = common::Hex64(sim.StateHash());
-  record.timing =
-      runs::EpisodeTiming{wall_s, policy_s, render_s, physics_s, wall_s > 0 ? steps / wall_s : 0.0};
+  record.timing = runs::EpisodeTiming{wall_s, actions.policy_seconds(), actions.render_seconds(),
+                                      rollout.physics_seconds(), wall_s > 0 ? steps / wall_s : 0.0};
   return record;
 }
 
@@ -338,13 +371,13 @@ ReplayedEpisode ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
   }
   scenes::JointVector start{};
   std::copy(record.start_joints->begin(), record.start_joints->end(), start.begin());
-  sim.Reset(start);
-  tasks::EpisodeMetricsAccumulator metrics(task.id.cube_slot(), task.id.picture_slot());
-  for (const auto& a : record.actions) {
-    sim.Step(std::vector<double>(a.begin(), a.end()));
-    metrics.Add(tasks::MetricInputFrom(sim));
-  }
-  return {RecordMetricsOf(metrics.result(), sim), common::Hex64(sim.StateHash())};
+  std::vector<std::vector<double>> actions;
+  actions.reserve(record.actions.size());
+  for (const auto& a : record.actions) actions.emplace_back(a.begin(), a.end());
+  tasks::FixedActions recorded(std::move(actions));
+  tasks::Rollout rollout(sim, task.id.cube_slot(), task.id.picture_slot());
+  rollout.Run(start, static_cast<int>(record.actions.size()), recorded);
+  return {RecordMetricsOf(rollout.metrics(), sim), common::Hex64(sim.StateHash())};
 }
 
 }  // namespace wiser::benchmark

@@ -70,9 +70,10 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
         } else {
           if (!sim) {
             const tasks::Scene& scene = catalog.Find(task.id.split, task.id.category);
-            scenes::SceneDescription description = tasks::DescribeScene(scene, picture_cache);
-            description.physics = scenes::PhysicsOptions::ForVersion(physics_version);
-            world = scenes::World::Build(description);
+            tasks::WorldOptions options;
+            options.picture_cache = picture_cache;
+            options.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+            world = tasks::BuildWorld(scene, options);
             sim = std::make_unique<scenes::Simulation>(world);
           }
           const ReplayedEpisode replayed = ReplayRecord(*sim, task, *record);

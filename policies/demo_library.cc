@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "scenes/simulation.h"
-#include "tasks/metrics.h"
+#include "tasks/rollout.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::policies {
@@ -18,37 +18,49 @@ const std::vector<double>& LibraryEpisode::ActionAt(int frame) const {
   return actions[std::clamp(frame, 0, frames() - 1)];
 }
 
+namespace {
+
+// Keeps the joint state and the visual body poses before every step.
+class FrameRecorder : public tasks::RolloutObserver {
+ public:
+  explicit FrameRecorder(LibraryEpisode* episode) : episode_(*episode) {}
+  void BeforeStep(int, bool, const scenes::Simulation& sim) override { Keep(sim); }
+  void Keep(const scenes::Simulation& sim) {
+    episode_.joints.push_back(sim.Robot().q);
+    episode_.visual_poses.push_back(sim.VisualPoses());
+  }
+
+ private:
+  LibraryEpisode& episode_;
+};
+
+}  // namespace
+
 std::shared_ptr<const DemoLibrary> DemoLibrary::Record(const tasks::Scene& scene,
                                                        const std::string& picture_cache,
                                                        int physics_version,
                                                        const tasks::ExpertOptions& expert) {
-  scenes::SceneDescription description = tasks::DescribeScene(scene, picture_cache);
-  description.physics = scenes::PhysicsOptions::ForVersion(physics_version);
-  const std::shared_ptr<const scenes::World> world = scenes::World::Build(description);
+  tasks::WorldOptions options;
+  options.picture_cache = picture_cache;
+  options.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+  const std::shared_ptr<const scenes::World> world = tasks::BuildWorld(scene, options);
   scenes::Simulation sim(world);
   std::vector<LibraryEpisode> episodes;
   for (const tasks::Task& task : scene.tasks) {
-    // The loop of tasks::RunExpertEpisode, keeping every frame's state.
     const int cube = task.id.cube_slot(), picture = task.id.picture_slot();
-    const scenes::JointVector start(scenes::kResetJoints);
-    sim.Reset(start);
     LibraryEpisode e;
     e.task = task.id;
     e.instruction = task.instruction;
-    e.actions =
-        tasks::PlanExpert(world, cube, picture, start, sim.CubePoses()[cube].translation(), expert);
-    tasks::EpisodeMetricsAccumulator metrics(cube, picture);
-    for (const auto& action : e.actions) {
-      e.joints.push_back(sim.Robot().q);
-      e.visual_poses.push_back(sim.VisualPoses());
-      sim.Step(action);
-      metrics.Add(tasks::MetricInputFrom(sim));
-    }
-    e.joints.push_back(sim.Robot().q);
-    e.visual_poses.push_back(sim.VisualPoses());
-    if (!metrics.result().success) {
+    tasks::ExpertActions planned(world, cube, picture, expert);
+    FrameRecorder frames(&e);
+    tasks::Rollout rollout(sim, cube, picture);
+    rollout.Run(scenes::JointVector(scenes::kResetJoints), expert.episode_steps, planned,
+                {&frames});
+    frames.Keep(sim);  // the state after the last action
+    e.actions = planned.plan();
+    if (!rollout.metrics().success) {
       throw std::runtime_error("demo library: the expert demonstration of " + task.id.ToString() +
-                               " failed (cube " + std::to_string(metrics.result().cube_to_goal_m) +
+                               " failed (cube " + std::to_string(rollout.metrics().cube_to_goal_m) +
                                " m from the goal); the library needs all 12 motions");
     }
     episodes.push_back(std::move(e));

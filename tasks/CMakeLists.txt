@@ -15,6 +15,7 @@ add_library(wiser_tasks
   metrics.cc
   picture_shapes.cc
   pictures.cc
+  rollout.cc
   scene_setup.cc
   task_selection.cc
   waypoint_planner.cc

@@ -1,6 +1,8 @@
 #include "tasks/expert.h"
 
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "tasks/waypoint_planner.h"
 
@@ -45,20 +47,36 @@ std::vector<std::vector<double>> PlanExpert(std::shared_ptr<const scenes::World>
   return actions;
 }
 
+ExpertActions::ExpertActions(std::shared_ptr<const scenes::World> world, int cube_slot,
+                             int picture_slot, const ExpertOptions& options)
+    : world_(std::move(world)),
+      cube_slot_(cube_slot),
+      picture_slot_(picture_slot),
+      options_(options) {}
+
+void ExpertActions::Begin(const scenes::JointVector& start, const scenes::Simulation& sim) {
+  plan_ = PlanExpert(world_, cube_slot_, picture_slot_, start,
+                     sim.CubePoses()[cube_slot_].translation(), options_);
+  planned_ = true;
+  handed_out_ = false;
+}
+
+std::vector<std::vector<double>> ExpertActions::Next(int step, int, const scenes::Simulation&) {
+  if (!planned_ || handed_out_) {
+    throw std::logic_error("expert: actions asked at step " + std::to_string(step) +
+                           (planned_ ? " after the whole plan was handed out" : " before Begin()"));
+  }
+  handed_out_ = true;
+  return plan_;
+}
+
 ExpertEpisode RunExpertEpisode(scenes::Simulation& sim, std::shared_ptr<const scenes::World> world,
                                int cube_slot, int picture_slot, const scenes::JointVector& start,
                                const ExpertOptions& options) {
-  sim.Reset(start);
-  ExpertEpisode episode;
-  episode.actions = PlanExpert(world, cube_slot, picture_slot, start,
-                               sim.CubePoses()[cube_slot].translation(), options);
-  EpisodeMetricsAccumulator metrics(cube_slot, picture_slot);
-  for (const auto& action : episode.actions) {
-    sim.Step(action);
-    metrics.Add(MetricInputFrom(sim));
-  }
-  episode.metrics = metrics.result();
-  return episode;
+  ExpertActions expert(std::move(world), cube_slot, picture_slot, options);
+  Rollout rollout(sim, cube_slot, picture_slot);
+  rollout.Run(start, options.episode_steps, expert);
+  return {expert.plan(), rollout.metrics()};
 }
 
 }  // namespace wiser::tasks

@@ -17,6 +17,7 @@
 
 #include "scenes/simulation.h"
 #include "tasks/metrics.h"
+#include "tasks/rollout.h"
 
 namespace wiser::tasks {
 
@@ -43,13 +44,36 @@ std::vector<std::vector<double>> PlanExpert(std::shared_ptr<const scenes::World>
                                             const Eigen::Vector3d& p_WCube,
                                             const ExpertOptions& options = {});
 
+// The expert as a rollout's action source: Begin() plans the whole episode
+// (PlanExpert) from the start state and the cube's pose after the reset, and
+// Next() hands the plan out at step 0. Run it for options.episode_steps
+// steps. Begin() throws what PlanExpert throws; Next() throws
+// std::logic_error before Begin() or when asked a second time.
+class ExpertActions : public ActionSource {
+ public:
+  ExpertActions(std::shared_ptr<const scenes::World> world, int cube_slot, int picture_slot,
+                const ExpertOptions& options = {});
+  void Begin(const scenes::JointVector& start, const scenes::Simulation& sim) override;
+  std::vector<std::vector<double>> Next(int step, int max_rows,
+                                        const scenes::Simulation& sim) override;
+  // The plan of the last Begin().
+  const std::vector<std::vector<double>>& plan() const { return plan_; }
+
+ private:
+  std::shared_ptr<const scenes::World> world_;
+  int cube_slot_, picture_slot_;
+  ExpertOptions options_;
+  std::vector<std::vector<double>> plan_;
+  bool planned_ = false, handed_out_ = false;
+};
+
 struct ExpertEpisode {
   std::vector<std::vector<double>> actions;
   EpisodeMetrics metrics;
 };
 
-// Resets `sim` to `start`, plans the expert for the task and runs it,
-// computing the metrics at every step.
+// Resets `sim` to `start`, plans the expert for the task and runs it (a
+// Rollout with ExpertActions), computing the metrics at every step.
 ExpertEpisode RunExpertEpisode(scenes::Simulation& sim, std::shared_ptr<const scenes::World> world,
                                int cube_slot, int picture_slot, const scenes::JointVector& start,
                                const ExpertOptions& options = {});

@@ -16,6 +16,13 @@ scenes::SceneDescription DescribeScene(const Scene& scene, const std::string& pi
   return d;
 }
 
+std::shared_ptr<const scenes::World> BuildWorld(const Scene& scene, const WorldOptions& options) {
+  scenes::SceneDescription description = DescribeScene(scene, options.picture_cache);
+  description.wrist_width = description.wrist_height = options.wrist_size;
+  description.physics = options.physics;
+  return scenes::World::Build(description);
+}
+
 std::uint64_t MixSeed(std::uint64_t seed, const std::string& text, std::uint64_t index) {
   std::uint64_t h = 1469598103934665603ull;
   for (const unsigned char c : text) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "scenes/world.h"
@@ -12,6 +13,18 @@ namespace wiser::tasks {
 // The simulator description of a catalog scene: its cube colours and its
 // pictures (generated into `picture_cache` on first use, see pictures.h).
 scenes::SceneDescription DescribeScene(const Scene& scene, const std::string& picture_cache);
+
+// What a command chooses about the world of a catalog scene; the defaults are
+// those of scenes::SceneDescription.
+struct WorldOptions {
+  std::string picture_cache;       // folder for generated pictures (pictures.h)
+  scenes::PhysicsOptions physics;  // a run's: PhysicsOptions::ForVersion(version)
+  int wrist_size = scenes::SceneDescription{}.wrist_width;  // wrist camera width = height (px)
+};
+
+// The one way to build the world of a catalog scene: DescribeScene, then the
+// options, then scenes::World::Build. Throws what those throw.
+std::shared_ptr<const scenes::World> BuildWorld(const Scene& scene, const WorldOptions& options);
 
 // Standard deviation of the arm-joint noise of demonstration starts (rad).
 inline constexpr double kDemoStartNoiseRad = 0.05;

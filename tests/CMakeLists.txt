@@ -46,6 +46,7 @@ add_executable(tasks_test
   tasks/grasp_check_test.cc
   tasks/metrics_test.cc
   tasks/expert_test.cc
+  tasks/rollout_test.cc
 )
 target_link_libraries(tasks_test PRIVATE wiser_tasks GTest::gtest_main GTest::gmock)
 gtest_discover_tests(tasks_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

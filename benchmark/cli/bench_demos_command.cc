@@ -62,7 +62,9 @@ int BenchDemos(const std::vector<std::string>& args) {
   const auto work = [&](int j) {
     const tasks::Task& first = *selected[j % selected.size()];
     const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
-    const auto world = scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
+    tasks::WorldOptions world_options;
+    world_options.picture_cache = task_flags.picture_cache;
+    const auto world = tasks::BuildWorld(scene, world_options);
     scenes::Simulation sim(world);
     scenes::Renderer renderer(world->visuals());
     const std::string path = dir + "/worker" + std::to_string(j) + ".h5";

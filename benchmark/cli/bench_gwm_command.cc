@@ -1,5 +1,6 @@
 // `wiser bench gwm`: where a GWM-MPC replan's time goes (proposal, clip
 // rendering, scoring, selection) and the rollout speed.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -14,12 +15,79 @@
 #include "policies/gwm_mpc_policy.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
-#include "tasks/metrics.h"
+#include "tasks/rollout.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
 
 using common::Median;
+
+namespace {
+
+// Per replan (in episode order) of every measured episode.
+struct Measured {
+  std::vector<double> proposal, render, score, select, overhead, fps;
+  std::map<int, std::vector<double>> overhead_by_step;
+  int successes = 0, episodes = 0;
+};
+
+// The planner as a rollout's action source, as the runner queries it (main
+// camera and first frame only), keeping the planner's timing of each replan.
+class TimedPlanner : public tasks::ActionSource {
+ public:
+  TimedPlanner(policies::GwmMpcPolicy& planner, const policies::EpisodeContext& context,
+               scenes::Renderer& renderer, const scenes::World& world, Measured* measured)
+      : planner_(planner),
+        context_(context),
+        renderer_(renderer),
+        main_(world.main_camera()),
+        X_WMain_(world.X_WMainCamera()),
+        e_(*measured) {}
+
+  void Begin(const scenes::JointVector&, const scenes::Simulation&) override {
+    planner_.BeginEpisode(context_);  // records the library on its first call
+    episode_time_.Restart();
+  }
+
+  std::vector<std::vector<double>> Next(int step, int max_rows,
+                                        const scenes::Simulation& sim) override {
+    policies::Observation obs;
+    obs.step = step;
+    obs.episode = &context_;
+    obs.main_rgb = renderer_.Render(main_, X_WMain_, sim.VisualPoses(), {}).rgb;
+    if (step == 0) first_ = obs.main_rgb;
+    obs.first_rgb = first_;
+    obs.joint_positions = sim.Robot().q;
+    policies::MpcPlan plan = planner_.Plan(obs);
+    const double overhead = plan.proposal_ms + plan.render_ms + plan.select_ms;
+    e_.proposal.push_back(plan.proposal_ms);
+    e_.render.push_back(plan.render_ms);
+    e_.score.push_back(plan.score_ms);
+    e_.select.push_back(plan.select_ms);
+    e_.overhead.push_back(overhead);
+    e_.overhead_by_step[step].push_back(overhead);
+    // Rows past the episode's end would never be executed.
+    const size_t n = std::min({static_cast<size_t>(planner_.options().replan_steps),
+                               plan.actions.size(), static_cast<size_t>(max_rows)});
+    plan.actions.resize(n);
+    return std::move(plan.actions);
+  }
+
+  // Milliseconds since Begin().
+  double episode_ms() const { return episode_time_.milliseconds(); }
+
+ private:
+  policies::GwmMpcPolicy& planner_;
+  const policies::EpisodeContext& context_;
+  scenes::Renderer& renderer_;
+  const scenes::CameraSpec main_;
+  const Eigen::Isometry3d X_WMain_;
+  Measured& e_;
+  scenes::ImageRgb8 first_;
+  common::Stopwatch episode_time_;
+};
+
+}  // namespace
 
 int BenchGwm(const std::vector<std::string>& args) {
   TaskFlags tasks;
@@ -53,20 +121,14 @@ int BenchGwm(const std::vector<std::string>& args) {
   }
   const tasks::Task& task = catalog.Find(id);
   const tasks::Scene& scene = catalog.Find(id.split, id.category);
-  const auto world = scenes::World::Build(tasks::DescribeScene(scene, tasks.picture_cache));
+  tasks::WorldOptions world_options;
+  world_options.picture_cache = tasks.picture_cache;
+  const auto world = tasks::BuildWorld(scene, world_options);
   scenes::Simulation sim(world);
   scenes::Renderer renderer(world->visuals());
-  const scenes::CameraSpec main = world->main_camera();
-  const Eigen::Isometry3d X_WMain = world->X_WMainCamera();
 
   const auto libraries = std::make_shared<policies::DemoLibraryCache>(
       catalog, tasks.picture_cache, builtin.options.physics_version);
-  // Per replan (in episode order) of every measured episode.
-  struct Measured {
-    std::vector<double> proposal, render, score, select, overhead, fps;
-    std::map<int, std::vector<double>> overhead_by_step;
-    int successes = 0, episodes = 0;
-  };
   const auto make_planner = [&](int cache_frames) {
     BuiltinPolicyFlags b = builtin;
     b.options.mpc.render_cache_frames = cache_frames;
@@ -78,43 +140,16 @@ int BenchGwm(const std::vector<std::string>& args) {
   };
   // One episode of `planner` from the reset pose, as the runner runs it.
   const auto episode = [&](policies::GwmMpcPolicy& planner, int round, Measured* m) {
-    sim.Reset(scenes::JointVector(scenes::kResetJoints));
     policies::EpisodeContext context;
     context.task = &task;
     context.seed = tasks::MixSeed(0, id.ToString(), round);
     context.sim = &sim;
     context.world = world;
-    planner.BeginEpisode(context);  // records the library on its first call
-    tasks::EpisodeMetricsAccumulator metrics(id.cube_slot(), id.picture_slot());
-    const common::Stopwatch t_episode;
-    scenes::ImageRgb8 first;
-    std::vector<std::vector<double>> pending;
     Measured e;
-    for (int step = 0; step < scenes::kEpisodeSteps; ++step) {
-      if (pending.empty()) {
-        policies::Observation obs;
-        obs.step = step;
-        obs.episode = &context;
-        obs.main_rgb = renderer.Render(main, X_WMain, sim.VisualPoses(), {}).rgb;
-        if (step == 0) first = obs.main_rgb;
-        obs.first_rgb = first;
-        obs.joint_positions = sim.Robot().q;
-        const policies::MpcPlan plan = planner.Plan(obs);
-        const double overhead = plan.proposal_ms + plan.render_ms + plan.select_ms;
-        e.proposal.push_back(plan.proposal_ms);
-        e.render.push_back(plan.render_ms);
-        e.score.push_back(plan.score_ms);
-        e.select.push_back(plan.select_ms);
-        e.overhead.push_back(overhead);
-        e.overhead_by_step[step].push_back(overhead);
-        const size_t n = std::min<size_t>(planner.options().replan_steps, plan.actions.size());
-        pending.assign(plan.actions.rbegin() + (plan.actions.size() - n), plan.actions.rend());
-      }
-      sim.Step(pending.back());
-      pending.pop_back();
-      metrics.Add(tasks::MetricInputFrom(sim));
-    }
-    const double wall_ms = t_episode.milliseconds();
+    TimedPlanner timed(planner, context, renderer, *world, &e);
+    tasks::Rollout rollout(sim, id.cube_slot(), id.picture_slot());
+    rollout.Run(scenes::JointVector(scenes::kResetJoints), scenes::kEpisodeSteps, timed);
+    const double wall_ms = timed.episode_ms();
     if (m == nullptr) return;
     const auto append = [](std::vector<double>& to, const std::vector<double>& from) {
       to.insert(to.end(), from.begin(), from.end());
@@ -126,7 +161,7 @@ int BenchGwm(const std::vector<std::string>& args) {
     append(m->overhead, e.overhead);
     for (const auto& [step, v] : e.overhead_by_step) append(m->overhead_by_step[step], v);
     m->fps.push_back(scenes::kEpisodeSteps / (wall_ms * 1e-3));
-    m->successes += metrics.result().success;
+    m->successes += rollout.metrics().success;
     ++m->episodes;
   };
 

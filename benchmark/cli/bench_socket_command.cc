@@ -121,7 +121,9 @@ int BenchSocket(const std::vector<std::string>& args) {
   }
   const tasks::Catalog catalog = task_flags.Load();
   const tasks::Scene& scene = catalog.scenes.front();
-  const auto world = scenes::World::Build(tasks::DescribeScene(scene, task_flags.picture_cache));
+  tasks::WorldOptions world_options;
+  world_options.picture_cache = task_flags.picture_cache;
+  const auto world = tasks::BuildWorld(scene, world_options);
   scenes::Simulation sim(world);
   sim.Reset();
   scenes::Renderer renderer(world->visuals());

@@ -166,9 +166,10 @@ int DemosCommand(const std::vector<std::string>& args) {
   const auto record_file = [&](int worker, size_t item, const common::PostMessage& post) {
     const FileJob& job = files[todo[item]];
     tasks::DemoTrajectory& trajectory = buffers[static_cast<size_t>(worker)];
-    scenes::SceneDescription d = tasks::DescribeScene(*job.scene, task_flags.picture_cache);
-    d.wrist_width = d.wrist_height = wrist_size;
-    const auto world = scenes::World::Build(d);
+    tasks::WorldOptions options;
+    options.picture_cache = task_flags.picture_cache;
+    options.wrist_size = wrist_size;
+    const auto world = tasks::BuildWorld(*job.scene, options);
     scenes::Simulation sim(world);
     scenes::Renderer renderer(world->visuals());
     tasks::DemoFileWriter writer(

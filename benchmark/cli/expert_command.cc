@@ -88,9 +88,10 @@ int ExpertCommand(const std::vector<std::string>& args) {
     std::shared_ptr<const scenes::World> world;
     std::string scene_error;
     try {
-      scenes::SceneDescription description = tasks::DescribeScene(scene, task_flags.picture_cache);
-      description.physics = scenes::PhysicsOptions::ForVersion(physics_version);
-      world = scenes::World::Build(description);
+      tasks::WorldOptions options;
+      options.picture_cache = task_flags.picture_cache;
+      options.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+      world = tasks::BuildWorld(scene, options);
     } catch (const std::exception& e) {
       scene_error = e.what();
     }

@@ -41,10 +41,11 @@ int RenderCommand(const std::vector<std::string>& args) {
     if (task_flags.split == "both") throw UsageError("--split: give train or test with --category");
     const tasks::Catalog catalog = task_flags.Load();
     const tasks::Scene& s = catalog.Find(tasks::ParseSplit(task_flags.split), category);
-    scenes::SceneDescription d = tasks::DescribeScene(s, task_flags.picture_cache);
-    d.wrist_width = d.wrist_height = scene.wrist_size;
-    d.physics = scene.Physics();
-    world = scenes::World::Build(d);
+    tasks::WorldOptions options;
+    options.picture_cache = task_flags.picture_cache;
+    options.physics = scene.Physics();
+    options.wrist_size = scene.wrist_size;
+    world = tasks::BuildWorld(s, options);
     std::cout << "scene " << task_flags.split << "/" << category << ":";
     for (const auto& p : s.pictures) std::cout << " " << p.id;
     std::cout << "\n";

@@ -27,6 +27,13 @@ namespace {
 
 std::string PictureCache() { return testing::TestAssetDir() + "/pictures"; }
 
+// Worlds of catalog scenes as the commands build them, pictures in the test cache.
+tasks::WorldOptions TestWorldOptions() {
+  tasks::WorldOptions options;
+  options.picture_cache = PictureCache();
+  return options;
+}
+
 const tasks::Catalog& Catalog() {
   static const tasks::Catalog catalog = tasks::LoadCatalog(tasks::BundledCatalogPath());
   return catalog;
@@ -75,8 +82,7 @@ LibraryEpisode SyntheticEpisode(int motion, const std::vector<double>& values) {
 struct SceneFixture {
   explicit SceneFixture(const tasks::TaskId& id)
       : task(&Catalog().Find(id)),
-        world(scenes::World::Build(
-            tasks::DescribeScene(Catalog().Find(id.split, id.category), PictureCache()))),
+        world(tasks::BuildWorld(Catalog().Find(id.split, id.category), TestWorldOptions())),
         sim(world),
         renderer(world->visuals()) {
     sim.Reset();
@@ -227,9 +233,9 @@ TEST(DemoLibrary, RecordsWithTheRunsPhysicsVersion) {
   const auto v1 = DemoLibrary::Record(scene, PictureCache(), 1);
   EXPECT_EQ(v1->world()->description().physics.Canonical(),
             scenes::PhysicsOptions::ForVersion(1).Canonical());
-  scenes::SceneDescription description = tasks::DescribeScene(scene, PictureCache());
-  description.physics = scenes::PhysicsOptions::ForVersion(1);
-  scenes::Simulation sim(scenes::World::Build(description));
+  tasks::WorldOptions options = TestWorldOptions();
+  options.physics = scenes::PhysicsOptions::ForVersion(1);
+  scenes::Simulation sim(tasks::BuildWorld(scene, options));
   const auto v2 = TrainLibrary();
   ASSERT_EQ(v1->size(), v2->size());
   for (const int i : {0, 7}) {

@@ -1,0 +1,59 @@
+#include "tasks/rollout.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "common/stopwatch.h"
+
+namespace wiser::tasks {
+
+Rollout::Rollout(scenes::Simulation& sim, int cube_slot, int picture_slot)
+    : sim_(sim), metrics_(cube_slot, picture_slot) {}
+
+void Rollout::Run(const scenes::JointVector& start, int steps, ActionSource& source,
+                  const std::vector<RolloutObserver*>& observers) {
+  sim_.Reset(start);
+  source.Begin(start, sim_);
+  std::vector<std::vector<double>> pending;  // rows still to execute, the next one last
+  for (int step = 0; step < steps; ++step) {
+    const bool query = pending.empty();
+    for (RolloutObserver* observer : observers) observer->BeforeStep(step, query, sim_);
+    if (query) {
+      const int max_rows = steps - step;
+      pending = source.Next(step, max_rows, sim_);
+      if (pending.empty() || static_cast<int>(pending.size()) > max_rows) {
+        throw std::logic_error("rollout: the action source returned " +
+                               std::to_string(pending.size()) + " rows at step " +
+                               std::to_string(step) + "; valid: 1.." + std::to_string(max_rows));
+      }
+      std::reverse(pending.begin(), pending.end());
+    }
+    const std::vector<double> action = std::move(pending.back());
+    pending.pop_back();
+    const common::Stopwatch physics_time;
+    try {
+      sim_.Step(action);
+    } catch (const std::exception& e) {
+      source.OnStepFailed(step, e);
+      throw;
+    }
+    metrics_.Add(MetricInputFrom(sim_));
+    physics_s_ += physics_time.seconds();
+    const StepMetrics& step_metrics = metrics_.result().per_step.back();
+    for (RolloutObserver* observer : observers) {
+      observer->AfterStep(step, action, sim_, step_metrics);
+    }
+  }
+}
+
+std::vector<std::vector<double>> FixedActions::Next(int step, int, const scenes::Simulation&) {
+  if (handed_out_) {
+    throw std::logic_error("rollout: fixed actions asked again at step " + std::to_string(step) +
+                           "; run them for exactly as many steps as they have rows");
+  }
+  handed_out_ = true;
+  return std::move(actions_);
+}
+
+}  // namespace wiser::tasks
