@@ -385,19 +385,22 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
       const bool stops_run = reason == "connect_failed" || reason == "handshake_invalid";
       const bool fails_fast = config.fail_fast > 0 &&
                               static_cast<int>(first_outcomes.size()) == config.fail_fast &&
-                              policies::IsProtocolError(reason) &&
+                              policies::FailsFast(reason) &&
                               std::all_of(first_outcomes.begin(), first_outcomes.end(),
                                           [&](const std::string& r) { return r == reason; });
       if (!result.stopped && (stops_run || fails_fast || config.on_error == "stop")) {
         stop = true;
         result.stopped = true;
+        const std::string policy_fault =
+            policies::IsProtocolError(reason)
+                ? "the policy does not follow the protocol (docs/policies.md, Errors)"
+                : "the policy raised each time (its traceback is above)";
         result.stop_reason =
             stops_run ? reason + " (the policy cannot be reached or refused the protocol)"
             : fails_fast
                 ? "the first " + std::to_string(config.fail_fast) + " episodes all ended in " +
-                      reason +
-                      ": the policy does not follow the protocol (docs/policies.md, Errors); "
-                      "fix it and run the same command again (--fail-fast 0 never stops)"
+                      reason + ": " + policy_fault +
+                      "; fix it and run the same command again (--fail-fast 0 never stops)"
                 : "--on-error stop";
       }
     }

@@ -59,7 +59,7 @@ struct EvaluationConfig {
   int max_message_mb = 64;
   std::string on_error = "continue";  // or "stop"
   bool retry_errors = true;           // run error episodes of a resumed run again
-  int fail_fast = 3;  // stop if this many first episodes share a protocol error; 0 off
+  int fail_fast = 3;  // stop if the first N share a protocol error or server_error; 0 off
   bool allow_policy_change = false;  // resume with another policy identity (recorded)
   bool videos = false;
   bool frames = true;

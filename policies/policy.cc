@@ -51,6 +51,10 @@ bool IsProtocolError(const std::string& reason) {
   return false;
 }
 
+bool FailsFast(const std::string& reason) {
+  return IsProtocolError(reason) || reason == ErrorReasonName(ErrorReason::kServerError);
+}
+
 std::vector<std::string> ObservationRequest::Names() const {
   std::vector<std::string> names;
   if (wrist_image) names.push_back("wrist_image");

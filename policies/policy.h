@@ -54,6 +54,11 @@ ErrorReason ParseErrorReason(const std::string& name);
 // bad_dtype, bad_shape, empty_chunk), rather than that one episode went wrong
 // (a timeout, a disconnect, a NaN action, a crash of the model).
 bool IsProtocolError(const std::string& reason);
+// Whether the first --fail-fast episodes all ending in `reason` stop the run:
+// a protocol error (IsProtocolError), or server_error, the policy raising (a
+// model that raises on every query, e.g. a wrong checkpoint or an API
+// mismatch, would fail every episode the same way).
+bool FailsFast(const std::string& reason);
 
 // A policy failure that ends the episode with outcome `error`.
 class PolicyError : public std::runtime_error {

@@ -43,7 +43,7 @@ void EvalFlags::Register(FlagParser& flags) {
                 "earlier attempts stay in episodes.jsonl); false keeps them as they are");
   flags.AddInt("fail-fast", &config.fail_fast,
                "stop when the first N episodes all end in the same protocol error (bad_shape, "
-               "handshake_invalid, ...); 0 never stops",
+               "handshake_invalid, ...) or all in server_error (the policy raised); 0 never stops",
                0, 1000000);
   flags.AddBool("allow-policy-change", &config.allow_policy_change,
                 "resume even if the policy's identity (metadata, or a built-in policy's "

@@ -17,10 +17,12 @@ chunk out). A text frame is an error report; the sender closes with code 1011 af
 - `packb` / `unpackb`: the msgpack codec with numpy arrays.
 
 One policy state per episode stream: `serve` and `dial_in` give every connection its own policy
-instance. Pass a factory (a class, or any callable returning a policy, e.g. `lambda: MyPolicy(model)`
-to share loaded weights) and it is called once per connection; pass an instance and each connection
-gets a `copy.deepcopy` of it. wiser runs one episode at a time on a connection (`wiser eval --jobs N`
-opens N connections), so `reset` and `infer` of one instance always belong to one episode.
+instance, from any of three forms: a class (`serve(MyPolicy)`: instantiated without arguments once
+per connection), a zero-argument factory (`serve(lambda: MyPolicy(model))`, to share loaded weights:
+called once per connection), or an instance (`serve(MyPolicy())`: each connection gets a
+`copy.deepcopy` of it). Anything else is refused at start with a TypeError naming it. wiser runs
+one episode at a time on a connection (`wiser eval --jobs N` opens N connections), so `reset` and
+`infer` of one instance always belong to one episode.
 
 Threading: `serve` and `dial_in` run an asyncio loop in the calling thread and call the policies'
 `infer`/`reset` from one worker thread, one call at a time (also across connections, so one GPU model
@@ -32,6 +34,7 @@ import asyncio
 import concurrent.futures
 import copy
 import http
+import inspect
 import json
 import logging
 import os
@@ -46,9 +49,10 @@ import numpy as np
 import websockets
 
 __all__ = [
-    "METADATA_RULES", "AuthenticationError", "BasePolicy", "MetadataError", "PolicyClient",
-    "PolicyServer", "ProtocolError", "ReplyError", "ServerError", "check_metadata", "check_reply",
-    "dial_in", "example_observation", "metadata_problem", "packb", "serve", "unpackb",
+    "METADATA_RULES", "AuthenticationError", "BasePolicy", "EvaluationError", "MetadataError",
+    "PolicyClient", "PolicyServer", "ProtocolError", "ReplyError", "ServerError", "check_metadata",
+    "check_reply", "dial_in", "example_observation", "metadata_problem", "packb", "serve",
+    "unpackb",
 ]
 
 log = logging.getLogger("wiser_policy")
@@ -290,12 +294,60 @@ def _metadata_frame(policy) -> bytes:
     return packb(metadata)
 
 
+def _describe(value):
+    """`value` as an error message names it: its repr (cut short) and its type."""
+    text = repr(value)
+    if len(text) > 80:
+        text = text[:77] + "..."
+    return f"{text} (type {type(value).__name__})"
+
+
+def _factory_problem(factory):
+    """Why `factory` cannot be called without arguments, or None (also when Python cannot tell)."""
+    try:
+        inspect.signature(factory).bind()
+    except TypeError as error:
+        return str(error)
+    except ValueError:  # no signature to inspect (some builtins): find out when it is called
+        return None
+    return None
+
+
+def _checked(factory):
+    """`factory` wrapped so that what it returns must be a policy (something with `infer`)."""
+    def make():
+        policy = factory()
+        if not callable(getattr(policy, "infer", None)):
+            raise TypeError(f"wiser_policy: the policy factory {_describe(factory)} returned "
+                            f"{_describe(policy)}, which has no infer method; a factory must "
+                            "return a policy (e.g. a BasePolicy subclass instance)")
+        return policy
+    return make
+
+
 def _instances(policy):
-    """A callable making the policy instance of one connection: `policy` itself when it is a factory
-    (a class or a function), else a deep copy of the instance per connection. Checks now that an
-    instance can be copied, so that a policy that cannot fails at start, not at the first connection.
+    """A callable making the policy instance of one connection, from any of the three forms:
+
+    - a class (e.g. a BasePolicy subclass): instantiated without arguments once per connection;
+    - a zero-argument factory (e.g. `lambda: MyPolicy(model)`): called once per connection;
+    - an instance (anything with an `infer` method): deep-copied once per connection.
+
+    A class is tested first: it has `infer` too (unbound), and taking it for an instance would send
+    its class attributes as metadata and call `infer` without `self`. Checks now what can be checked
+    (a class or factory must be callable without arguments, an instance must be copyable), so that a
+    bad value fails at start, not at the first connection. Raises TypeError naming the value.
     """
-    if hasattr(policy, "infer"):
+    if isinstance(policy, type):
+        if not callable(getattr(policy, "infer", None)):
+            raise TypeError(f"wiser_policy: the policy class {policy.__qualname__} has no infer "
+                            "method; subclass wiser_policy.BasePolicy and implement infer")
+        problem = _factory_problem(policy)
+        if problem:
+            raise TypeError(f"wiser_policy: the policy class {policy.__qualname__} is instantiated "
+                            f"once per connection without arguments, but {problem}; pass a "
+                            f"factory instead, e.g. serve(lambda: {policy.__qualname__}(...))")
+        return _checked(policy)
+    if callable(getattr(policy, "infer", None)):
         try:
             copy.deepcopy(policy)
         except Exception as error:
@@ -304,9 +356,13 @@ def _instances(policy):
                 "pass a factory instead, e.g. serve(lambda: MyPolicy(shared_model))") from error
         return lambda: copy.deepcopy(policy)
     if callable(policy):
-        return policy
-    raise TypeError(f"wiser_policy: expected a policy (with infer) or a factory of policies, got "
-                    f"{type(policy).__name__}")
+        problem = _factory_problem(policy)
+        if problem:
+            raise TypeError(f"wiser_policy: the policy factory {_describe(policy)} is called once "
+                            f"per connection without arguments, but {problem}")
+        return _checked(policy)
+    raise TypeError(f"wiser_policy: expected a policy class, a zero-argument factory returning a "
+                    f"policy, or a policy instance (with an infer method), got {_describe(policy)}")
 
 
 async def _send_error(ws, text: str) -> None:
@@ -318,19 +374,23 @@ async def _send_error(ws, text: str) -> None:
         pass
 
 
-_FAILED = object()  # what _in_worker returns when the call raised
+class _Failed:
+    """What _in_worker returns when the call raised; `summary` is the exception's last line."""
+
+    def __init__(self, summary):
+        self.summary = summary
 
 
 async def _in_worker(executor, ws, what, fn, *args):
     """`fn(*args)` in the policy's worker thread. If it raises, logs `what` with the traceback, sends
-    the traceback to the peer (then close 1011) and returns _FAILED."""
+    the traceback to the peer (then close 1011) and returns a _Failed."""
     try:
         return await asyncio.get_running_loop().run_in_executor(executor, fn, *args)
-    except Exception:
+    except Exception as error:
         text = traceback.format_exc()
         log.error("%s:\n%s", what, text)
         await _send_error(ws, text)
-        return _FAILED
+        return _Failed("".join(traceback.format_exception_only(type(error), error)).strip())
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -407,7 +467,7 @@ class PolicyServer:
         try:
             made = await _in_worker(self._executor, ws, f"cannot make the policy for {peer}",
                                     self._connection_policy)
-            if made is _FAILED:
+            if isinstance(made, _Failed):
                 return
             policy, metadata = made
             await ws.send(metadata)
@@ -416,7 +476,7 @@ class PolicyServer:
                 reply = await _in_worker(self._executor, ws,
                                          f"policy error, closing the connection from {peer}",
                                          _respond, policy, frame)
-                if reply is _FAILED:
+                if isinstance(reply, _Failed):
                     return
                 await ws.send(reply)
         except websockets.ConnectionClosed:
@@ -426,9 +486,10 @@ class PolicyServer:
 
 
 def serve(policy, host="0.0.0.0", port=8000, *, max_message_bytes=None) -> None:
-    """Serve `policy` (an instance, copied per connection, or a factory called per connection) until
-    SIGINT/SIGTERM; see `PolicyServer`. Port 0 picks a free port; the bound port is printed on stderr
-    as `wiser_policy: serving on ws://HOST:PORT`."""
+    """Serve `policy` (a class or a zero-argument factory, called once per connection, or an
+    instance, copied per connection; TypeError for anything else) until SIGINT/SIGTERM; see
+    `PolicyServer`. Port 0 picks a free port; the bound port is printed on stderr as
+    `wiser_policy: serving on ws://HOST:PORT`."""
     PolicyServer(policy, host, port, max_message_bytes=max_message_bytes).run()
 
 
@@ -460,7 +521,8 @@ async def _connect(url, timeout_s, max_size, token=None):
                     + ("the token is not the one wiser serve expects" if token else
                        "wiser serve requires a token: pass token=... or set WISER_TOKEN")) from None
             raise
-        except (OSError, asyncio.TimeoutError) as error:
+        # InvalidMessage: the peer closed during the HTTP upgrade (e.g. wiser serve shutting down).
+        except (OSError, asyncio.TimeoutError, websockets.InvalidMessage) as error:
             if time.monotonic() + delay_s > deadline:
                 raise ConnectionError(f"wiser_policy: cannot connect to {url} within {timeout_s:g} s: "
                                       f"{error}") from error
@@ -472,12 +534,34 @@ async def _connect(url, timeout_s, max_size, token=None):
 # (1008 policy violation, 1002 protocol error, 1003 unsupported data).
 _CLOSE_REFUSED = (1002, 1003, 1008)
 _CLOSE_TRY_AGAIN_LATER = 1013
+# Close codes with which wiser ends a connection whose episode it recorded as an error: 1011 (the
+# episode ended in error, e.g. non_finite_action), 1001 (no reply in time or the exchange failed:
+# step_timeout, disconnected). (A malformed reply, 1003, is taken as a refusal above.)
+_CLOSE_EPISODE_ERROR = (1001, 1011)
+
+
+class EvaluationError(ConnectionError):
+    """wiser ended the evaluation (close 1000), but episodes this policy served ended in error.
+    `errors` lists what went wrong, in order ("the policy raised ...", "wiser closed with code
+    1011 (...)"); the run folder holds wiser's reason for each episode."""
+
+    def __init__(self, url, errors, ended=None):
+        """`ended`: how the evaluation ended as seen from here, when not by wiser's close 1000."""
+        count = len(errors)
+        ended = ended or f"{url} ended the evaluation, but"
+        super().__init__(
+            f"wiser_policy.dial_in: {ended} {count} "
+            f"episode{'' if count == 1 else 's'} this policy served ended in error; first: "
+            f"{errors[0]}" + (f"; last: {errors[-1]}" if count > 1 else "")
+            + " (RUN/episodes.jsonl has wiser's reason for each)")
+        self.errors = list(errors)
 
 
 def dial_in(policy, url="ws://127.0.0.1:8000", *, token=None, connect_timeout=60.0, max_reconnects=10,
             max_message_bytes=None) -> None:
     """Serve `policy` to a `wiser serve` at `url` (the policy is the WebSocket client). As with
-    `serve`, each connection gets its own instance (a factory's, or a copy of an instance).
+    `serve`, each connection gets its own instance (a class's or a factory's, or a copy of an
+    instance; TypeError for anything else).
 
     `token`: sent as `Authorization: Bearer <token>`; None (the default) takes the environment
     variable WISER_TOKEN, if set. Connects (retrying for up to `connect_timeout` s while nothing
@@ -485,10 +569,14 @@ def dial_in(policy, url="ws://127.0.0.1:8000", *, token=None, connect_timeout=60
     closes with code 1000 (the evaluation is over). If wiser has every policy connection of its run
     taken (close 1013, `wiser serve --jobs N`), waits and dials in again; if the connection drops
     otherwise, or the policy raises (its traceback is sent as a text frame, then close 1011), dials
-    in again; at most `max_reconnects` times in all, then raises ConnectionError. Raises
-    AuthenticationError (a ConnectionError) if wiser refuses the token, ConnectionError at once if
-    it refuses the metadata (close 1008 or 1002, with wiser's reason), and ConnectionError if a
-    (re)connect does not succeed in time.
+    in again; at most `max_reconnects` times in all, then raises ConnectionError naming the last
+    reason. Raises AuthenticationError (a ConnectionError) if wiser refuses the token,
+    ConnectionError at once if it refuses the metadata (close 1008 or 1002, with wiser's reason),
+    ConnectionError if a (re)connect does not succeed in time, and EvaluationError (a
+    ConnectionError) when wiser ends the evaluation after episodes this policy served ended in
+    error (the policy raised, or wiser closed with 1011 or 1001). So a script that lets the
+    exception out, or maps ConnectionError to exit code 1, exits non-zero whenever the evaluation
+    did not run cleanly.
     """
     if token is None:
         token = os.environ.get("WISER_TOKEN") or None
@@ -500,11 +588,18 @@ async def _dial_in(policy, url, token, connect_timeout, max_reconnects, max_size
     executor = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="wiser-policy")
     loop = asyncio.get_running_loop()
     reconnects = 0
+    errors = []  # what went wrong with the episodes served, in order (see EvaluationError)
     try:
         while True:
             policy = await loop.run_in_executor(executor, make_policy)
             metadata = _metadata_frame(policy)
-            ws = await _connect(url, connect_timeout, max_size, token)
+            try:
+                ws = await _connect(url, connect_timeout, max_size, token)
+            except ConnectionError as error:
+                if not errors or isinstance(error, AuthenticationError):
+                    raise
+                # wiser has most likely ended the run (it stops early after repeated errors).
+                raise EvaluationError(url, errors, f"{error}, after") from error
             log.info("connected to %s", url)
             wait_s = 0.0
             try:
@@ -514,20 +609,26 @@ async def _dial_in(policy, url, token, connect_timeout, max_reconnects, max_size
                     reply = await _in_worker(executor, ws,
                                              f"policy error, closing the connection to {url}",
                                              _respond, policy, frame)
-                    if reply is _FAILED:
-                        why = "the policy raised"
+                    if isinstance(reply, _Failed):
+                        why = f"the policy raised {reply.summary}"
+                        errors.append(why)
                         break
                     await ws.send(reply)
             except websockets.ConnectionClosed as closed:
                 code = closed.rcvd.code if closed.rcvd is not None else 1006
                 reason = closed.rcvd.reason if closed.rcvd is not None else ""
                 if code == _CLOSE_NORMAL:
+                    if errors:
+                        raise EvaluationError(url, errors) from None
                     log.info("%s closed the connection (1000): evaluation over", url)
                     return
                 if code in _CLOSE_REFUSED:
                     raise ConnectionError(f"wiser_policy.dial_in: {url} refused this policy (close "
                                           f"{code}): {reason}") from None
                 why = f"connection closed with code {code}" + (f" ({reason})" if reason else "")
+                if code in _CLOSE_EPISODE_ERROR:
+                    errors.append(f"wiser closed with code {code}" +
+                                  (f" ({reason})" if reason else ""))
                 if code == _CLOSE_TRY_AGAIN_LATER:
                     wait_s = min(30.0, 2.0 ** reconnects)
             finally:

@@ -6,7 +6,9 @@ usage: python_roundtrip_test.py [WISER_BINARY WORK_DIR]   (both ignored)
 """
 import asyncio
 import os
+import re
 import socket
+import subprocess
 import sys
 import threading
 import time
@@ -60,6 +62,43 @@ class Made:
     @property
     def last(self):
         return self.instances[-1]
+
+
+class FormPolicy(wiser_policy.BasePolicy):
+    """A policy whose constructor takes no arguments, as the documented `serve(MyPolicy)` needs.
+    Each reply says how many queries this instance has answered, so a test sees whether a
+    connection met a fresh instance."""
+
+    METADATA = {"replan_steps": 5, "name": "form"}
+
+    def __init__(self):
+        super().__init__(self.METADATA)
+        self.queries = 0
+
+    def infer(self, obs):
+        self.queries += 1
+        chunk = np.tile(np.append(obs["observation/state"][:7], 1.0), (5, 1)).astype(np.float32)
+        return {"actions": chunk, "queries": self.queries}
+
+
+def make_form_policy():
+    return FormPolicy()
+
+
+# The three documented forms of the `policy` argument of serve and dial_in, each made fresh.
+FORMS = {"class": lambda: FormPolicy, "function": lambda: make_form_policy,
+         "instance": lambda: FormPolicy()}
+# Values that are none of the forms, and what the TypeError must say.
+NOT_POLICIES = {
+    "a number": (lambda: 42, "got 42 (type int)"),
+    "a class without infer": (lambda: dict, "the policy class dict has no infer method"),
+    "a class that needs arguments": (lambda: RecordingPolicy,
+                                     "missing a required argument: 'metadata'"),
+    "a factory that needs arguments": (lambda: lambda model: FormPolicy(),
+                                       "missing a required argument: 'model'"),
+}
+SERVE_FORM = ("import sys; sys.path[:0] = [{here!r}]; import python_roundtrip_test as t; "
+              "t.wiser_policy.serve(t.FORMS[{form!r}](), '127.0.0.1', 0)")
 
 
 def free_port():
@@ -199,6 +238,68 @@ class InstanceTest(unittest.TestCase):
             wiser_policy.PolicyServer(policy, "127.0.0.1", 0)
 
 
+class ServeFormsTest(unittest.TestCase):
+    """wiser_policy.serve (in a process of its own, as a user runs it) with each form of policy."""
+
+    def serve_process(self, form):
+        code = SERVE_FORM.format(here=os.path.dirname(os.path.abspath(__file__)), form=form)
+        proc = subprocess.Popen([sys.executable, "-B", "-c", code], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        self.addCleanup(proc.stderr.close)
+        self.addCleanup(proc.wait, JOIN_S)
+        self.addCleanup(proc.terminate)
+        for line in proc.stderr:  # ends when the process exits
+            match = re.search(r"serving on ws://127\.0\.0\.1:(\d+)", line)
+            if match:
+                return f"ws://127.0.0.1:{match.group(1)}"
+        self.fail(f"serve({form}) did not start (exit {proc.wait(JOIN_S)})")
+
+    def test_every_form_serves_its_metadata_and_a_fresh_instance_per_connection(self):
+        for form in FORMS:
+            with self.subTest(form=form):
+                url = self.serve_process(form)
+                for _ in range(2):
+                    with wiser_policy.PolicyClient(url, timeout=JOIN_S) as client:
+                        self.assertEqual(client.metadata, FormPolicy.METADATA)
+                        queries = [client.infer(wiser_policy.example_observation())["queries"]
+                                   for _ in range(2)]
+                        self.assertEqual(queries, [1, 2])
+
+    def test_a_value_that_is_no_policy_is_refused_naming_it(self):
+        for what, (value, needle) in NOT_POLICIES.items():
+            with self.subTest(what=what):
+                # In a thread, so that a serve that takes the value runs on there and fails the
+                # check instead of blocking the test.
+                result = {}
+
+                def target():
+                    try:
+                        wiser_policy.serve(value(), "127.0.0.1", 0)
+                    except Exception as error:
+                        result["error"] = error
+                thread = threading.Thread(target=target, daemon=True)
+                thread.start()
+                thread.join(5)
+                self.assertFalse(thread.is_alive(), "serve took the value and is serving it")
+                self.assertIsInstance(result.get("error"), TypeError)
+                self.assertIn(needle, str(result["error"]))
+
+    def test_a_factory_that_returns_no_policy_fails_the_connection_naming_it(self):
+        server = wiser_policy.PolicyServer(lambda: "not a policy", "127.0.0.1", 0)
+        ready = threading.Event()
+        thread = threading.Thread(target=server.run, args=(ready.set,), daemon=True)
+        thread.start()
+        try:
+            self.assertTrue(ready.wait(JOIN_S))
+            with self.assertRaises(wiser_policy.ServerError) as caught:
+                wiser_policy.PolicyClient(f"ws://127.0.0.1:{server.port}", timeout=JOIN_S)
+            self.assertIn("returned 'not a policy' (type str), which has no infer method",
+                          caught.exception.text)
+        finally:
+            server.stop()
+            thread.join(JOIN_S)
+
+
 class FakeWiserServe:
     """A stand-in for `wiser serve`: a WebSocket server whose i-th connection runs `script(ws, i)`."""
 
@@ -227,9 +328,16 @@ class FakeWiserServe:
         except Exception as error:  # reported by the test, never swallowed
             self.errors.append(f"connection {index}: {error!r}")
 
+    def stop_soon(self):
+        """From a script: stop listening once the running connections are done."""
+        self._stop.set()
+
     def stop(self):
         assert self._ready.wait(JOIN_S)
-        self._loop.call_soon_threadsafe(self._stop.set)
+        try:
+            self._loop.call_soon_threadsafe(self._stop.set)
+        except RuntimeError:  # the loop is closed: stopped already (stop_soon)
+            pass
         self._thread.join(JOIN_S)
 
 
@@ -324,11 +432,84 @@ class DialInTest(unittest.TestCase):
         fake = FakeWiserServe(self.port, script)
         thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
         self.finish(fake, thread)
-        self.assertNotIn("error", result)
         self.assertIsInstance(seen["text"], str)
         self.assertIn("RuntimeError: boom", seen["text"])
         self.assertEqual(seen["code"], 1011)
         self.assertEqual(fake.connections, 2)
+        # wiser then ended the evaluation (1000), but an episode had failed: not a clean end.
+        self.assertIsInstance(result.get("error"), wiser_policy.EvaluationError)
+        self.assertIsInstance(result["error"], ConnectionError)  # what dial_in scripts catch
+        self.assertIn("ended the evaluation, but 1 episode this policy served ended in error; "
+                      "first: the policy raised RuntimeError: boom: the model failed",
+                      str(result["error"]))
+
+    def test_an_episode_wiser_ended_in_error_makes_the_end_an_error(self):
+        async def script(ws, index):
+            unpackb(await ws.recv())
+            if index < 2:
+                await ws.send(packb(observation(0)))
+                unpackb(await ws.recv())
+                await ws.close(1011, "episode ended in error")  # e.g. non_finite_action
+            else:
+                await ws.close(1000, "evaluation finished")
+
+        fake = FakeWiserServe(self.port, script)
+        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
+        self.finish(fake, thread)
+        self.assertEqual(fake.connections, 3)
+        error = result.get("error")
+        self.assertIsInstance(error, wiser_policy.EvaluationError)
+        self.assertEqual(error.errors, ["wiser closed with code 1011 (episode ended in error)"] * 2)
+        self.assertIn("2 episodes this policy served ended in error", str(error))
+
+    def test_wiser_gone_after_errors_names_the_errors(self):
+        async def script(ws, index):
+            unpackb(await ws.recv())
+            await ws.send(packb(observation(0, prompt="boom")))
+            await ws.recv()  # the traceback
+            await ws.wait_closed()
+            fake.stop_soon()  # wiser stopped the run (fail-fast) and is gone
+
+        fake = FakeWiserServe(self.port, script)
+        thread, result = run_dial_in(self.policy, self.url, connect_timeout=1.0)
+        self.finish(fake, thread)
+        error = result.get("error")
+        self.assertIsInstance(error, wiser_policy.EvaluationError)
+        self.assertIn("cannot connect to", str(error))
+        self.assertIn("after 1 episode this policy served ended in error; first: the policy raised "
+                      "RuntimeError: boom", str(error))
+
+    def test_every_form_dials_in_with_its_metadata_and_a_fresh_instance_per_connection(self):
+        for form, make in FORMS.items():
+            with self.subTest(form=form):
+                seen = []
+
+                async def script(ws, index):
+                    metadata = unpackb(await ws.recv())
+                    queries = []
+                    for step in (0, 5):
+                        await ws.send(packb(observation(step)))
+                        queries.append(unpackb(await ws.recv())["queries"])
+                    seen.append((metadata, queries))
+                    if index == 0:
+                        ws.transport.abort()  # a drop: dial_in dials in again with a new instance
+                    else:
+                        await ws.close(1000)
+
+                port = free_port()
+                fake = FakeWiserServe(port, script)
+                thread, result = run_dial_in(make(), f"ws://127.0.0.1:{port}",
+                                             connect_timeout=JOIN_S)
+                self.finish(fake, thread)
+                self.assertNotIn("error", result)
+                self.assertEqual(seen, [(FormPolicy.METADATA, [1, 2])] * 2)
+
+    def test_a_value_that_is_no_policy_is_refused_naming_it(self):
+        for what, (value, needle) in NOT_POLICIES.items():
+            with self.subTest(what=what):
+                with self.assertRaises(TypeError) as caught:
+                    wiser_policy.dial_in(value(), self.url, connect_timeout=1.0)
+                self.assertIn(needle, str(caught.exception))
 
     def test_gives_up_after_max_reconnects(self):
         async def script(ws, index):
@@ -339,7 +520,8 @@ class DialInTest(unittest.TestCase):
         thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S, max_reconnects=2)
         self.finish(fake, thread)
         self.assertIsInstance(result.get("error"), ConnectionError)
-        self.assertIn("gave up after 2 reconnects", str(result["error"]))
+        self.assertIn("connection closed with code 1011; gave up after 2 reconnects",
+                      str(result["error"]))
         self.assertEqual(fake.connections, 3)
 
     def test_gives_up_when_nothing_listens(self):

@@ -10,7 +10,8 @@ episodes share a policy state, that the end-of-run table and `wiser report` coun
   4. --jobs 2 against one wiser_policy.serve server: every query meets its own episode's state
   5. the end-of-run table and `wiser report` agree on a run with an error that had partial metrics
   6. `check` refuses metadata wiser refuses, names a timeout, and refuses an http:// URL cleanly
-  7. the first N episodes in the same protocol error stop the run (--fail-fast)
+  7. the first N episodes in the same protocol error, or all in server_error, stop the run
+     (--fail-fast), over `eval` and over `serve`, where the dial_in client then exits 1 naming it
   8. what the user reads: a policy's traceback on stderr as it was sent, serve's summary names serve
 
 usage: run_integrity_test.py WISER_BINARY WORK_DIR
@@ -298,6 +299,46 @@ if check(port is not None, "7: the bad-shape server listens", bad.stderr()):
     check(code == 1 and len(all_lines(os.path.join(work, "no_fail_fast"))) == 6,
           "7: --fail-fast 0 runs every episode", f"exit {code}; {tail(err)}")
 bad.stop()
+# A policy that always raises (wiser_policy.serve, traceback as a text frame): server_error.
+boom = Background([PYTHON, "-B", os.path.join(HERE, "misbehaving_server.py"), "--mode",
+                   "server-error", "--port", "0"], "exploding server")
+port = boom.port()
+run7 = os.path.join(work, "fail_fast_raises")
+if check(port is not None, "7: the exploding server listens", boom.stderr()):
+    code, out, err = run_out(eval_cmd(port, run7, "--jobs", "1", tasks=(r"^test/animal/[0-5]$",)))
+    check(code == 1 and len(all_lines(run7)) == 3 and
+          all(r["reason"] == "server_error" for r in all_lines(run7)) and
+          "the first 3 episodes all ended in server_error: the policy raised each time" in err,
+          "7: eval stops after the first 3 episodes all end in server_error (a policy that raises)",
+          f"exit {code}; {len(all_lines(run7))} records; {tail(err)}")
+boom.stop()
+# The same policy dialing in to wiser serve, with the example client: wiser serve stops after 3,
+# and the client exits 1 naming the errors instead of 0.
+run7 = os.path.join(work, "fail_fast_dial_in")
+serve7 = Background([wiser, "serve", "--host", "127.0.0.1", "--port", "0", "--split", "test",
+                     "--filter", r"^test/animal/[0-5]$", "--picture-cache", cache, "--frames=false",
+                     "--jobs", "1", "--run-dir", run7], "wiser serve (exploding policy)")
+port = serve7.port()
+if check(port is not None, "7: wiser serve listens", serve7.stderr()):
+    DIAL = ("import sys; sys.path[:0] = [{here!r}, {examples!r}]; import misbehaving_server as m; "
+            "from dial_in_client import dial; "
+            "sys.exit(dial(m.Exploding(), 'ws://127.0.0.1:{port}', 5))")
+    client = Background([PYTHON, "-B", "-c", DIAL.format(
+        here=HERE, examples=os.path.join(ROOT, "policies", "python", "examples"), port=port)],
+        "exploding dial-in client")
+    code = serve7.wait(RUN_S)
+    check(code == 1 and len(all_lines(run7)) == 3 and
+          "the first 3 episodes all ended in server_error" in serve7.stderr(20000),
+          "7: wiser serve stops after the first 3 episodes all end in server_error",
+          f"exit {code}; {len(all_lines(run7))} records; {tail(serve7.stderr(20000))}")
+    code = client.wait(RUN_S)
+    check(code == 1 and "episodes this policy served ended in error; first: the policy raised "
+          "RuntimeError: policy exploded: test 42" in client.stderr(20000),
+          "7: the dial_in client exits 1 naming the errors (not 0 as after a clean run)",
+          f"exit {code}; {tail(client.stderr())}")
+    if client.proc.poll() is None:
+        client.stop()
+serve7.stop()
 
 # ---- 8: what the user reads ------------------------------------------------------------------------
 boom = Background([PYTHON, "-B", os.path.join(HERE, "misbehaving_server.py"), "--mode", "server-error",

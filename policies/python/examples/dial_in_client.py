@@ -5,7 +5,8 @@
     /usr/bin/python3 policies/python/examples/dial_in_client.py --url ws://127.0.0.1:8765
 
 Runs the HoldPolicy of openpi_style_server.py (put your model there). Exits 0 when wiser ends the
-evaluation (close code 1000), 1 if it cannot reach wiser or gives up after repeated drops.
+evaluation (close code 1000), 1 if it cannot reach wiser, gives up after repeated drops, or episodes
+it served ended in error (wiser_policy.EvaluationError).
 """
 import argparse
 import logging
@@ -34,7 +35,8 @@ def main():
 
 def dial(policy, url, connect_timeout, name="dial_in_client"):
     """Dials `policy` in to wiser serve at `url` with INFO logging: 0 when wiser ends the
-    evaluation, 1 (and the reason on stderr) if it cannot reach wiser or gives up."""
+    evaluation cleanly, 1 (and the reason on stderr) if it cannot reach wiser, gives up, or
+    episodes it served ended in error (EvaluationError is a ConnectionError)."""
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
     logging.getLogger("websockets").setLevel(logging.WARNING)
     try:
