@@ -58,9 +58,12 @@ tiny = ["--set", "train.steps=1", "--set", "data.trajectories=2", "--set", "data
         "--set", "train.threads=1", "--set", "name=chunk-policy-test"]
 outs = [os.path.join(work, f"policy{i}") for i in (1, 2)]
 for out in outs:
-    code, err, took = run(TRAIN + ["--demos", demos, "--config", CONFIG, "--out", out] + tiny,
-                          RUN_S)
+    # The configuration named relative to the working directory: the manifest records it whole.
+    code, err, took = run(TRAIN + ["--demos", demos, "--config", os.path.relpath(CONFIG), "--out",
+                                   out] + tiny, RUN_S)
     check(code == 0, f"train.py: one step on two demonstrations ({took:.0f} s)", tail(err))
+check("warming up for 0 steps instead" in err,
+      "a warm-up longer than the run is shortened, and train.py says so", tail(err))
 manifest_path = os.path.join(outs[0], "manifest.json")
 manifest = json.load(open(manifest_path)) if os.path.exists(manifest_path) else {}
 check(manifest.get("data", {}).get("train_trajectories") == 2, "manifest: two trajectories",
@@ -68,6 +71,10 @@ check(manifest.get("data", {}).get("train_trajectories") == 2, "manifest: two tr
 check(len(manifest.get("data", {}).get("source_digest", "")) == 64, "manifest: data digest")
 check(manifest.get("seed") == 0 and manifest.get("config", {}).get("train", {}).get("steps") == 1,
       "manifest: seed and resolved configuration")
+command = manifest.get("command", [])
+check("--config" in command and os.path.isabs(command[command.index("--config") + 1])
+      and manifest.get("warmup_steps_used") == 0,
+      "manifest: the configuration's absolute path and the warm-up used", str(command))
 sums = [json.load(open(os.path.join(o, "manifest.json")))["checkpoint"]["sha256"]
         if os.path.exists(os.path.join(o, "manifest.json")) else o for o in outs]
 check(sums[0] == sums[1], "same configuration and seed: identical checkpoints", str(sums))

@@ -207,6 +207,19 @@ def main(argv=None):
         return 1
 
 
+def warmup_steps(t):
+    """The warm-up the schedule uses: train.warmup_steps, or a tenth of train.steps when the
+    configured warm-up is more than half the run (a short run, e.g. --set train.steps=100, would
+    otherwise never reach its learning rate); says so on stderr."""
+    if t["warmup_steps"] <= t["steps"] // 2:
+        return t["warmup_steps"]
+    used = t["steps"] // 10
+    print(f"train: train.warmup_steps {t['warmup_steps']} is more than half of train.steps "
+          f"{t['steps']}; warming up for {used} steps instead (set train.warmup_steps to choose)",
+          file=sys.stderr, flush=True)
+    return used
+
+
 def train(config, args):
     t_start = time.monotonic()
     load_start = os.getloadavg()
@@ -270,11 +283,13 @@ def train(config, args):
     optimizer = torch.optim.AdamW(net.parameters(), lr=t["lr"], weight_decay=t["weight_decay"],
                                   foreach=True)
 
+    warmup = warmup_steps(t)
+
     def lr_at(step):
-        if step < t["warmup_steps"]:
-            return t["lr"] * (step + 1) / t["warmup_steps"]
-        span = max(1, t["steps"] - t["warmup_steps"])
-        cos = 0.5 * (1 + math.cos(math.pi * min(1.0, (step - t["warmup_steps"]) / span)))
+        if step < warmup:
+            return t["lr"] * (step + 1) / warmup
+        span = max(1, t["steps"] - warmup)
+        cos = 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / span)))
         return t["min_lr"] + (t["lr"] - t["min_lr"]) * cos
 
     log_path = os.path.join(args.out, "train_log.jsonl")
@@ -330,9 +345,10 @@ def train(config, args):
         "name": config["name"],
         "config": config,
         "seed": config["seed"],
+        "warmup_steps_used": warmup,
         "git_revision": revision,
         "command": [sys.executable, os.path.abspath(__file__), "--demos", args.demos, "--out",
-                    args.out] + (["--config", args.config] if args.config else [])
+                    args.out] + (["--config", os.path.abspath(args.config)] if args.config else [])
                    + [x for s in args.set for x in ("--set", s)],
         "data": {"demos": os.path.abspath(args.demos), "source_digest": cache_info["source_digest"],
                  "cache": os.path.abspath(cache), "main_size": d["main_size"],
