@@ -19,14 +19,15 @@ int BenchCommand(const std::vector<std::string>& args) {
   if (!args.empty() && args[0] == "sim") {
     return BenchSim(std::vector<std::string>(args.begin() + 1, args.end()));
   }
-  {
-    if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
-      std::cout << "usage: wiser bench sim|demos|socket|gwm [flags]   (wiser bench sim --help)\n";
-      return 0;
-    }
-    throw UsageError("unknown benchmark '" + (args.empty() ? std::string() : args[0]) +
-                     "'; valid: sim, demos, socket, gwm");
+  static const char* kUsage = "usage: wiser bench sim|demos|socket|gwm [flags]   (wiser bench sim --help)";
+  if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
+    std::cout << kUsage << "\n";
+    return 0;
   }
+  if (args.empty()) {
+    throw UsageError(std::string("which benchmark? one of sim, demos, socket, gwm; ") + kUsage);
+  }
+  throw UsageError("unknown benchmark '" + args[0] + "'; valid: sim, demos, socket, gwm");
 }
 
 }  // namespace wiser::benchmark

@@ -100,7 +100,7 @@ int ServeCommand(const std::vector<std::string>& args) {
   try {
     server = std::make_unique<policies::DialInServer>(dial_in);
   } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("serve: ") + e.what());
+    throw UsageError(e.what());  // main prefixes "wiser serve: "
   }
   std::fprintf(stderr, "wiser serve: listening on ws://%s:%d\n", host.c_str(), server->port());
   std::fprintf(stderr, "wiser serve: %s; %d policy connection%s; connections log %s\n",

@@ -61,8 +61,18 @@ check "a step that does not divide the control period" 1 \
   "$wiser" grasp-check --fixed-step 0.003 --cards-dir "$work/cards"
 check "grasp check in physics version 1" 0 "grasp check (cube slot 1): PASS" \
   "$wiser" grasp-check --physics-version 1 --hold-s 0.5 --cards-dir "$work/cards"
-check "bench sim puts v1 and v2 side by side" 0 "| speed-up over v1, wall (median of pairs)     |                1.00 |" \
+# The v1 column of the speed-up rows is 1.00 by construction; the check reads the v2 figure.
+check "bench sim puts v1 and v2 side by side" 0 "| speed-up over v1, wall (median of pairs)     |" \
   "$wiser" bench sim --physics-only --repeats 1 --cards-dir "$work/cards"
+checks=$((checks + 1))
+speedup=$("$wiser" bench sim --physics-only --repeats 1 --cards-dir "$work/cards" 2>/dev/null |
+  sed -n 's/^| speed-up over v1, wall (median of pairs) *| *1\.00 | *\([0-9.]*\) |$/\1/p')
+if [ -n "$speedup" ] && awk -v s="$speedup" 'BEGIN { exit !(s > 1.0) }'; then
+  echo "ok   bench sim: physics v2 faster than v1 (${speedup}x)"
+else
+  echo "FAIL bench sim: no v2 speed-up above 1.00 in the table (got '${speedup}')"
+  failures=$((failures + 1))
+fi
 if [ "$mujoco" = mujoco ]; then
   check "bench sim with the MuJoCo peer" 0 "MuJoCo 2.2" \
     "$wiser" bench sim --physics-only --repeats 1 --peer mujoco --cards-dir "$work/cards"
@@ -71,6 +81,9 @@ else
     "$wiser" bench sim --physics-only --repeats 1 --peer mujoco --cards-dir "$work/cards"
 fi
 check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim, demos" "$wiser" bench gpu
+check "bench alone asks which benchmark" 2 "which benchmark? one of sim, demos, socket, gwm" "$wiser" bench
+check "serve's refusal names the command once" 2 "wiser serve: --token-file '$work/no-token' cannot be read" \
+  "$wiser" serve --token-file "$work/no-token" --run-dir "$work/serve-refused"
 check "bench demos reports each worker's rate" 0 "one worker's demos/s: the slowest" \
   "$wiser" bench demos --jobs 2 --count 1 --repeats 1 --picture-cache "$work/pictures"
 check "help exits 0" 0 "--cube-slot" "$wiser" grasp-check --help
