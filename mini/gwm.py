@@ -160,14 +160,6 @@ class Gwm(nn.Module):
         nn.init.zeros_(self.head[-1].weight)
         nn.init.zeros_(self.head[-1].bias)
 
-    def locate(self, now: torch.Tensor, robots: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor]:
-        """now (B, 3, 112, 224), robots (B, K, 3, 112, 224) in [0, 1] -> points now (B, 2, 2),
-        points at the keyframes (B, K, 2, 2); (u, v) pixels of the TCP and the ground point."""
-        b = robots.shape[0]
-        here = model_lib.heat_to_points(self.mini.locator(now))
-        there = model_lib.heat_to_points(self.robot_locator(robots.flatten(0, 1)))
-        return here, there.reshape(b, self.keyframes, 2, 2)
-
     def parts(self, now: torch.Tensor, here: torch.Tensor, there: torch.Tensor) -> Tuple[
             torch.Tensor, torch.Tensor, torch.Tensor]:
         """The frame now and the points -> predicted colour (B, 64), picture (B, 128), slot logits."""

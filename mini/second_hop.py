@@ -15,9 +15,12 @@ where name_e is the text tower's picture part of entry e's name. A phrase none o
 words is in the index keeps its own part. The index is built from the knowledge table only
 (never the catalog) and lives in the TorchScript file, so the C++ backend runs it unchanged.
 
-alpha and beta are chosen here on the catalog's *training* split (the 72 training pictures'
-literal and knowledge phrases against the 3 pictures of their scene, the mean of the two
-in-scene accuracies; ties go to the larger alpha, then the smaller beta); the test split is
+gamma adds gamma x the similarity of the text's own picture part to each name to the
+softmax's evidence, and a text whose own part lies within cosine `recognised` of some name
+keeps its own part (the tower already knows that picture). The four numbers are chosen here
+on the catalog's *training* split (the 72 training pictures' literal and knowledge phrases
+against the 3 pictures of their scene, hits over both kinds; ties go to the smaller
+`recognised`, then the larger alpha and gamma, then the smaller beta); the test split is
 never read. The weights are rewritten in place (atomically) with the hop set, and the
 manifest beside them gets `second_hop` (the knowledge table's digest, the index size, the
 grid, the choice) and the new weights digests. mini/pretrain.sh runs this after training.
@@ -123,20 +126,19 @@ def main(argv: List[str]) -> int:
     for alpha, beta, gamma, recognised in itertools.product(ALPHAS, BETAS, GAMMAS, RECOGNISED):
         if alpha == 1.0 and (beta, gamma, recognised) != (BETAS[0], GAMMAS[0], RECOGNISED[-1]):
             continue  # alpha 1 is the text tower alone, whatever the rest
-        if True:
-            net.set_second_hop(postings, weights, STOP, name_parts, alpha, beta, gamma, recognised)
-            row = {"alpha": alpha, "beta": beta, "gamma": gamma, "recognised": recognised}
-            hits = 0
-            with torch.no_grad():
-                for kind in ("literal", "knowledge"):
-                    sim = net.text_parts([q[kind] for q in items])[1] @ pic_emb.t()
-                    found = probe.in_scene(sim, items)
-                    hits += sum(found)
-                    row[kind] = round(float(np.mean(found)), 4)
-            row["hits"] = hits  # of 2 x len(items): the criterion, exact
-            row["mean"] = round(hits / (2 * len(items)), 4)
-            grid.append(row)
-            print(json.dumps(row), file=sys.stderr)
+        net.set_second_hop(postings, weights, STOP, name_parts, alpha, beta, gamma, recognised)
+        row = {"alpha": alpha, "beta": beta, "gamma": gamma, "recognised": recognised}
+        hits = 0
+        with torch.no_grad():
+            for kind in ("literal", "knowledge"):
+                sim = net.text_parts([q[kind] for q in items])[1] @ pic_emb.t()
+                found = probe.in_scene(sim, items)
+                hits += sum(found)
+                row[kind] = round(float(np.mean(found)), 4)
+        row["hits"] = hits  # of 2 x len(items): the criterion, exact
+        row["mean"] = round(hits / (2 * len(items)), 4)
+        grid.append(row)
+        print(json.dumps(row), file=sys.stderr)
     best = max(grid, key=lambda r: (r["hits"], -r["recognised"], r["alpha"], r["gamma"], -r["beta"]))
     net.set_second_hop(postings, weights, STOP, name_parts, best["alpha"], best["beta"], best["gamma"],
                        best["recognised"])
