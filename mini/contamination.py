@@ -109,7 +109,7 @@ def catalog_phrases(catalog: dict, split: str) -> Dict[str, List[str]]:
     return out
 
 
-# The instruction template, as policies/gwm_mpc_policy.cc's DecomposeInstruction reads it.
+# The instruction template, as policies/builtin/gwm_mpc_policy.cc's DecomposeInstruction reads it.
 INSTRUCTION = re.compile(r"^Pick up (?:the )?(.+) and place it onto (?:the )?(.+?)\.?$")
 
 

@@ -64,7 +64,7 @@ import model as model_lib  # noqa: E402
 import probe  # noqa: E402  (camera projection)
 from train import export, git_revision, sha256_file, state_sha256  # noqa: E402
 
-# The default planner's keyframe offsets (60 steps, 6 keyframes: policies/gwm_mpc_policy.cc
+# The default planner's keyframe offsets (60 steps, 6 keyframes: policies/builtin/gwm_mpc_policy.cc
 # KeyframeOffsets): the clip is [current frame, robot alone at each later offset].
 KEYFRAME_OFFSETS = [11, 23, 35, 47, 59]
 HORIZON_LAST = KEYFRAME_OFFSETS[-1]

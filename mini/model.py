@@ -290,7 +290,7 @@ class TextEncoder(nn.Module):
 
 def hop_phrase(text: str) -> str:
     """The object phrase of the planner's sub-task prompts ("Pick up the X from the table",
-    "Place the grasped object to the Y on the table": policies/gwm_mpc_policy.h), so that the
+    "Place the grasped object to the Y on the table": policies/builtin/gwm_mpc_policy.h), so that the
     frame's own words ("object", "table") do not search the knowledge table; other texts whole."""
     t = text.strip()
     low = t.lower()

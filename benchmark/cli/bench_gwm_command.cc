@@ -12,7 +12,7 @@
 #include "benchmark/cli/task_flags.h"
 #include "common/numeric.h"
 #include "common/stopwatch.h"
-#include "policies/gwm_mpc_policy.h"
+#include "policies/builtin/gwm_mpc_policy.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/rollout.h"

@@ -1,6 +1,6 @@
 // The built-in policies on the command line: the flags of their options
 // (scoring backend and planner parameters, each with the paper's default) over
-// the registry of policies/builtin_registry.h, which gives the names, help
+// the registry of policies/builtin/builtin_registry.h, which gives the names, help
 // texts, labels and checks.
 #pragma once
 
@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "benchmark/cli/cli_flags.h"
-#include "policies/builtin_registry.h"
+#include "policies/builtin/builtin_registry.h"
 #include "policies/policy.h"
 #include "tasks/catalog.h"
 

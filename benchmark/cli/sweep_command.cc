@@ -16,7 +16,7 @@
 #include "benchmark/cli/task_flags.h"
 #include "benchmark/evaluation.h"
 #include "common/file_io.h"
-#include "policies/gwm_mpc_policy.h"
+#include "policies/builtin/gwm_mpc_policy.h"
 #include "runs/counts.h"
 #include "runs/run_folder.h"
 

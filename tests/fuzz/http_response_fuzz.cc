@@ -1,5 +1,5 @@
 // libFuzzer target: the HTTP response parser of the scoring client
-// (policies/scoring/http_answer_reader.h, what HttpClient runs on every
+// (policies/scoring/http/http_answer_reader.h, what HttpClient runs on every
 // answer), with a small body limit so that the limit paths are reached. The
 // input is the byte stream the server sends; the connection ends after it.
 #include <cstddef>
@@ -10,7 +10,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/beast/_experimental/test/stream.hpp>
 
-#include "policies/scoring/http_answer_reader.h"
+#include "policies/scoring/http/http_answer_reader.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   namespace beast = boost::beast;

@@ -12,9 +12,9 @@
 
 #include "benchmark/cli/builtin_policy_flags.h"
 #include "benchmark/episode_runner.h"
-#include "policies/baselines.h"
-#include "policies/demo_library.h"
-#include "policies/gwm_mpc_policy.h"
+#include "policies/builtin/baselines.h"
+#include "policies/builtin/demo_library.h"
+#include "policies/builtin/gwm_mpc_policy.h"
 #include "policies/scoring/offline_backends.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"

@@ -1,4 +1,4 @@
-#include "policies/scoring/embeddings_backend.h"
+#include "policies/scoring/http/embeddings_backend.h"
 
 #include <chrono>
 #include <cmath>

@@ -16,7 +16,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <nlohmann/json.hpp>
 
-#include "policies/scoring/http_client.h"
+#include "policies/scoring/http/http_client.h"
 
 namespace wiser::policies::testing {
 

@@ -1,4 +1,4 @@
-#include "policies/scoring/gwm_server_backend.h"
+#include "policies/scoring/http/gwm_server_backend.h"
 
 #include <chrono>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "policies/scoring/http_client.h"
+#include "policies/scoring/http/http_client.h"
 
 #include <chrono>
 #include <set>

@@ -4,7 +4,7 @@
 // folder). The stand-in's text embedding counts colour words, its clip
 // embedding is the mean colour of the last keyframe (see the script), so the
 // scores below are exact up to float32 rounding.
-#include "policies/scoring/mini_backend.h"
+#include "policies/scoring/mini/mini_backend.h"
 
 #include <cmath>
 #include <cstdint>
@@ -21,7 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/digest.h"
-#include "policies/builtin_registry.h"
+#include "policies/builtin/builtin_registry.h"
 
 namespace wiser::policies {
 namespace {

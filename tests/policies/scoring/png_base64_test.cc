@@ -1,4 +1,4 @@
-#include "policies/scoring/png_base64.h"
+#include "policies/scoring/http/png_base64.h"
 
 #include <cstdint>
 #include <functional>

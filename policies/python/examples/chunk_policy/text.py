@@ -31,7 +31,7 @@ def file_sha256(path):
     return h.hexdigest()
 
 
-# The instruction template, as policies/gwm_mpc_policy.cc's DecomposeInstruction reads it.
+# The instruction template, as policies/builtin/gwm_mpc_policy.cc's DecomposeInstruction reads it.
 _INSTRUCTION = re.compile(r"^Pick up (?:the )?(.+) and place it onto (?:the )?(.+?)\.?$")
 
 

@@ -47,7 +47,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "policies/demo_library.h"
+#include "policies/builtin/demo_library.h"
 #include "policies/policy.h"
 #include "policies/scoring/scoring_backend.h"
 

@@ -1,4 +1,4 @@
-#include "policies/gwm_mpc_policy.h"
+#include "policies/builtin/gwm_mpc_policy.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "policies/scoring/gwm_server_backend.h"
+#include "policies/scoring/http/gwm_server_backend.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <utility>
 
-#include "policies/scoring/http_client.h"
-#include "policies/scoring/png_base64.h"
+#include "policies/scoring/http/http_client.h"
+#include "policies/scoring/http/png_base64.h"
 
 namespace wiser::policies {
 namespace {

@@ -1,4 +1,4 @@
-#include "policies/baselines.h"
+#include "policies/builtin/baselines.h"
 #include "common/stopwatch.h"
 
 #include <cmath>

@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "policies/demo_library.h"
-#include "policies/gwm_mpc_policy.h"
+#include "policies/builtin/demo_library.h"
+#include "policies/builtin/gwm_mpc_policy.h"
 #include "policies/policy.h"
 #include "tasks/catalog.h"
 

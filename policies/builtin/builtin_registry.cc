@@ -1,14 +1,14 @@
-#include "policies/builtin_registry.h"
+#include "policies/builtin/builtin_registry.h"
 
 #include <algorithm>
 #include <stdexcept>
 
 #include "common/text.h"
-#include "policies/baselines.h"
-#include "policies/expert_policy.h"
-#include "policies/scoring/embeddings_backend.h"
-#include "policies/scoring/gwm_server_backend.h"
-#include "policies/scoring/mini_backend.h"
+#include "policies/builtin/baselines.h"
+#include "policies/builtin/expert_policy.h"
+#include "policies/scoring/http/embeddings_backend.h"
+#include "policies/scoring/http/gwm_server_backend.h"
+#include "policies/scoring/mini/mini_backend.h"
 #include "policies/scoring/offline_backends.h"
 
 namespace wiser::policies {

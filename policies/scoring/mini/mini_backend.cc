@@ -1,4 +1,4 @@
-#include "policies/scoring/mini_backend.h"
+#include "policies/scoring/mini/mini_backend.h"
 
 #include <cmath>
 #include <cstdint>

@@ -1,4 +1,4 @@
-#include "policies/demo_library.h"
+#include "policies/builtin/demo_library.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "policies/scoring/embeddings_backend.h"
+#include "policies/scoring/http/embeddings_backend.h"
 
 #include <algorithm>
 #include <atomic>
@@ -14,8 +14,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "policies/scoring/http_client.h"
-#include "policies/scoring/png_base64.h"
+#include "policies/scoring/http/http_client.h"
+#include "policies/scoring/http/png_base64.h"
 
 namespace wiser::policies {
 namespace {

@@ -1,4 +1,4 @@
-#include "policies/scoring/http_client.h"
+#include "policies/scoring/http/http_client.h"
 
 #include <algorithm>
 #include <cctype>
@@ -11,7 +11,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
-#include "policies/scoring/http_answer_reader.h"
+#include "policies/scoring/http/http_answer_reader.h"
 
 namespace wiser::policies {
 namespace {

@@ -1,4 +1,4 @@
-#include "policies/expert_policy.h"
+#include "policies/builtin/expert_policy.h"
 
 #include "common/stopwatch.h"
 
