@@ -3,13 +3,14 @@
 #include <algorithm>
 
 #include "common/text.h"
-#include "policies/openpi_messages.h"
+#include "policies/transport/value_json.h"
 #include "scenes/layout.h"
 
 namespace wiser::policies {
 namespace {
 
 using transport::Value;
+using transport::ValueToJson;
 
 std::string JsonText(const Value& value) {
   return ValueToJson(value).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);

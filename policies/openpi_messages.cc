@@ -5,6 +5,7 @@
 
 #include "policies/metadata_rules.h"
 #include "policies/transport/ndarray.h"
+#include "policies/transport/value_json.h"
 #include "scenes/layout.h"
 
 namespace wiser::policies {
@@ -48,7 +49,7 @@ PolicyInfo ParseMetadata(const Value& metadata) {
   PolicyInfo info;
   info.name = "socket";
   info.protocol = kOpenpiProtocol;
-  info.metadata = ValueToJson(metadata);
+  info.metadata = transport::ValueToJson(metadata);
   if (const Value* v = metadata.Find("replan_steps")) {
     info.replan_steps = static_cast<int>(v->as_int());
   }
@@ -131,7 +132,7 @@ ActionChunk DecodeActionReply(const Value& reply) {
     for (const auto& [k, v] : reply.as_map()) {
       const std::string name = k.type() == Value::Type::kStr   ? k.as_str()
                                : k.type() == Value::Type::kBin ? k.as_bin()
-                                                               : ValueToJson(k).dump();
+                                                               : transport::ValueToJson(k).dump();
       keys += (keys.empty() ? "" : ", ") + name;
     }
     throw PolicyError(ErrorReason::kMissingActions, "reply: no 'actions' key; the reply has: " +
@@ -179,50 +180,9 @@ ActionChunk DecodeActionReply(const Value& reply) {
     }
   }
   for (const char* key : {"policy_timing", "server_timing"}) {
-    if (const Value* t = reply.Find(key)) chunk.timing[key] = ValueToJson(*t);
+    if (const Value* t = reply.Find(key)) chunk.timing[key] = transport::ValueToJson(*t);
   }
   return chunk;
-}
-
-nlohmann::json ValueToJson(const Value& v) {
-  switch (v.type()) {
-    case Value::Type::kNil:
-      return nullptr;
-    case Value::Type::kBool:
-      return v.as_bool();
-    case Value::Type::kInt:
-      return v.as_int();
-    case Value::Type::kFloat:
-      return v.as_number();
-    case Value::Type::kStr:
-      return v.as_str();
-    case Value::Type::kBin:
-      return {{"bin_bytes", v.as_bin().size()}};
-    case Value::Type::kArray: {
-      nlohmann::json a = nlohmann::json::array();
-      for (const Value& e : v.as_array()) a.push_back(ValueToJson(e));
-      return a;
-    }
-    case Value::Type::kMap: {
-      if (transport::IsNdArray(v)) {
-        try {
-          const NdArray a = transport::DecodeNdArray(v);
-          return {{"ndarray", a.dtype}, {"shape", a.shape}};
-        } catch (const transport::DecodeError& e) {
-          return {{"ndarray", "invalid"}, {"error", e.what()}};
-        }
-      }
-      nlohmann::json m = nlohmann::json::object();
-      for (const auto& [k, e] : v.as_map()) {
-        const std::string key = k.type() == Value::Type::kStr   ? k.as_str()
-                                : k.type() == Value::Type::kBin ? k.as_bin()
-                                                                : ValueToJson(k).dump();
-        m[key] = ValueToJson(e);
-      }
-      return m;
-    }
-  }
-  return nullptr;
 }
 
 }  // namespace wiser::policies

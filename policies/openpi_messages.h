@@ -33,8 +33,4 @@ transport::Value EncodeResetEvent(const EpisodeContext& context);
 // executes (kNonFiniteAction).
 ActionChunk DecodeActionReply(const transport::Value& reply);
 
-// A JSON summary of a msgpack value for logs: arrays become
-// {"ndarray": dtype, "shape": [...]}, bins their size.
-nlohmann::json ValueToJson(const transport::Value& value);
-
 }  // namespace wiser::policies
