@@ -12,7 +12,8 @@ namespace {
 using transport::Value;
 using transport::ValueToJson;
 
-std::string JsonText(const Value& value) {
+// `value` as one line of JSON, for the problem messages ("got [1, 2]").
+std::string CompactJson(const Value& value) {
   return ValueToJson(value).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
@@ -46,24 +47,24 @@ std::optional<std::string> MetadataRule::Problem(const Value& value) const {
       }
       if (!in_range) {
         return key + " must be an integer in [" + std::to_string(min) + ", " + std::to_string(max) +
-               "], got " + JsonText(value);
+               "], got " + CompactJson(value);
       }
       return std::nullopt;
     }
     case Type::kBool:
       if (value.type() != Value::Type::kBool) {
-        return key + " must be true or false, got " + JsonText(value);
+        return key + " must be true or false, got " + CompactJson(value);
       }
       return std::nullopt;
     case Type::kNames:
       if (value.type() != Value::Type::kArray) {
-        return key + " must be a list of names, got " + JsonText(value);
+        return key + " must be a list of names, got " + CompactJson(value);
       }
       for (const Value& name : value.as_array()) {
         const bool known = name.type() == Value::Type::kStr &&
                            std::find(names.begin(), names.end(), name.as_str()) != names.end();
         if (!known) {
-          return key + ": unknown name " + JsonText(name) + "; valid: " + common::Join(names);
+          return key + ": unknown name " + CompactJson(name) + "; valid: " + common::Join(names);
         }
       }
       return std::nullopt;

@@ -645,7 +645,7 @@ nlohmann::json LeaderboardJson(const Leaderboard& board, const PaperReference& r
           {"beside_reference", beside}};
 }
 
-std::string JsonText(const nlohmann::json& document) {
+std::string CanonicalJsonText(const nlohmann::json& document) {
   return document.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 

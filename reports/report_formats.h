@@ -42,7 +42,7 @@ nlohmann::json ReportJson(const std::vector<RunSummary>& runs);
 nlohmann::json LeaderboardJson(const Leaderboard& board, const PaperReference& reference);
 nlohmann::json PaperReferenceJson(const PaperReference& reference);
 // Canonical text of a report document: 2-space indent, sorted keys, newline.
-std::string JsonText(const nlohmann::json& document);
+std::string CanonicalJsonText(const nlohmann::json& document);
 std::map<std::string, std::string> TexReport(const std::vector<RunSummary>& runs);
 
 // Escapes LaTeX's special characters in plain text.

@@ -146,7 +146,9 @@ void AssessVerification(const RunData& run, const ReportOptions& options, RunSum
                          ")";
 }
 
-std::string JsonText(const nlohmann::json& v) {
+// A config value as a deviation names it: a string without its quotes,
+// anything else as compact JSON.
+std::string UnquotedJson(const nlohmann::json& v) {
   return v.is_string() ? v.get<std::string>() : v.dump();
 }
 
@@ -182,10 +184,10 @@ void AssessProtocol(const RunData& run, const ReportOptions& options, RunSummary
   const std::string filter = selection.value("filter", "");
   if (!filter.empty()) s->deviations.push_back("filter '" + filter + "' (standard: none)");
   const nlohmann::json rounds = config.value("rounds", nlohmann::json());
-  if (rounds != 1) s->deviations.push_back("rounds " + JsonText(rounds) + " (standard: 1)");
+  if (rounds != 1) s->deviations.push_back("rounds " + UnquotedJson(rounds) + " (standard: 1)");
   const nlohmann::json steps = config.value("episode_steps", nlohmann::json());
   if (steps != kStandardEpisodeSteps) {
-    s->deviations.push_back("episode_steps " + JsonText(steps) +
+    s->deviations.push_back("episode_steps " + UnquotedJson(steps) +
                             " (standard: " + std::to_string(kStandardEpisodeSteps) + ")");
   }
   const nlohmann::json cameras = config.value("cameras", nlohmann::json::object());

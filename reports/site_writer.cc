@@ -612,7 +612,8 @@ void WriteSite(const Leaderboard& board, const PaperReference& reference,
   for (const std::string_view name : {"style.css", "sort.js", "protocol.html"}) {
     WriteTextFile((out / name).string(), std::string(EmbeddedAsset(name)));
   }
-  WriteTextFile((out / "leaderboard.json").string(), JsonText(LeaderboardJson(board, reference)));
+  WriteTextFile((out / "leaderboard.json").string(),
+                CanonicalJsonText(LeaderboardJson(board, reference)));
   WriteTextFile((out / "index.html").string(),
                 Page(options.title, "", IndexBody(board, reference, slugs, options), options));
   for (const auto& [run, slug] : slugs) {

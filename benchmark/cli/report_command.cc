@@ -52,7 +52,7 @@ int ReportCommand(const std::vector<std::string>& args) {
       reports::WriteFiles(out, reports::CsvReport(runs));
     } else if (format == "json") {
       reports::WriteTextFile((fs::path(out) / "report.json").string(),
-                             reports::JsonText(reports::ReportJson(runs)));
+                             reports::CanonicalJsonText(reports::ReportJson(runs)));
     } else {
       reports::WriteFiles(out, reports::TexReport(runs));
     }

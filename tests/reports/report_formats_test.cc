@@ -58,7 +58,7 @@ TEST(ReportFormatsTest, SameRunsGiveByteIdenticalFiles) {
     const std::string out = FreshDir("out" + std::to_string(pass));
     WriteFiles(out, CsvReport(runs));
     WriteFiles(out, TexReport(runs));
-    WriteTextFile(out + "/report.json", JsonText(ReportJson(runs)));
+    WriteTextFile(out + "/report.json", CanonicalJsonText(ReportJson(runs)));
     WriteTextFile(out + "/report.md", MarkdownReport(runs));
     std::string all;
     for (const char* f : {"runs.csv", "rates.csv", "failure_modes.csv", "episodes.csv", "table.tex",
@@ -87,7 +87,7 @@ TEST(ReportFormatsTest, JsonCarriesSchemaContextAndFixedPrecision) {
   EXPECT_EQ(run["failure_modes"]["test"]["timed_out"], 3);
   EXPECT_EQ(run["error_reasons"]["train"]["step_timeout"], 1);
   // Keys sorted: "categories" precedes "config" precedes "context".
-  const std::string text = JsonText(j);
+  const std::string text = CanonicalJsonText(j);
   EXPECT_LT(text.find("\"categories\""), text.find("\"config\""));
   EXPECT_LT(text.find("\"config\""), text.find("\"context\""));
 }
