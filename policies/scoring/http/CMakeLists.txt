@@ -11,5 +11,6 @@ add_library(wiser_scoring_http
 )
 target_link_libraries(wiser_scoring_http
   PUBLIC wiser_scoring wiser_policies wiser_scenes nlohmann_json::nlohmann_json
-  PRIVATE Boost::boost Threads::Threads opencv::core opencv::imgcodecs opencv::imgproc)
+  PRIVATE wiser_common Boost::boost Threads::Threads opencv::core opencv::imgcodecs
+          opencv::imgproc)
 wiser_headers(wiser_scoring_http HEADERS http_answer_reader.h)

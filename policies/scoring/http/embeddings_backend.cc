@@ -7,13 +7,13 @@
 #include <functional>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 #include <unordered_map>
 #include <utility>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/parallel_for.h"
 #include "policies/scoring/http/http_client.h"
 #include "policies/scoring/http/png_base64.h"
 
@@ -25,31 +25,27 @@ using Clock = std::chrono::steady_clock;
 
 constexpr const char* kPath = "/v1/embeddings";
 
-// Runs fn(job, worker) for the jobs in [0, n) on up to `workers` threads (the
-// calling thread included); `worker` in [0, workers) names the thread's own
-// resources. An exception ends its job, is kept in errors[job], and stops the
-// jobs not yet started (when one request fails after its retries, the others
-// would most likely fail the same way, each after its own retries).
-void ParallelFor(int n, int workers, const std::function<void(int, int)>& fn,
-                 std::vector<std::exception_ptr>& errors) {
+// common::ParallelFor over the jobs in [0, n), fn(job, worker), with an error
+// per job instead of the first one thrown: an exception ends its job, is kept
+// in errors[job], and stops the jobs not yet started (when one request fails
+// after its retries, the others would most likely fail the same way, each
+// after its own retries). The caller reports the failed job of the lowest
+// index, so which error is reported does not depend on thread timing.
+void ParallelForCollectingErrors(int n, int workers, const std::function<void(int, int)>& fn,
+                                 std::vector<std::exception_ptr>& errors) {
   errors.assign(n, nullptr);
-  std::atomic<int> next{0};
   std::atomic<bool> failed{false};
-  auto run = [&](int worker) {
-    for (int job = next++; job < n && !failed; job = next++) {
-      try {
-        fn(job, worker);
-      } catch (...) {
-        errors[job] = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  const int threads = std::min(n, workers);
-  std::vector<std::thread> pool;
-  for (int worker = 1; worker < threads; ++worker) pool.emplace_back(run, worker);
-  run(0);
-  for (std::thread& thread : pool) thread.join();
+  common::ParallelFor(
+      static_cast<std::size_t>(n), workers,
+      [&](int worker, std::size_t job) {
+        try {
+          fn(static_cast<int>(job), worker);
+        } catch (...) {
+          errors[job] = std::current_exception();
+          failed = true;
+        }
+      },
+      &failed);
 }
 
 std::string ImageUrl(const scenes::ImageRgb8& image, double scale) {
@@ -215,6 +211,19 @@ void EmbeddingsBackend::CacheInsert(const CacheKey& key, const std::vector<doubl
   }
 }
 
+// One embedding request of a Score call: job 0 embeds the task, job 1 + i
+// candidate i.
+struct EmbeddingsBackend::Job {
+  std::string label;
+  const std::string* system = nullptr;
+  std::vector<const scenes::ImageRgb8*> images;
+  const std::string* text = nullptr;
+  std::string body;
+  CacheKey key;
+  std::vector<double> embedding;
+  bool sent = false;
+};
+
 ScoringResult EmbeddingsBackend::Score(const ScoringRequest& request) {
   ScoringResult result;
   const bool pick = request.phase == Phase::kPick;
@@ -240,17 +249,31 @@ ScoringResult EmbeddingsBackend::Score(const ScoringRequest& request) {
     }
   }
 
-  // Job 0 embeds the task, job 1 + i candidate i.
-  struct Job {
-    std::string label;
-    const std::string* system = nullptr;
-    std::vector<const scenes::ImageRgb8*> images;
-    const std::string* text = nullptr;
-    std::string body;
-    CacheKey key;
-    std::vector<double> embedding;
-    bool sent = false;
-  };
+  std::vector<Job> jobs = MakeJobs(request, prompt, prompt_name);
+  const Sent sent = Embed(jobs);
+
+  // Cosine similarity of each candidate to the task.
+  const int n = static_cast<int>(jobs.size());
+  const std::vector<double>& task = jobs[0].embedding;
+  const double task_norm = Norm(task);
+  result.scores.reserve(n - 1);
+  for (int i = 1; i < n; ++i) {
+    const std::vector<double>& z = jobs[i].embedding;
+    double dot = 0;
+    for (std::size_t k = 0; k < z.size(); ++k) dot += z[k] * task[k];
+    result.scores.push_back(dot / (Norm(z) * task_norm));
+  }
+  result.diagnostics = {{"requests_sent", sent.requests},
+                        {"cache_hits", sent.cache_hits},
+                        {"embedding_dim", expected_dim_},
+                        {"task_prompt", prompt},
+                        {"http_ms", sent.http_ms}};
+  return result;
+}
+
+std::vector<EmbeddingsBackend::Job> EmbeddingsBackend::MakeJobs(const ScoringRequest& request,
+                                                                const std::string& prompt,
+                                                                const char* prompt_name) const {
   const int n = static_cast<int>(request.candidates.size()) + 1;
   std::vector<Job> jobs(n);
   jobs[0].label = std::string("task embedding (") + prompt_name + ")";
@@ -267,21 +290,28 @@ ScoringResult EmbeddingsBackend::Score(const ScoringRequest& request) {
     for (const scenes::ImageRgb8& image : candidate.clip) jobs[i].images.push_back(&image);
     jobs[i].text = &options_.candidate_text;
   }
+  return jobs;
+}
+
+void EmbeddingsBackend::RethrowFirst(const std::vector<Job>& jobs,
+                                     const std::vector<std::exception_ptr>& errors) const {
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    if (errors[i] == nullptr) continue;
+    try {
+      std::rethrow_exception(errors[i]);
+    } catch (const std::exception& e) {
+      throw PolicyError(ErrorReason::kPolicyFailed, Fail(jobs[i].label + ": " + e.what()));
+    }
+  }
+}
+
+EmbeddingsBackend::Sent EmbeddingsBackend::Embed(std::vector<Job>& jobs) {
+  const int n = static_cast<int>(jobs.size());
   const int workers = static_cast<int>(clients_.size());
   std::vector<std::exception_ptr> errors;
-  const auto rethrow_first = [&] {
-    for (int i = 0; i < n; ++i) {
-      if (errors[i] == nullptr) continue;
-      try {
-        std::rethrow_exception(errors[i]);
-      } catch (const std::exception& e) {
-        throw PolicyError(ErrorReason::kPolicyFailed, Fail(jobs[i].label + ": " + e.what()));
-      }
-    }
-  };
 
   // 1. Request bodies (PNG encoding dominates: in parallel).
-  ParallelFor(
+  ParallelForCollectingErrors(
       n, workers,
       [&](int i, int) {
         Job& job = jobs[i];
@@ -289,29 +319,48 @@ ScoringResult EmbeddingsBackend::Score(const ScoringRequest& request) {
         job.key = {std::hash<std::string>{}(job.body), job.body.size()};
       },
       errors);
-  rethrow_first();
+  RethrowFirst(jobs, errors);
 
   // 2. The cache, and duplicates within this call.
+  Sent sent;
   std::vector<int> to_send;
   std::vector<int> duplicate_of(n, -1);
   std::unordered_map<CacheKey, int, CacheKeyHash> first_with_key;
-  int cache_hits = 0;
   for (int i = 0; i < n; ++i) {
     if (const std::vector<double>* cached = CacheFind(jobs[i].key)) {
       jobs[i].embedding = *cached;
-      ++cache_hits;
+      ++sent.cache_hits;
     } else if (const auto [it, inserted] = first_with_key.emplace(jobs[i].key, i); !inserted) {
       duplicate_of[i] = it->second;
-      ++cache_hits;
+      ++sent.cache_hits;
     } else {
       to_send.push_back(i);
     }
   }
 
-  // 3. The requests, up to `workers` at once, each worker on its own client.
+  // 3. The requests.
+  sent.requests = static_cast<int>(to_send.size());
+  sent.http_ms = Send(jobs, to_send);
+
+  // 4. Check lengths in job order (deterministic whichever thread answered
+  // first), then fill duplicates and the cache.
+  for (int i = 0; i < n; ++i) {
+    if (duplicate_of[i] >= 0) continue;
+    CheckEmbedding(jobs[i]);
+  }
+  for (int i = 0; i < n; ++i) {
+    if (duplicate_of[i] >= 0) jobs[i].embedding = jobs[duplicate_of[i]].embedding;
+    if (jobs[i].sent) CacheInsert(jobs[i].key, jobs[i].embedding);
+  }
+  return sent;
+}
+
+double EmbeddingsBackend::Send(std::vector<Job>& jobs, const std::vector<int>& to_send) {
+  // Up to `workers` requests at once, each worker on its own client.
+  const int workers = static_cast<int>(clients_.size());
   const Clock::time_point http_start = Clock::now();
   std::vector<std::exception_ptr> send_errors;
-  ParallelFor(
+  ParallelForCollectingErrors(
       static_cast<int>(to_send.size()), workers,
       [&](int k, int worker) {
         Job& job = jobs[to_send[k]];
@@ -334,50 +383,26 @@ ScoringResult EmbeddingsBackend::Score(const ScoringRequest& request) {
       send_errors);
   const double http_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - http_start).count();
-  errors.assign(n, nullptr);
+  std::vector<std::exception_ptr> errors(jobs.size(), nullptr);
   for (std::size_t k = 0; k < to_send.size(); ++k) errors[to_send[k]] = send_errors[k];
-  rethrow_first();
+  RethrowFirst(jobs, errors);
+  return http_ms;
+}
 
-  // 4. Check lengths in job order (deterministic whichever thread answered
-  // first), then fill duplicates and the cache.
-  for (int i = 0; i < n; ++i) {
-    if (duplicate_of[i] >= 0) continue;
-    Job& job = jobs[i];
-    const int dim = static_cast<int>(job.embedding.size());
-    if (expected_dim_ == 0) expected_dim_ = dim;
-    if (dim != expected_dim_) {
-      throw PolicyError(ErrorReason::kPolicyFailed,
-                        Fail(job.label + ": embedding has " + std::to_string(dim) +
-                             " values; expected " + std::to_string(expected_dim_) +
-                             (options_.embedding_dim > 0 ? " (embedding_dim option)"
-                                                         : " (the length of earlier embeddings)")));
-    }
-    if (Norm(job.embedding) == 0.0) {
-      throw PolicyError(ErrorReason::kPolicyFailed,
-                        Fail(job.label + ": embedding is all zeros (cannot normalise)"));
-    }
+void EmbeddingsBackend::CheckEmbedding(const Job& job) {
+  const int dim = static_cast<int>(job.embedding.size());
+  if (expected_dim_ == 0) expected_dim_ = dim;
+  if (dim != expected_dim_) {
+    throw PolicyError(ErrorReason::kPolicyFailed,
+                      Fail(job.label + ": embedding has " + std::to_string(dim) +
+                           " values; expected " + std::to_string(expected_dim_) +
+                           (options_.embedding_dim > 0 ? " (embedding_dim option)"
+                                                       : " (the length of earlier embeddings)")));
   }
-  for (int i = 0; i < n; ++i) {
-    if (duplicate_of[i] >= 0) jobs[i].embedding = jobs[duplicate_of[i]].embedding;
-    if (jobs[i].sent) CacheInsert(jobs[i].key, jobs[i].embedding);
+  if (Norm(job.embedding) == 0.0) {
+    throw PolicyError(ErrorReason::kPolicyFailed,
+                      Fail(job.label + ": embedding is all zeros (cannot normalise)"));
   }
-
-  // 5. Cosine similarity of each candidate to the task.
-  const std::vector<double>& task = jobs[0].embedding;
-  const double task_norm = Norm(task);
-  result.scores.reserve(n - 1);
-  for (int i = 1; i < n; ++i) {
-    const std::vector<double>& z = jobs[i].embedding;
-    double dot = 0;
-    for (std::size_t k = 0; k < z.size(); ++k) dot += z[k] * task[k];
-    result.scores.push_back(dot / (Norm(z) * task_norm));
-  }
-  result.diagnostics = {{"requests_sent", static_cast<int>(to_send.size())},
-                        {"cache_hits", cache_hits},
-                        {"embedding_dim", expected_dim_},
-                        {"task_prompt", prompt},
-                        {"http_ms", http_ms}};
-  return result;
 }
 
 nlohmann::json EmbeddingsBackend::Describe() const {

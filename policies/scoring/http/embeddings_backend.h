@@ -40,6 +40,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <list>
 #include <memory>
 #include <string>
@@ -122,6 +123,28 @@ class EmbeddingsBackend final : public ScoringBackend {
   };
   using CacheList = std::list<std::pair<CacheKey, std::vector<double>>>;
 
+  struct Job;  // one embedding request of a Score call (embeddings_backend.cc)
+  // What Embed did, for the diagnostics.
+  struct Sent {
+    int requests = 0;    // requests sent
+    int cache_hits = 0;  // jobs answered by the cache or by an identical job
+    double http_ms = 0;  // wall time of the requests
+  };
+
+  // The jobs of one request; throws PolicyError for a candidate without clip.
+  std::vector<Job> MakeJobs(const ScoringRequest& request, const std::string& prompt,
+                            const char* prompt_name) const;
+  // Fills every job's embedding: request bodies, the cache, the requests, the
+  // checks. Throws PolicyError naming the failed job of the lowest index.
+  Sent Embed(std::vector<Job>& jobs);
+  // Sends the jobs `to_send` (indices into jobs) and returns the wall time (ms).
+  double Send(std::vector<Job>& jobs, const std::vector<int>& to_send);
+  // Throws PolicyError for an embedding of the wrong length or all zeros; the
+  // first embedding fixes the length when no embedding_dim was given.
+  void CheckEmbedding(const Job& job);
+  // Throws PolicyError for the lowest-index job with an error, if any.
+  void RethrowFirst(const std::vector<Job>& jobs,
+                    const std::vector<std::exception_ptr>& errors) const;
   const std::vector<double>* CacheFind(const CacheKey& key);
   void CacheInsert(const CacheKey& key, const std::vector<double>& embedding);
   std::string Fail(const std::string& detail) const;
