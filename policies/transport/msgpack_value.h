@@ -1,9 +1,9 @@
 // A msgpack document as a plain value tree, and its bounded codec.
 //
-// Value is what the wire codec speaks: remote policies (openpi and its relatives,
-// see policy-protocols.md) exchange one msgpack document per WebSocket frame, and
-// callers build or inspect those documents as Values. A Value owns its children;
-// copies are deep. Map entries keep their wire order and their key's type (openpi
+// Value is what the wire codec speaks: remote policies (openpi and its relatives;
+// docs/policies.md, "Wire format") exchange one msgpack document per WebSocket
+// frame, and callers build or inspect those documents as Values. A Value owns its
+// children; copies are deep. Map entries keep their wire order and their key's type (openpi
 // encodes numpy arrays with BIN keys, everything else with STR keys), so
 // Pack(Unpack(bytes)) reproduces what a Python peer sent, byte for byte, whenever
 // the peer used the shortest encodings (msgpack-python always does).

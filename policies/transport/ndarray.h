@@ -1,4 +1,5 @@
-// numpy arrays and scalars inside msgpack, the openpi way (policy-protocols.md).
+// numpy arrays and scalars inside msgpack, the openpi way (docs/policies.md,
+// "Wire format").
 //
 // An array travels as a map with BIN keys, in this order:
 //   b"__ndarray__": true, b"data": bin (C-order raw bytes), b"dtype": str ("<f4"),

@@ -1,9 +1,9 @@
 // WebSocket connections for remote policies (Boost.Beast over plain TCP).
 //
-// openpi's convention (policy-protocols.md): one connection, one binary frame per
-// msgpack document, a text frame for an error, no compression. These classes move
-// frames only; the codec lives in msgpack_value.h / ndarray.h, and nothing here
-// knows about simulators.
+// openpi's convention (docs/policies.md, "Wire format"): one connection, one
+// binary frame per msgpack document, a text frame for an error, no compression.
+// These classes move frames only; the codec lives in msgpack_value.h /
+// ndarray.h, and nothing here knows about simulators.
 //
 // Roles. WebSocketServer listens and hands out WebSockets to its slots (one
 // slot per consumer, e.g. one per evaluation worker); WebSocket::Dial connects

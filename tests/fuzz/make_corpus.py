@@ -82,7 +82,7 @@ raw = {
     struct.pack("<2f", 1.0, 2.0) + bytes.fromhex("c40564747970650a33") + b"<f4" +
     bytes.fromhex("c40573686170659102"),
 }
-# The documented byte example of policy-protocols.md, built exactly.
+# The byte example of docs/policies.md ("Wire format"), built exactly.
 raw["doc_example"] = (b"\x81\xa1a\x84\xc4\x0b__ndarray__\xc3\xc4\x04data\xc4\x08" +
                       struct.pack("<2f", 1.0, 2.0) + b"\xc4\x05dtype\xa3<f4\xc4\x05shape\x91\x02")
 for name, data in raw.items():

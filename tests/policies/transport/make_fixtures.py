@@ -4,7 +4,7 @@
 Run with Debian's /usr/bin/python3 (python3-msgpack, python3-numpy):
     make_fixtures.py OUT_DIR
 
-The numpy hook follows the layout in shared/reference/policy-protocols.md: arrays
+The numpy hook follows the layout of docs/policies.md ("Wire format"): arrays
 become maps with BIN keys b"__ndarray__", b"data", b"dtype", b"shape" (in that
 order), numpy scalars become b"__npgeneric__" maps. transport_test decodes these
 files and checks the values below; keep both sides in sync.
@@ -97,7 +97,7 @@ def fixtures():
         "empty": np.zeros((0, 3), dtype=np.float32),
     }
 
-    # The example of policy-protocols.md: {"a": float32[2]}.
+    # The example of docs/policies.md ("Wire format"): {"a": float32[2]}.
     yield "doc_example", {"a": np.array([1.0, 2.0], dtype=np.float32)}
 
 

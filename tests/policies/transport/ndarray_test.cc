@@ -49,7 +49,7 @@ std::string DecodeMessage(const Value& v) {
 }
 
 TEST(NdArrayTest, EncodesTheDocumentedByteExample) {
-  // policy-protocols.md: {"a": float32[2]} is
+  // docs/policies.md, "Wire format": {"a": float32[2]} is
   // 81 a1 61 84 c4 0b "__ndarray__" c3 c4 04 "data" c4 08 <8 bytes>
   // c4 05 "dtype" a3 "<f4" c4 05 "shape" 91 02
   Value doc = Value::Map({});

@@ -16,7 +16,8 @@ python3-msgpack, python3-numpy):
       sends two observations and checks each reply's actions (state * 2), then
       closes. Exits non-zero with a message on any mismatch.
 
-The numpy hooks follow policy-protocols.md (BIN keys __ndarray__/data/dtype/shape).
+The numpy hooks follow docs/policies.md, "Wire format" (BIN keys
+__ndarray__/data/dtype/shape).
 """
 
 import asyncio
