@@ -1,4 +1,5 @@
 #include "tasks/asset_pack.h"
+#include "common/file_io.h"
 #include "common/text.h"
 
 #include <algorithm>
@@ -8,8 +9,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -80,10 +79,14 @@ bool ContainsWord(const std::string& text, const std::string& word) {
 
 std::string Quoted(const std::string& s) { return "'" + s + "'"; }
 
-std::string ReadFile(const fs::path& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("asset pack: cannot read " + what + " " + path.string());
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+// common::ReadFile, with the pack's own message: "asset pack: cannot read
+// <what> <path>".
+std::string ReadPackFile(const fs::path& path, const std::string& what) {
+  try {
+    return common::ReadFile(path.string());
+  } catch (const std::runtime_error&) {
+    throw std::runtime_error("asset pack: cannot read " + what + " " + path.string());
+  }
 }
 
 fs::path Absolute(const fs::path& p) { return fs::absolute(p).lexically_normal(); }
@@ -510,7 +513,7 @@ Catalog LoadAssetPack(const std::string& dir) {
     Where where;
     where.file = file.string();
     where.config_index = index;
-    const std::string bytes = ReadFile(file, "config");
+    const std::string bytes = ReadPackFile(file, "config");
     hash.Add(file.filename().string());
     hash.Add(bytes);
 
@@ -547,7 +550,7 @@ Catalog LoadAssetPack(const std::string& dir) {
 
     const fs::path ref_path = in.folder / "ref_exp.json";
     if (fs::is_regular_file(ref_path, ec)) {
-      const std::string ref_bytes = ReadFile(ref_path, "ref_exp.json");
+      const std::string ref_bytes = ReadPackFile(ref_path, "ref_exp.json");
       Where ref_at = where;
       ref_at.file = ref_path.string();
       in.ref_exp = ParseRefExp(ref_bytes, ref_at);
