@@ -1,7 +1,9 @@
 # wiser_benchmark: the evaluation library: the episode runner, evaluation runs
-# (plan, workers, resume, the run folder), replay verification, the
-# demonstration recorder and the progress line.
-add_library(wiser_benchmark episode_runner.cc evaluation.cc replay.cc demo_recorder.cc progress.cc)
+# (plan, workers, the run folder; work selection, identity guard and stop rule
+# each on their own), replay verification, the demonstration recorder and
+# the progress line. It returns results; the command line prints them.
+add_library(wiser_benchmark episode_runner.cc evaluation.cc work_selection.cc identity_guard.cc
+  stop_rule.cc replay.cc demo_recorder.cc progress.cc)
 target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_tasks wiser_render wiser_runs
   PRIVATE opencv::core opencv::imgproc opencv::imgcodecs opencv::videoio msgpackc-cxx Boost::boost
           Threads::Threads)
@@ -14,7 +16,7 @@ wiser_headers(wiser_benchmark)
 # commands share. The `wiser` binary.
 add_library(wiser_cli
   cli/cli_flags.cc cli/task_flags.cc cli/eval_flags.cc cli/scene_flags.cc cli/report_flags.cc
-  cli/builtin_policy_flags.cc
+  cli/builtin_policy_flags.cc cli/run_tables.cc
   cli/render_command.cc cli/grasp_check_command.cc cli/expert_command.cc cli/demos_command.cc
   cli/eval_command.cc cli/serve_command.cc cli/replay_command.cc cli/merge_command.cc
   cli/sweep_command.cc cli/report_command.cc cli/leaderboard_command.cc cli/web_command.cc

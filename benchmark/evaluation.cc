@@ -8,25 +8,20 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
-#include <filesystem>
-#include <map>
 #include <msgpack/version.hpp>
 #include <mutex>
 #include <opencv2/core/version.hpp>
-#include <set>
 
 #include "benchmark/progress.h"
+#include "benchmark/stop_rule.h"
+#include "benchmark/work_selection.h"
 #include "common/parallel_for.h"
-#include "common/text.h"
-#include "runs/counts.h"
-#include "runs/json_fields.h"
 #include "runs/run_folder.h"
 #include "scenes/point_cloud/point_cloud.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
 namespace {
-namespace fs = std::filesystem;
 
 int ParseNonNegative(const std::string& text, const std::string& what) {
   size_t used = 0;
@@ -118,6 +113,208 @@ std::string UtcNow() {
   return text;
 }
 
+// One invocation of a run: the folder's writer, the work, and the workers.
+// Each worker keeps its policy (connection) and runner from one episode to
+// the next; a policy error drops both so the next episode starts afresh.
+class Evaluation {
+ public:
+  Evaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
+             const policies::PolicyFactory& factory, std::vector<EpisodeJob> plan,
+             runs::RunHeader header)
+      : catalog_(catalog),
+        config_(config),
+        factory_(factory),
+        plan_(std::move(plan)),
+        log_(config.run_dir, std::move(header)),
+        work_(SelectWork(plan_, log_.existing().records, config.retry_errors)),
+        stop_rule_(config.fail_fast, config.on_error == "stop"),
+        workers_(static_cast<size_t>(std::max(1, config.jobs))) {
+    result_.planned = static_cast<int>(plan_.size());
+    result_.episodes_kept = work_.kept;
+    result_.episodes_retried = work_.retried;
+  }
+
+  EvaluationResult Run();
+
+ private:
+  struct Worker {
+    std::unique_ptr<policies::Policy> policy;
+    std::unique_ptr<EpisodeRunner> runner;
+    policies::PolicyInfo info;
+  };
+
+  void AnnouncePlan() const;
+  void StartPolicy(Worker& w, const EpisodeJob& job, Progress& progress);
+  void GuardIdentity(const runs::RunHeader& stored, const policies::PolicyInfo& info,
+                     Progress& progress);
+  void WriteContext(const policies::PolicyInfo& info, int replan_steps, const std::string& gl,
+                    Progress& progress);
+  void RunOne(int worker_index, size_t item, Progress& progress);
+  void Count(const EpisodeJob& job, const runs::EpisodeRecord& record, Progress& progress);
+
+  const tasks::Catalog& catalog_;
+  const EvaluationConfig& config_;
+  const policies::PolicyFactory& factory_;
+  const std::vector<EpisodeJob> plan_;
+  runs::RunWriter log_;
+  const WorkSelection work_;
+  // guards result_, successes_, stop_rule_, context_written_ and the identity
+  // checks (one worker at a time reads and updates the header)
+  std::mutex mutex_;
+  EvaluationResult result_;
+  int successes_ = 0;
+  StopRule stop_rule_;
+  bool context_written_ = false;
+  std::atomic<bool> stop_{false};
+  std::vector<Worker> workers_;
+};
+
+void Evaluation::AnnouncePlan() const {
+  std::string held_text =
+      std::to_string(work_.kept + work_.retried) + " already in " + config_.run_dir;
+  if (work_.retried > 0) {
+    held_text += " (" + std::to_string(work_.retried) +
+                 " ended in error and run again; --retry-errors=false keeps them)";
+  }
+  std::fprintf(stderr, "%s: %zu episodes planned (shard %s), %s, %zu to run\n",
+               config_.command.c_str(), plan_.size(), config_.shard.ToString().c_str(),
+               held_text.c_str(), work_.todo.size());
+}
+
+void Evaluation::StartPolicy(Worker& w, const EpisodeJob& job, Progress& progress) {
+  if (!w.policy) w.policy = factory_();
+  w.info = w.policy->Start();
+  RunnerOptions options;
+  options.replan_steps = config_.replan_steps > 0 ? config_.replan_steps
+                         : w.info.replan_steps    ? *w.info.replan_steps
+                                                  : 20;
+  options.wrist_size = config_.wrist_size;
+  options.physics_version = config_.physics_version;
+  options.picture_cache = config_.picture_cache;
+  if (config_.videos) options.video_dir = runs::VideosDir(config_.run_dir);
+  if (config_.frames) options.frames_dir = runs::FramesDir(config_.run_dir);
+  w.runner = std::make_unique<EpisodeRunner>(catalog_, options);
+  const std::string gl = w.runner->GlRenderer(*job.task);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const runs::RunHeader stored = log_.header();
+  CheckReplanSteps(stored.context.replan_steps, options.replan_steps, config_.run_dir);
+  GuardIdentity(stored, w.info, progress);
+  if (!context_written_) WriteContext(w.info, options.replan_steps, gl, progress);
+}
+
+// Every connection (and reconnection) must be the policy the run was
+// started with.
+void Evaluation::GuardIdentity(const runs::RunHeader& stored, const policies::PolicyInfo& info,
+                               Progress& progress) {
+  const runs::PolicyIdentity identity = IdentityOf(config_.policy, info);
+  const IdentityVerdict verdict =
+      CheckIdentity(stored.identity, identity, config_.allow_policy_change, config_.run_dir);
+  if (verdict.kind == IdentityVerdict::Kind::kPin) {
+    log_.UpdateHeader([&](runs::RunHeader& h) { h.identity = identity; });
+  } else if (verdict.kind == IdentityVerdict::Kind::kChange) {
+    const int before = static_cast<int>(runs::ReadRunFolder(config_.run_dir).records.size());
+    log_.UpdateHeader([&](runs::RunHeader& h) {
+      h.identity_changes.push_back(
+          {UtcNow(), stored.identity->digest, identity.digest, verdict.differences, before});
+      h.identity = identity;
+    });
+    progress.Message(
+        config_.command + ": warning: the policy changed (--allow-policy-change; " +
+        "recorded in run.json identity_changes):" + ListedDifferences(verdict.differences));
+  }
+}
+
+// The first connection of this session completes the context: what the
+// first session resolved, and the date of each resume.
+void Evaluation::WriteContext(const policies::PolicyInfo& info, int replan_steps,
+                              const std::string& gl, Progress& progress) {
+  const bool resumed = log_.resumed();
+  log_.UpdateHeader([&](runs::RunHeader& h) {
+    runs::RunContext& context = h.context;
+    if (!context.replan_steps) {
+      context.replan_steps = replan_steps;
+      context.policy = PolicyInfoJson(info);
+      context.gl_renderer = gl;
+      context.protocol = info.protocol;
+    }
+    if (resumed) context.resumed_at.push_back(UtcNow());
+  });
+  context_written_ = true;
+  progress.Message(config_.command + ": policy " + info.name + " (" + info.protocol +
+                   "), replan_steps " + std::to_string(replan_steps) +
+                   (config_.replan_steps > 0 ? " (--replan-steps)"
+                    : info.replan_steps      ? " (declared by the policy)"
+                                             : " (default)"));
+}
+
+void Evaluation::RunOne(int worker_index, size_t item, Progress& progress) {
+  Worker& w = workers_[static_cast<size_t>(worker_index)];
+  const EpisodeJob& job = work_.todo[item];
+  runs::EpisodeRecord record;
+  try {
+    if (!w.runner) StartPolicy(w, job, progress);
+    record = w.runner->Run(*w.policy, w.info, job);
+  } catch (const policies::PolicyError& e) {
+    record = UnstartedRecord(job, e);
+    w.policy.reset();  // start over with a fresh connection next time
+    w.runner.reset();
+  } catch (const PolicyChanged&) {
+    stop_ = true;
+    throw;
+  } catch (const std::exception& e) {
+    stop_ = true;
+    throw std::runtime_error(job.task->id.ToString() + " episode " + std::to_string(job.episode) +
+                             ": " + e.what());
+  }
+  log_.Append(record);
+  Count(job, record, progress);
+}
+
+// Counts an appended record, reports an error, and applies the stop rule.
+void Evaluation::Count(const EpisodeJob& job, const runs::EpisodeRecord& record,
+                       Progress& progress) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++result_.episodes_run;
+  successes_ += record.outcome == runs::Outcome::kSuccess;
+  if (record.outcome == runs::Outcome::kError) {
+    ++result_.errors;
+    progress.Message(config_.command + ": " + job.task->id.ToString() + " episode " +
+                     std::to_string(job.episode) + ": error " + record.reason + ":\n" +
+                     Indented(record.detail));
+  }
+  if (const auto reason = stop_rule_.Observe(record.outcome, record.reason)) {
+    stop_ = true;
+    result_.stopped = true;
+    result_.stop_reason = *reason;
+  }
+  progress.Update(
+      static_cast<std::size_t>(result_.episodes_run),
+      std::to_string(successes_) + " success, " + std::to_string(result_.errors) + " errors");
+}
+
+EvaluationResult Evaluation::Run() {
+  AnnouncePlan();
+  Progress progress(config_.command, plan_.size(), plan_.size() - work_.todo.size());
+  try {
+    common::ParallelFor(
+        work_.todo.size(), config_.jobs,
+        [&](int worker, size_t item) { RunOne(worker, item, progress); }, &stop_);
+  } catch (...) {
+    progress.Finish();
+    throw;
+  }
+  progress.Finish();
+  if (result_.stopped) {
+    std::fprintf(stderr, "%s: stopped after %d episodes: %s\n", config_.command.c_str(),
+                 result_.episodes_run, result_.stop_reason.c_str());
+  }
+  // The exit code and the table come from the folder as it now stands.
+  runs::RunFolder run = runs::ReadRunFolder(config_.run_dir);
+  result_.folder_missing = CountMissing(plan_, run.records);
+  result_.folder_errors = run.errors();
+  result_.records = std::move(run.records);
+  return result_;
+}
 }  // namespace
 
 Shard ParseShard(const std::string& text) {
@@ -175,18 +372,6 @@ std::vector<EpisodeJob> PlanEpisodes(const tasks::Catalog& catalog, const Evalua
   return plan;
 }
 
-runs::PolicyIdentity IdentityOf(const std::string& kind, const policies::PolicyInfo& info) {
-  runs::PolicyIdentity identity;
-  identity.kind = kind;
-  identity.name = info.name;
-  identity.protocol = info.protocol;
-  identity.metadata = info.metadata;
-  identity.parameters = info.parameters;
-  identity.weights = info.weights;
-  identity.Seal();
-  return identity;
-}
-
 runs::RunContext BuildContext(const std::vector<std::string>& command_line) {
   char host[256] = {0};
   if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
@@ -206,240 +391,17 @@ runs::RunContext BuildContext(const std::vector<std::string>& command_line) {
   return c;
 }
 
-void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRecord>& records) {
-  // Rollout speed per split: control steps over episode wall time.
-  std::map<std::string, std::pair<double, double>> speed;  // split -> (steps, wall s)
-  for (const runs::EpisodeRecord& r : records) {
-    if (!r.timing) continue;
-    speed[r.split].first += static_cast<double>(r.actions.size());
-    speed[r.split].second += r.timing->wall_s;
-  }
-  runs::SplitTableColumn fps{"env steps/s", {}};
-  for (const auto& [split, s] : speed) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.1f", s.second > 0 ? s.first / s.second : 0.0);
-    fps.by_split[split] = text;
-  }
-  std::printf("%s\n%s", title.c_str(),
-              runs::SplitTable(runs::CountBySplit(records), false, {fps}).c_str());
-}
-
 EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
                                const policies::PolicyFactory& factory) {
-  const std::vector<EpisodeJob> plan = PlanEpisodes(catalog, config);
+  std::vector<EpisodeJob> plan = PlanEpisodes(catalog, config);
   if (plan.empty()) throw std::invalid_argument("no episode to run: the selection is empty");
   runs::RunHeader header;
   header.config = RunConfigOf(catalog, config);
   header.operational = RunOperationalOf(config);
   header.context = BuildContext(config.command_line);
   header.context.planned_episodes = static_cast<int>(plan.size());
-  runs::RunWriter log(config.run_dir, header);
-  const bool resumed = log.resumed();
-
-  // What the folder holds decides what runs: episodes without a record, and
-  // (unless --retry-errors=false) those whose latest attempt ended in error,
-  // as their next attempt.
-  std::map<std::string, const runs::EpisodeRecord*> held;
-  for (const runs::EpisodeRecord& r : log.existing().records) held[r.Key()] = &r;
-  std::vector<EpisodeJob> todo;
-  EvaluationResult result;
-  result.planned = static_cast<int>(plan.size());
-  for (EpisodeJob job : plan) {
-    const auto it = held.find(runs::EpisodeKey(job.task->id.ToString(), job.episode));
-    if (it == held.end()) {
-      todo.push_back(job);
-    } else if (it->second->outcome == runs::Outcome::kError && config.retry_errors) {
-      job.attempt = it->second->attempt + 1;
-      todo.push_back(job);
-      ++result.episodes_retried;
-    } else {
-      ++result.episodes_kept;
-    }
-  }
-  std::string held_text = std::to_string(result.episodes_kept + result.episodes_retried) +
-                          " already in " + config.run_dir;
-  if (result.episodes_retried > 0) {
-    held_text += " (" + std::to_string(result.episodes_retried) +
-                 " ended in error and run again; --retry-errors=false keeps them)";
-  }
-  std::fprintf(stderr, "%s: %zu episodes planned (shard %s), %s, %zu to run\n",
-               config.command.c_str(), plan.size(), config.shard.ToString().c_str(),
-               held_text.c_str(), todo.size());
-
-  // guards result, successes, first_outcomes, context_written and the
-  // identity checks (one worker at a time reads and updates the header)
-  std::mutex mutex;
-  int successes = 0;
-  std::vector<std::string>
-      first_outcomes;  // reason ("" for no error) of this session's first episodes
-  std::atomic<bool> stop{false};
-  bool context_written = false;
-  Progress progress(config.command, plan.size(), plan.size() - todo.size());
-  // Each worker keeps its policy (connection) and runner from one episode to
-  // the next; a policy error drops both so the next episode starts afresh.
-  struct Worker {
-    std::unique_ptr<policies::Policy> policy;
-    std::unique_ptr<EpisodeRunner> runner;
-    policies::PolicyInfo info;
-  };
-  std::vector<Worker> workers(static_cast<size_t>(std::max(1, config.jobs)));
-  const auto start_policy = [&](Worker& w, const EpisodeJob& job) {
-    if (!w.policy) w.policy = factory();
-    w.info = w.policy->Start();
-    RunnerOptions options;
-    options.replan_steps = config.replan_steps > 0 ? config.replan_steps
-                           : w.info.replan_steps   ? *w.info.replan_steps
-                                                   : 20;
-    options.wrist_size = config.wrist_size;
-    options.physics_version = config.physics_version;
-    options.picture_cache = config.picture_cache;
-    if (config.videos) options.video_dir = runs::VideosDir(config.run_dir);
-    if (config.frames) options.frames_dir = runs::FramesDir(config.run_dir);
-    w.runner = std::make_unique<EpisodeRunner>(catalog, options);
-    const std::string gl = w.runner->GlRenderer(*job.task);
-    std::lock_guard<std::mutex> lock(mutex);
-    const runs::RunHeader stored = log.header();
-    if (stored.context.replan_steps && *stored.context.replan_steps != options.replan_steps) {
-      const std::string used = std::to_string(*stored.context.replan_steps);
-      throw std::runtime_error("the run in " + config.run_dir + " used replan_steps " + used +
-                               ", the policy now gives " + std::to_string(options.replan_steps) +
-                               "; use another --run-dir or --replan-steps " + used);
-    }
-    // Every connection (and reconnection) must be the policy the run was
-    // started with.
-    const runs::PolicyIdentity identity = IdentityOf(config.policy, w.info);
-    if (!stored.identity) {
-      log.UpdateHeader([&](runs::RunHeader& h) { h.identity = identity; });
-    } else if (stored.identity->digest != identity.digest) {
-      const std::vector<std::string> differences =
-          runs::JsonDifferences(stored.identity->Content(), identity.Content(), "identity");
-      const std::string listed = "\n  " + common::Join(differences, "\n  ");
-      if (!config.allow_policy_change) {
-        throw PolicyChanged("the policy is not the one the run in " + config.run_dir +
-                            " was made with (the run vs now):" + listed +
-                            "\nuse another --run-dir, or --allow-policy-change to go on and "
-                            "record the change in run.json");
-      }
-      const int before = static_cast<int>(runs::ReadRunFolder(config.run_dir).records.size());
-      log.UpdateHeader([&](runs::RunHeader& h) {
-        h.identity_changes.push_back(
-            {UtcNow(), stored.identity->digest, identity.digest, differences, before});
-        h.identity = identity;
-      });
-      progress.Message(config.command + ": warning: the policy changed (--allow-policy-change; " +
-                       "recorded in run.json identity_changes):" + listed);
-    }
-    if (!context_written) {
-      const policies::PolicyInfo& info = w.info;
-      log.UpdateHeader([&](runs::RunHeader& h) {
-        runs::RunContext& context = h.context;
-        if (!context.replan_steps) {
-          context.replan_steps = options.replan_steps;
-          context.policy = PolicyInfoJson(info);
-          context.gl_renderer = gl;
-          context.protocol = info.protocol;
-        }
-        if (resumed) context.resumed_at.push_back(UtcNow());
-      });
-      context_written = true;
-      progress.Message(config.command + ": policy " + info.name + " (" + info.protocol +
-                       "), replan_steps " + std::to_string(options.replan_steps) +
-                       (config.replan_steps > 0 ? " (--replan-steps)"
-                        : info.replan_steps     ? " (declared by the policy)"
-                                                : " (default)"));
-    }
-  };
-  const auto run_episode = [&](int worker_index, size_t item) {
-    Worker& w = workers[static_cast<size_t>(worker_index)];
-    const EpisodeJob& job = todo[item];
-    runs::EpisodeRecord record;
-    try {
-      if (!w.runner) start_policy(w, job);
-      record = w.runner->Run(*w.policy, w.info, job);
-    } catch (const policies::PolicyError& e) {
-      record = UnstartedRecord(job, e);
-      w.policy.reset();  // start over with a fresh connection next time
-      w.runner.reset();
-    } catch (const PolicyChanged&) {
-      stop = true;
-      throw;
-    } catch (const std::exception& e) {
-      stop = true;
-      throw std::runtime_error(job.task->id.ToString() + " episode " + std::to_string(job.episode) +
-                               ": " + e.what());
-    }
-    log.Append(record);
-    std::lock_guard<std::mutex> lock(mutex);
-    ++result.episodes_run;
-    const bool error = record.outcome == runs::Outcome::kError;
-    successes += record.outcome == runs::Outcome::kSuccess;
-    if (static_cast<int>(first_outcomes.size()) < config.fail_fast) {
-      first_outcomes.push_back(error ? record.reason : "");
-    }
-    if (error) {
-      ++result.errors;
-      const std::string& reason = record.reason;
-      progress.Message(config.command + ": " + job.task->id.ToString() + " episode " +
-                       std::to_string(job.episode) + ": error " + reason + ":\n" +
-                       Indented(record.detail));
-      const bool stops_run = reason == "connect_failed" || reason == "handshake_invalid";
-      const bool fails_fast = config.fail_fast > 0 &&
-                              static_cast<int>(first_outcomes.size()) == config.fail_fast &&
-                              policies::FailsFast(reason) &&
-                              std::all_of(first_outcomes.begin(), first_outcomes.end(),
-                                          [&](const std::string& r) { return r == reason; });
-      if (!result.stopped && (stops_run || fails_fast || config.on_error == "stop")) {
-        stop = true;
-        result.stopped = true;
-        const std::string policy_fault =
-            policies::IsProtocolError(reason)
-                ? "the policy does not follow the protocol (docs/policies.md, Errors)"
-                : "the policy raised each time (its traceback is above)";
-        result.stop_reason =
-            stops_run ? reason + " (the policy cannot be reached or refused the protocol)"
-            : fails_fast
-                ? "the first " + std::to_string(config.fail_fast) + " episodes all ended in " +
-                      reason + ": " + policy_fault +
-                      "; fix it and run the same command again (--fail-fast 0 never stops)"
-                : "--on-error stop";
-      }
-    }
-    progress.Update(
-        static_cast<std::size_t>(result.episodes_run),
-        std::to_string(successes) + " success, " + std::to_string(result.errors) + " errors");
-  };
-  try {
-    common::ParallelFor(todo.size(), config.jobs, run_episode, &stop);
-  } catch (...) {
-    progress.Finish();
-    throw;
-  }
-  progress.Finish();
-  if (result.stopped) {
-    std::fprintf(stderr, "%s: stopped after %d episodes: %s\n", config.command.c_str(),
-                 result.episodes_run, result.stop_reason.c_str());
-  }
-  // The exit code and the table come from the folder as it now stands.
-  const runs::RunFolder run = runs::ReadRunFolder(config.run_dir);
-  std::set<std::string> recorded;
-  for (const runs::EpisodeRecord& r : run.records) recorded.insert(r.Key());
-  for (const EpisodeJob& job : plan) {
-    if (!recorded.count(runs::EpisodeKey(job.task->id.ToString(), job.episode))) {
-      ++result.folder_missing;
-    }
-  }
-  result.folder_errors = run.errors();
-  PrintRunSummary("wiser " + config.command + "  " + config.label + "  (" +
-                      std::to_string(run.records.size()) + " of " + std::to_string(plan.size()) +
-                      " planned episodes in " + config.run_dir + ")",
-                  run.records);
-  if (result.folder_errors > 0) {
-    std::fprintf(stderr, "%s: %d episodes in %s ended in error; %s\n", config.command.c_str(),
-                 result.folder_errors, config.run_dir.c_str(),
-                 config.retry_errors ? "running the same command again runs them again"
-                                     : "kept (--retry-errors=false)");
-  }
-  return result;
+  Evaluation evaluation(catalog, config, factory, std::move(plan), std::move(header));
+  return evaluation.Run();
 }
 
 }  // namespace wiser::benchmark

@@ -1,14 +1,12 @@
 // One evaluation run: the plan (tasks x rounds, sharded), the workers that
-// run it through EpisodeRunner, the run folder, resume and the summary.
-// Used by `wiser eval` (built-in or dialed socket policies), `wiser serve`
-// (policies that dial in), `wiser sweep` and the benches.
+// run it through EpisodeRunner, the run folder and resume. Used by `wiser
+// eval` (built-in or dialed socket policies), `wiser serve` (policies that
+// dial in) and `wiser sweep`, which print the result (benchmark/cli/).
 //
-// Resume: a run folder that already holds the run is continued. Episodes
-// without a record run; so do episodes whose latest attempt ended in error
-// (unless retry_errors is false), as their next attempt, the earlier attempts
-// staying in the folder. Every policy connection is checked against the
-// identity the run pinned (runs::PolicyIdentity): another policy is refused
-// unless allow_policy_change, which records the change.
+// Resume: a run folder that already holds the run is continued; what runs is
+// the work selection's (benchmark/work_selection.h). Every policy connection
+// is checked by the identity guard (benchmark/identity_guard.h), and the stop
+// rule (benchmark/stop_rule.h) decides when errors end the run early.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "benchmark/episode_runner.h"
+#include "benchmark/identity_guard.h"
 #include "policies/policy.h"
 #include "runs/run_header.h"
 #include "tasks/catalog.h"
@@ -79,39 +78,26 @@ struct EvaluationResult {
   // The folder as it stands at the end.
   int folder_errors = 0;   // planned episodes whose latest attempt is an error
   int folder_missing = 0;  // planned episodes without a record
+  // The folder's latest record of each episode (runs::RunFolder::records).
+  std::vector<runs::EpisodeRecord> records;
   // 0 if every planned episode has a result and none is an error, else 1.
   int ExitCode() const { return !stopped && folder_errors == 0 && folder_missing == 0 ? 0 : 1; }
 };
-
-// Thrown by RunEvaluation when a policy's identity differs from the one the
-// run pinned and allow_policy_change is false; the message lists the
-// differing keys.
-class PolicyChanged : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-// The identity of `info` as the policy `kind` (config.policy): name,
-// protocol, metadata, parameters and weights, sealed with its digest.
-runs::PolicyIdentity IdentityOf(const std::string& kind, const policies::PolicyInfo& info);
 
 // The plan of a run: every selected task once per round, round-major, in
 // catalog order; then the shard's slice (plan_index % n == i).
 std::vector<EpisodeJob> PlanEpisodes(const tasks::Catalog& catalog, const EvaluationConfig& config);
 
 // Runs (or resumes) the evaluation into config.run_dir. `factory` makes one
-// policy per worker. Prints progress to stderr and the Grasp / Reach /
-// Success summary of the whole run folder to stdout. Throws
-// std::runtime_error for harness failures (unwritable folder, config
-// mismatch on resume) and PolicyChanged.
+// policy per worker. Prints progress, policy errors and why the run stopped
+// to stderr; returns the counts and the folder as it stands at the end.
+// Throws std::invalid_argument for an empty plan, std::runtime_error for
+// harness failures (unwritable folder, config mismatch on resume) and
+// PolicyChanged (the identity guard).
 EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
                                const policies::PolicyFactory& factory);
 
 // The context block of a run (versions, build, host, date).
 runs::RunContext BuildContext(const std::vector<std::string>& command_line);
-
-// Prints the per-split table of a run's final records (runs::SplitTable,
-// with env steps/s) under `title` to stdout.
-void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRecord>& records);
 
 }  // namespace wiser::benchmark

@@ -115,14 +115,4 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
   return verdict;
 }
 
-void PrintReplayVerdict(const ReplayVerdict& v) {
-  std::printf(
-      "wiser replay  %s: %d episodes, %d verified, %zu mismatched, %d unverifiable (physics "
-      "v%d) -> %s\n",
-      v.run_dir.c_str(), v.episodes, v.verified, v.mismatches.size(), v.unverifiable,
-      v.physics_version, v.ok() ? "VERIFIED" : "NOT VERIFIED");
-  for (const auto& p : v.problems) std::printf("  problem: %s\n", p.c_str());
-  for (const auto& m : v.mismatches) std::printf("  mismatch: %s\n", m.c_str());
-}
-
 }  // namespace wiser::benchmark

@@ -32,6 +32,4 @@ struct ReplayVerdict {
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
                         const std::string& picture_cache, int jobs);
 
-void PrintReplayVerdict(const ReplayVerdict& verdict);
-
 }  // namespace wiser::benchmark

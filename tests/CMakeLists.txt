@@ -57,8 +57,9 @@ add_test(NAME demos_h5py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ta
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/demos_work)
 set_tests_properties(demos_h5py PROPERTIES TIMEOUT 300)
 
-add_executable(benchmark_test benchmark/progress_test.cc benchmark/demo_recorder_test.cc)
-target_link_libraries(benchmark_test PRIVATE wiser_benchmark GTest::gtest_main)
+add_executable(benchmark_test benchmark/progress_test.cc benchmark/demo_recorder_test.cc
+  benchmark/work_selection_test.cc benchmark/identity_guard_test.cc benchmark/stop_rule_test.cc)
+target_link_libraries(benchmark_test PRIVATE wiser_benchmark GTest::gtest_main GTest::gmock)
 gtest_discover_tests(benchmark_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 if(MUJOCO_INCLUDE_DIR)

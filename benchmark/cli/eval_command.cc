@@ -6,6 +6,7 @@
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
 #include "benchmark/cli/eval_flags.h"
+#include "benchmark/cli/run_tables.h"
 #include "benchmark/evaluation.h"
 #include "policies/socket_policy.h"
 
@@ -69,7 +70,9 @@ int EvalCommand(const std::vector<std::string>& args) {
     }
     return 0;
   }
-  return RunEvaluation(catalog, c, factory).ExitCode();
+  const EvaluationResult result = RunEvaluation(catalog, c, factory);
+  PrintEvaluationSummary(c, result);
+  return result.ExitCode();
 }
 
 }  // namespace wiser::benchmark

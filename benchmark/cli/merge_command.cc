@@ -6,6 +6,7 @@
 
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
+#include "benchmark/cli/run_tables.h"
 #include "benchmark/evaluation.h"
 #include "common/text.h"
 #include "runs/json_fields.h"

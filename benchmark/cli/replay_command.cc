@@ -1,4 +1,5 @@
 // `wiser replay`: re-simulate a run folder from its actions and verify it.
+#include <cstdio>
 #include <iostream>
 
 #include "benchmark/cli/cli_flags.h"
@@ -7,6 +8,19 @@
 #include "benchmark/replay.h"
 
 namespace wiser::benchmark {
+namespace {
+
+void PrintReplayVerdict(const ReplayVerdict& v) {
+  std::printf(
+      "wiser replay  %s: %d episodes, %d verified, %zu mismatched, %d unverifiable (physics "
+      "v%d) -> %s\n",
+      v.run_dir.c_str(), v.episodes, v.verified, v.mismatches.size(), v.unverifiable,
+      v.physics_version, v.ok() ? "VERIFIED" : "NOT VERIFIED");
+  for (const auto& p : v.problems) std::printf("  problem: %s\n", p.c_str());
+  for (const auto& m : v.mismatches) std::printf("  mismatch: %s\n", m.c_str());
+}
+
+}  // namespace
 
 int ReplayCommand(const std::vector<std::string>& args) {
   TaskFlags tasks;

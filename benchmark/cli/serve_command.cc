@@ -11,6 +11,7 @@
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
 #include "benchmark/cli/eval_flags.h"
+#include "benchmark/cli/run_tables.h"
 #include "benchmark/evaluation.h"
 #include "policies/dial_in_server.h"
 #include "policies/socket_policy.h"
@@ -118,7 +119,9 @@ int ServeCommand(const std::vector<std::string>& args) {
   const policies::PolicyFactory factory = [listener, options] {
     return std::make_unique<policies::SocketPolicy>(listener, options);
   };
-  return RunEvaluation(catalog, c, factory).ExitCode();
+  const EvaluationResult result = RunEvaluation(catalog, c, factory);
+  PrintEvaluationSummary(c, result);
+  return result.ExitCode();
 }
 
 }  // namespace wiser::benchmark

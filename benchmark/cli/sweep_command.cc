@@ -13,6 +13,7 @@
 #include "benchmark/cli/builtin_policy_flags.h"
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
+#include "benchmark/cli/run_tables.h"
 #include "benchmark/cli/task_flags.h"
 #include "benchmark/evaluation.h"
 #include "common/file_io.h"
@@ -192,6 +193,7 @@ int SweepCommand(const std::vector<std::string>& args) {
                  p.Name().c_str(), c.label.c_str());
     const EvaluationResult r =
         RunEvaluation(catalog, c, b.Factory(policy, catalog, c.picture_cache, libraries));
+    PrintEvaluationSummary(c, r);
     errors += r.ExitCode() != 0;
     if (r.stopped) {
       std::fprintf(stderr, "sweep: stopped at %s: %s\n", p.Name().c_str(), r.stop_reason.c_str());
