@@ -232,6 +232,11 @@ std::string EpisodeStem(const tasks::TaskId& id, int episode) {
   return runs::EpisodeStem(tasks::SplitName(id.split), id.category, id.index, episode);
 }
 
+runs::Outcome OutcomeOf(const tasks::EpisodeMetrics& metrics, bool errored) {
+  if (errored) return runs::Outcome::kError;
+  return metrics.success ? runs::Outcome::kSuccess : runs::Outcome::kFailure;
+}
+
 runs::RecordMetrics RecordMetricsOf(const tasks::EpisodeMetrics& m, const scenes::Simulation& sim) {
   static_assert(scenes::kNumCubes == runs::kRecordCubes);
   runs::RecordMetrics r;
@@ -330,13 +335,12 @@ runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies:
   bool errored = false;
   try {
     rollout.Run(start, opt.episode_steps, actions, {&actions});
-    record.outcome = rollout.metrics().success ? runs::Outcome::kSuccess : runs::Outcome::kFailure;
   } catch (const policies::PolicyError& e) {
     errored = true;
-    record.outcome = runs::Outcome::kError;
     record.reason = policies::ErrorReasonName(e.reason());
     record.detail = e.what();
   }
+  record.outcome = OutcomeOf(rollout.metrics(), errored);
   policy.EndEpisode(errored);
   scenes::ImageRgb8 last_rgb;
   if (video || !opt.frames_dir.empty()) last_rgb = actions.RenderMain(sim, false).rgb;

@@ -76,6 +76,12 @@ class EpisodeRunner {
   std::unique_ptr<Impl> impl_;
 };
 
+// The outcome of an episode: error if it ended in one (`errored`), else
+// success when the task is achieved at the final step, else failure. The one
+// mapping of every run record (`wiser eval`, `serve`, `sweep`) and of `wiser
+// expert`'s table.
+runs::Outcome OutcomeOf(const tasks::EpisodeMetrics& metrics, bool errored);
+
 // What every record and replay agrees on: the final metrics and diagnostics
 // of an episode (EpisodeMetrics at the final step, plus how far each cube
 // moved).

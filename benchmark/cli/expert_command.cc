@@ -1,5 +1,14 @@
 // `wiser expert`: the privileged expert on the selected tasks, with the
 // per-split Grasp / Reach / Success table.
+//
+// Not an alias of `wiser eval --policy expert`, on purpose: it runs the
+// demonstration starts (--starts demo: a reset and five noisy starts per
+// train task, tasks::DemoStart), which an evaluation plan has no place for,
+// writes no run folder and renders nothing (the expert needs no
+// observations), so it checks the whole catalog in a fraction of eval's time.
+// What it shares with eval: the world (tasks::BuildWorld), the rollout
+// (tasks::RunExpertEpisode is a tasks::Rollout), the record metrics
+// (RecordMetricsOf) and the outcome mapping (OutcomeOf).
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -9,6 +18,7 @@
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
 #include "benchmark/cli/task_flags.h"
+#include "benchmark/episode_runner.h"
 #include "benchmark/progress.h"
 #include "common/parallel_for.h"
 #include "common/stopwatch.h"
@@ -26,7 +36,8 @@ struct Job {
 };
 
 struct Outcome {
-  tasks::EpisodeMetrics metrics;
+  tasks::EpisodeMetrics metrics;  // without per_step
+  runs::RecordMetrics record;     // RecordMetricsOf, at the episode's end
   std::string error;
 };
 
@@ -108,6 +119,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
           outcomes[i].metrics = tasks::RunExpertEpisode(*sim, world, job.task->id.cube_slot(),
                                                         job.task->id.picture_slot(), q)
                                     .metrics;
+          outcomes[i].record = RecordMetricsOf(outcomes[i].metrics, *sim);
           outcomes[i].metrics.per_step.clear();
         } catch (const std::exception& e) {
           outcomes[i].error = e.what();
@@ -125,15 +137,8 @@ int ExpertCommand(const std::vector<std::string>& args) {
   int failures = 0;
   for (size_t i = 0; i < work.size(); ++i) {
     const Outcome& o = outcomes[i];
-    runs::RecordMetrics m;
-    m.grasp = o.metrics.grasp;
-    m.reach = o.metrics.reach;
-    m.success = o.metrics.success;
-    m.success_once = o.metrics.success_once;
-    const runs::Outcome outcome = !o.error.empty() ? runs::Outcome::kError
-                                  : m.success      ? runs::Outcome::kSuccess
-                                                   : runs::Outcome::kFailure;
-    totals[tasks::SplitName(work[i].task->id.split)].Add(outcome, m);
+    const runs::Outcome outcome = OutcomeOf(o.metrics, !o.error.empty());
+    totals[tasks::SplitName(work[i].task->id.split)].Add(outcome, o.record);
     if (outcome == runs::Outcome::kError) {
       ++failures;
       std::printf("error  %s start %d: %s\n", work[i].task->id.ToString().c_str(), work[i].episode,
