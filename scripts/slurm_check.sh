@@ -123,7 +123,7 @@ done
 echo "slurm_check: 4 array tasks finished in ${t_array} s" >&2
 
 t2=$SECONDS
-"$wiser" merge --out "$d/merged" "$d/runs"/shard_{0,1,2,3} > "$d/merge.txt"
+"$wiser" merge --run-dir "$d/merged" "$d/runs"/shard_{0,1,2,3} > "$d/merge.txt"
 t_merge=$((SECONDS - t2))
 t3=$SECONDS
 "$wiser" eval "${selection[@]}" --picture-cache "$d/pictures" --jobs 2 \

@@ -1,5 +1,6 @@
 // `wiser merge`: join shard run folders (wiser eval --shard i/n) into one run.
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -17,15 +18,24 @@ namespace wiser::benchmark {
 namespace fs = std::filesystem;
 
 int MergeCommand(const std::vector<std::string>& args) {
-  std::string out;
+  std::string out, deprecated_out;
   FlagParser flags("merge", "Join shard run folders (wiser eval --shard i/n) into one run.",
-                   "--out DIR SHARD_DIR... [flags]");
-  flags.AddString("out", &out, "the merged run folder to create (must not exist)");
+                   "--run-dir DIR SHARD_DIR... [flags]");
+  flags.AddString("run-dir", &out, "the merged run folder to create (must not exist)");
+  flags.AddString("out", &deprecated_out,
+                  "deprecated: the former name of --run-dir, still accepted");
   std::vector<std::string> shards;
   if (!flags.ParseWithPositionals(args, &shards)) return 0;
-  if (out.empty()) throw UsageError("--out DIR is required");
+  std::string flag = "--run-dir";
+  if (!deprecated_out.empty()) {
+    if (!out.empty()) throw UsageError("--out is the former name of --run-dir; give one of them");
+    std::fprintf(stderr, "wiser merge: --out is deprecated; use --run-dir\n");
+    out = deprecated_out;
+    flag = "--out";
+  }
+  if (out.empty()) throw UsageError("--run-dir DIR is required");
   if (shards.empty()) throw UsageError("give the shard folders to join");
-  if (fs::exists(out)) throw UsageError("--out '" + out + "' exists; give a new folder");
+  if (fs::exists(out)) throw UsageError(flag + " '" + out + "' exists; give a new folder");
 
   std::vector<runs::RunFolder> shard_runs;
   for (const auto& dir : shards) shard_runs.push_back(runs::ReadRunFolder(dir));

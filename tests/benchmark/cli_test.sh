@@ -84,6 +84,11 @@ check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim, demos" "$wiser
 check "bench alone asks which benchmark" 2 "which benchmark? one of sim, demos, socket, gwm" "$wiser" bench
 check "serve's refusal names the command once" 2 "wiser serve: --token-file '$work/no-token' cannot be read" \
   "$wiser" serve --token-file "$work/no-token" --run-dir "$work/serve-refused"
+check "merge needs the folder to create" 2 "wiser merge: --run-dir DIR is required" \
+  "$wiser" merge "$work/shard0"
+check "merge takes --run-dir or its former name --out, not both" 2 \
+  "--out is the former name of --run-dir; give one of them" \
+  "$wiser" merge --run-dir "$work/m1" --out "$work/m2" "$work/shard0"
 check "bench demos reports each worker's rate" 0 "one worker's demos/s: the slowest" \
   "$wiser" bench demos --jobs 2 --count 1 --repeats 1 --picture-cache "$work/pictures"
 check "help exits 0" 0 "--cube-slot" "$wiser" grasp-check --help

@@ -122,13 +122,18 @@ class RunFolderTest(unittest.TestCase):
             self.assertEqual(len(records(d)), 2)
             dirs.append(d)
         merged = os.path.join(WORK, "merged")
-        run(["merge", "--out", merged] + dirs)
+        run(["merge", "--run-dir", merged] + dirs)
         self.assertEqual(results(merged), results(self.full))
         full_config = read_json(os.path.join(self.full, "run.json"))["config"]
         merged_config = read_json(os.path.join(merged, "run.json"))["config"]
         self.assertEqual(merged_config, full_config)
+        # --out, the former name of --run-dir, still works, and says so.
+        merged_out = os.path.join(WORK, "merged_out")
+        p = run(["merge", "--out", merged_out] + dirs)
+        self.assertIn("--out is deprecated; use --run-dir", p.stderr)
+        self.assertEqual(results(merged_out), results(self.full))
         # A missing shard is refused.
-        p = run(["merge", "--out", os.path.join(WORK, "merged2")] + dirs[:2], check=False)
+        p = run(["merge", "--run-dir", os.path.join(WORK, "merged2")] + dirs[:2], check=False)
         self.assertEqual(p.returncode, 1)
         self.assertIn("shards 2 of 3 are missing", p.stderr)
 
@@ -146,7 +151,7 @@ class RunFolderTest(unittest.TestCase):
         run(["eval", "--policy", "expert", "--run-dir", a, "--shard", "0/2"] + common(WORK))
         run(["eval", "--policy", "expert", "--run-dir", b, "--shard", "1/2", "--replan-steps", "10"]
             + common(WORK))
-        p = run(["merge", "--out", os.path.join(WORK, "cfg_merged"), a, b], check=False)
+        p = run(["merge", "--run-dir", os.path.join(WORK, "cfg_merged"), a, b], check=False)
         self.assertEqual(p.returncode, 1)
         self.assertIn("config.replan_steps_flag: 10 vs 0", p.stderr)
 
