@@ -71,6 +71,55 @@ void PrintRow(const std::string& name, const std::vector<std::string>& cells) {
   std::printf("\n");
 }
 
+// The camera table: per-frame time of each camera at a pose mid-reach, and
+// the bench episode with both cameras rendered every step, in `sim` (of
+// `world`, the physics labelled `label`).
+void BenchCameras(const scenes::World& world, scenes::Simulation& sim,
+                  const std::vector<tasks::GraspCheckStep>& plan, int frames, int repeats,
+                  const std::string& label) {
+  scenes::Renderer renderer(world.visuals());
+  sim.Reset();
+  for (int i = 0; i < 40; ++i) sim.Step(plan[i].action);  // a pose mid-reach
+  const auto poses = sim.VisualPoses();
+  scenes::RenderRequest rgb, all, robot_only;
+  all.depth = all.segmentation = true;
+  robot_only.mode = scenes::RenderMode::kRobotOnly;
+  const auto frame_ms = [&](const scenes::CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+                            const scenes::RenderRequest& request) {
+    return scenes::TimeRenderer(renderer, camera, X_WC, poses, request, frames).median_ms;
+  };
+  const double main_rgb_ms = frame_ms(world.main_camera(), world.X_WMainCamera(), rgb);
+  const double main_all_ms = frame_ms(world.main_camera(), world.X_WMainCamera(), all);
+  const double main_robot_ms = frame_ms(world.main_camera(), world.X_WMainCamera(), robot_only);
+  const double wrist_rgb_ms = frame_ms(world.wrist_camera(), sim.WristCameraPose(), rgb);
+  const double wrist_all_ms = frame_ms(world.wrist_camera(), sim.WristCameraPose(), all);
+
+  std::vector<double> rendered_episode_s;
+  for (int r = 0; r < repeats; ++r) {
+    sim.Reset();
+    const Stopwatch start;
+    for (const auto& step : plan) {
+      sim.Step(step.action);
+      const auto p = sim.VisualPoses();
+      renderer.Render(world.main_camera(), world.X_WMainCamera(), p, rgb);
+      renderer.Render(world.wrist_camera(), sim.WristCameraPose(), p, rgb);
+    }
+    rendered_episode_s.push_back(start.seconds());
+  }
+  std::printf("\ncameras  (%d frames each; renderer %s)\n", frames, renderer.GlRenderer().c_str());
+  std::printf("| measurement                                   | median     |\n");
+  std::printf("|-----------------------------------------------|------------|\n");
+  std::printf("| main camera 448x224 RGB (ms/frame)            | %10.2f |\n", main_rgb_ms);
+  std::printf("| main camera RGB + depth + segmentation (ms)   | %10.2f |\n", main_all_ms);
+  std::printf("| main camera robot-only (ms/frame)             | %10.2f |\n", main_robot_ms);
+  std::printf("| wrist camera %dx%d RGB (ms/frame)           | %10.2f |\n",
+              world.wrist_camera().width, world.wrist_camera().height, wrist_rgb_ms);
+  std::printf("| wrist camera RGB + depth + segmentation (ms)  | %10.2f |\n", wrist_all_ms);
+  std::printf("| 120-step episode, both cameras every step (s) | %10.3f |\n",
+              Median(rendered_episode_s));
+  std::printf("(the rendered episode runs %s)\n", label.c_str());
+}
+
 }  // namespace
 
 int BenchSim(const std::vector<std::string>& args) {
@@ -188,47 +237,7 @@ int BenchSim(const std::vector<std::string>& args) {
   });
   if (physics_only) return 0;
 
-  scenes::Renderer renderer(world->visuals());
-  sim.Reset();
-  for (int i = 0; i < 40; ++i) sim.Step(plan[i].action);  // a pose mid-reach
-  const auto poses = sim.VisualPoses();
-  scenes::RenderRequest rgb, all, robot_only;
-  all.depth = all.segmentation = true;
-  robot_only.mode = scenes::RenderMode::kRobotOnly;
-  const auto frame_ms = [&](const scenes::CameraSpec& camera, const Eigen::Isometry3d& X_WC,
-                            const scenes::RenderRequest& request) {
-    return scenes::TimeRenderer(renderer, camera, X_WC, poses, request, frames).median_ms;
-  };
-  const double main_rgb_ms = frame_ms(world->main_camera(), world->X_WMainCamera(), rgb);
-  const double main_all_ms = frame_ms(world->main_camera(), world->X_WMainCamera(), all);
-  const double main_robot_ms = frame_ms(world->main_camera(), world->X_WMainCamera(), robot_only);
-  const double wrist_rgb_ms = frame_ms(world->wrist_camera(), sim.WristCameraPose(), rgb);
-  const double wrist_all_ms = frame_ms(world->wrist_camera(), sim.WristCameraPose(), all);
-
-  std::vector<double> rendered_episode_s;
-  for (int r = 0; r < repeats; ++r) {
-    sim.Reset();
-    const Stopwatch start;
-    for (const auto& step : plan) {
-      sim.Step(step.action);
-      const auto p = sim.VisualPoses();
-      renderer.Render(world->main_camera(), world->X_WMainCamera(), p, rgb);
-      renderer.Render(world->wrist_camera(), sim.WristCameraPose(), p, rgb);
-    }
-    rendered_episode_s.push_back(start.seconds());
-  }
-  std::printf("\ncameras  (%d frames each; renderer %s)\n", frames, renderer.GlRenderer().c_str());
-  std::printf("| measurement                                   | median     |\n");
-  std::printf("|-----------------------------------------------|------------|\n");
-  std::printf("| main camera 448x224 RGB (ms/frame)            | %10.2f |\n", main_rgb_ms);
-  std::printf("| main camera RGB + depth + segmentation (ms)   | %10.2f |\n", main_all_ms);
-  std::printf("| main camera robot-only (ms/frame)             | %10.2f |\n", main_robot_ms);
-  std::printf("| wrist camera %dx%d RGB (ms/frame)           | %10.2f |\n",
-              world->wrist_camera().width, world->wrist_camera().height, wrist_rgb_ms);
-  std::printf("| wrist camera RGB + depth + segmentation (ms)  | %10.2f |\n", wrist_all_ms);
-  std::printf("| 120-step episode, both cameras every step (s) | %10.3f |\n",
-              Median(rendered_episode_s));
-  std::printf("(the rendered episode runs %s)\n", columns[1].label.c_str());
+  BenchCameras(*world, sim, plan, frames, repeats, columns[1].label);
   return 0;
 }
 

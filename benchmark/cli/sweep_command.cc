@@ -59,6 +59,120 @@ struct SweepPoint {
   }
 };
 
+// The text of --replan-values, --horizon-values and --keyframe-values.
+struct GridValues {
+  std::string replan, horizon, keyframes;
+};
+
+// The centre (replan `replan`, the planner's horizon and keyframes) and, for
+// each factor of `factors`, its values with the others at the centre; each
+// configuration once. Throws UsageError for an unknown factor, a bad value
+// list or a configuration the planner refuses.
+std::vector<SweepPoint> GridPoints(const std::string& factors, int replan,
+                                   const policies::MpcOptions& mpc, const GridValues& values) {
+  std::set<std::string> factor_set;
+  {
+    std::stringstream list(factors);
+    std::string item;
+    while (std::getline(list, item, ',')) {
+      if (item != "replan" && item != "horizon" && item != "keyframes") {
+        throw UsageError("--factors: '" + item + "' is invalid; valid: replan, horizon, keyframes");
+      }
+      factor_set.insert(item);
+    }
+  }
+  const SweepPoint centre{"default", replan, mpc.horizon, mpc.keyframes};
+  std::vector<SweepPoint> points = {centre};
+  std::set<std::string> seen = {centre.Name()};
+  const auto add = [&](SweepPoint p) {
+    if (seen.insert(p.Name()).second) points.push_back(p);
+  };
+  // Each factor's values, the others at the centre.
+  const struct {
+    const char* factor;
+    const char* flag;
+    const std::string& values;
+    int SweepPoint::*field;
+  } kFactors[] = {{"replan", "replan-values", values.replan, &SweepPoint::replan},
+                  {"horizon", "horizon-values", values.horizon, &SweepPoint::horizon},
+                  {"keyframes", "keyframe-values", values.keyframes, &SweepPoint::keyframes}};
+  for (const auto& f : kFactors) {
+    if (!factor_set.count(f.factor)) continue;
+    for (const int v : ParseIntList(f.flag, f.values)) {
+      SweepPoint p = centre;
+      p.factor = f.factor;
+      p.*(f.field) = v;
+      add(p);
+    }
+  }
+  for (const SweepPoint& p : points) {
+    if (p.replan > scenes::kEpisodeSteps) {
+      throw UsageError("sweep: replan " + std::to_string(p.replan) + " is invalid; valid: 1.." +
+                       std::to_string(scenes::kEpisodeSteps));
+    }
+    policies::MpcOptions o = mpc;
+    o.replan_steps = p.replan;
+    o.horizon = p.horizon;
+    o.keyframes = p.keyframes;
+    try {
+      o.Validate();
+    } catch (const std::invalid_argument& e) {
+      throw UsageError("sweep: configuration " + p.Name() + ": " + e.what());
+    }
+  }
+  return points;
+}
+
+// Prints the table of train / test Grasp, Reach and Success per
+// configuration (each read from its run folder under `out`) and writes
+// OUT/sweep.json.
+void PrintAndWriteSweep(const std::string& out, const std::string& policy,
+                        const std::string& backend, const std::vector<SweepPoint>& points) {
+  nlohmann::json rows = nlohmann::json::array();
+  std::printf("\nwiser sweep  %s (%s)  %zu configurations in %s\n", policy.c_str(), backend.c_str(),
+              points.size(), out.c_str());
+  std::printf(
+      "| factor    | replan | horizon | keyframes | train n | grasp | reach | success | test n | "
+      "grasp | reach | success |\n");
+  std::printf(
+      "|-----------|--------|---------|-----------|---------|-------|-------|---------|--------|"
+      "-------|-------|---------|\n");
+  for (const SweepPoint& p : points) {
+    const runs::RunFolder run = runs::ReadRunFolder((fs::path(out) / p.Name()).string());
+    std::map<std::string, runs::Counts> by_split = runs::CountBySplit(run.records);
+    nlohmann::json row = {{"factor", p.factor},
+                          {"replan_steps", p.replan},
+                          {"horizon", p.horizon},
+                          {"keyframes", p.keyframes},
+                          {"run_dir", p.Name()}};
+    char text[256];
+    std::snprintf(text, sizeof text, "| %6d | %7d | %9d ", p.replan, p.horizon, p.keyframes);
+    std::string line = "| " + p.factor;
+    line.resize(12, ' ');
+    line += text;
+    for (const char* split : {"train", "test"}) {
+      const runs::Counts& t = by_split[split];
+      std::snprintf(text, sizeof text, "| %*d | %5.3f | %5.3f | %7.3f ",
+                    std::string(split) == "train" ? 7 : 6, t.n, t.Grasp().rate, t.Reach().rate,
+                    t.Success().rate);
+      line += text;
+      row[split] = {{"n", t.n},
+                    {"grasp", t.Grasp().rate},
+                    {"reach", t.Reach().rate},
+                    {"success", t.Success().rate},
+                    {"errors", t.errors}};
+    }
+    std::printf("%s|\n", line.c_str());
+    rows.push_back(row);
+  }
+  const nlohmann::json summary = {{"schema_version", 1},
+                                  {"kind", "wiser-sweep"},
+                                  {"policy", policy},
+                                  {"backend", backend},
+                                  {"rows", rows}};
+  common::WriteFileAtomically((fs::path(out) / "sweep.json").string(), summary.dump(2) + "\n");
+}
+
 }  // namespace
 
 int SweepCommand(const std::vector<std::string>& args) {
@@ -97,57 +211,8 @@ int SweepCommand(const std::vector<std::string>& args) {
   }
   if (out.empty() && !dry_run) throw UsageError("--out DIR is required");
 
-  std::set<std::string> factor_set;
-  {
-    std::stringstream list(factors);
-    std::string item;
-    while (std::getline(list, item, ',')) {
-      if (item != "replan" && item != "horizon" && item != "keyframes") {
-        throw UsageError("--factors: '" + item + "' is invalid; valid: replan, horizon, keyframes");
-      }
-      factor_set.insert(item);
-    }
-  }
-  const SweepPoint centre{"default", replan, builtin.options.mpc.horizon,
-                          builtin.options.mpc.keyframes};
-  std::vector<SweepPoint> points = {centre};
-  std::set<std::string> seen = {centre.Name()};
-  const auto add = [&](SweepPoint p) {
-    if (seen.insert(p.Name()).second) points.push_back(p);
-  };
-  // Each factor's values, the others at the centre.
-  const struct {
-    const char* factor;
-    const char* flag;
-    const std::string& values;
-    int SweepPoint::*field;
-  } kFactors[] = {{"replan", "replan-values", replan_values, &SweepPoint::replan},
-                  {"horizon", "horizon-values", horizon_values, &SweepPoint::horizon},
-                  {"keyframes", "keyframe-values", keyframe_values, &SweepPoint::keyframes}};
-  for (const auto& f : kFactors) {
-    if (!factor_set.count(f.factor)) continue;
-    for (const int v : ParseIntList(f.flag, f.values)) {
-      SweepPoint p = centre;
-      p.factor = f.factor;
-      p.*(f.field) = v;
-      add(p);
-    }
-  }
-  for (const SweepPoint& p : points) {
-    if (p.replan > scenes::kEpisodeSteps) {
-      throw UsageError("sweep: replan " + std::to_string(p.replan) + " is invalid; valid: 1.." +
-                       std::to_string(scenes::kEpisodeSteps));
-    }
-    policies::MpcOptions o = builtin.options.mpc;
-    o.replan_steps = p.replan;
-    o.horizon = p.horizon;
-    o.keyframes = p.keyframes;
-    try {
-      o.Validate();
-    } catch (const std::invalid_argument& e) {
-      throw UsageError("sweep: configuration " + p.Name() + ": " + e.what());
-    }
-  }
+  const std::vector<SweepPoint> points = GridPoints(
+      factors, replan, builtin.options.mpc, {replan_values, horizon_values, keyframe_values});
   if (dry_run) {
     for (const SweepPoint& p : points) {
       std::printf("%-9s %s\n", p.factor.c_str(), p.Name().c_str());
@@ -201,49 +266,7 @@ int SweepCommand(const std::vector<std::string>& args) {
     }
   }
 
-  nlohmann::json rows = nlohmann::json::array();
-  std::printf("\nwiser sweep  %s (%s)  %zu configurations in %s\n", policy.c_str(),
-              builtin.options.backend.c_str(), points.size(), out.c_str());
-  std::printf(
-      "| factor    | replan | horizon | keyframes | train n | grasp | reach | success | test n | "
-      "grasp | reach | success |\n");
-  std::printf(
-      "|-----------|--------|---------|-----------|---------|-------|-------|---------|--------|"
-      "-------|-------|---------|\n");
-  for (const SweepPoint& p : points) {
-    const runs::RunFolder run = runs::ReadRunFolder((fs::path(out) / p.Name()).string());
-    std::map<std::string, runs::Counts> by_split = runs::CountBySplit(run.records);
-    nlohmann::json row = {{"factor", p.factor},
-                          {"replan_steps", p.replan},
-                          {"horizon", p.horizon},
-                          {"keyframes", p.keyframes},
-                          {"run_dir", p.Name()}};
-    char text[256];
-    std::snprintf(text, sizeof text, "| %6d | %7d | %9d ", p.replan, p.horizon, p.keyframes);
-    std::string line = "| " + p.factor;
-    line.resize(12, ' ');
-    line += text;
-    for (const char* split : {"train", "test"}) {
-      const runs::Counts& t = by_split[split];
-      std::snprintf(text, sizeof text, "| %*d | %5.3f | %5.3f | %7.3f ",
-                    std::string(split) == "train" ? 7 : 6, t.n, t.Grasp().rate, t.Reach().rate,
-                    t.Success().rate);
-      line += text;
-      row[split] = {{"n", t.n},
-                    {"grasp", t.Grasp().rate},
-                    {"reach", t.Reach().rate},
-                    {"success", t.Success().rate},
-                    {"errors", t.errors}};
-    }
-    std::printf("%s|\n", line.c_str());
-    rows.push_back(row);
-  }
-  const nlohmann::json summary = {{"schema_version", 1},
-                                  {"kind", "wiser-sweep"},
-                                  {"policy", policy},
-                                  {"backend", builtin.options.backend},
-                                  {"rows", rows}};
-  common::WriteFileAtomically((fs::path(out) / "sweep.json").string(), summary.dump(2) + "\n");
+  PrintAndWriteSweep(out, policy, builtin.options.backend, points);
   return errors == 0 ? 0 : 1;
 }
 
