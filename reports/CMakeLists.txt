@@ -20,7 +20,12 @@ add_library(wiser_reports
   failure_modes.cc
   run_summary.cc
   leaderboard.cc
+  metric_text.cc
   report_formats.cc
+  markdown_format.cc
+  csv_format.cc
+  json_format.cc
+  tex_format.cc
   file_output.cc
   site_writer.cc
   ${WISER_REPORT_EMBEDDED})

@@ -1,4 +1,6 @@
-// The report and leaderboard in each output format. Every function is pure:
+// The report and leaderboard in each output format, one source file per
+// format (markdown_format.cc, csv_format.cc, json_format.cc, tex_format.cc)
+// and ReportFiles, which picks one by name. Every function is pure:
 // the same summaries give byte-identical text (fixed precision, sorted JSON
 // keys, no clocks; the only dates are those copied from the runs' context).
 //
@@ -47,5 +49,11 @@ std::map<std::string, std::string> TexReport(const std::vector<RunSummary>& runs
 
 // Escapes LaTeX's special characters in plain text.
 std::string TexEscape(const std::string& text);
+
+// The files of `wiser report --format FORMAT` (file name -> contents):
+// markdown: report.md; csv: CsvReport; json: report.json; tex: TexReport.
+// Throws std::invalid_argument for another format.
+std::map<std::string, std::string> ReportFiles(const std::string& format,
+                                               const std::vector<RunSummary>& runs);
 
 }  // namespace wiser::reports

@@ -9,24 +9,13 @@
 #include "common/text.h"
 #include "reports/assets.h"
 #include "reports/file_output.h"
+#include "reports/metric_text.h"
 #include "reports/report_formats.h"
 
 namespace wiser::reports {
 namespace fs = std::filesystem;
 
 namespace {
-
-const char* const kMetricTitles[] = {"Grasp", "Reach", "Success"};
-
-std::string Fixed(double value, int decimals) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", decimals, RoundTo(value, decimals));
-  return text;
-}
-
-Rate MetricRate(const Counts& c, int metric) {
-  return metric == 0 ? c.Grasp() : (metric == 1 ? c.Reach() : c.Success());
-}
 
 std::string E(const std::string& text) { return HtmlEscape(text); }
 

@@ -1,6 +1,5 @@
 // `wiser report`: tables and breakdowns of run folders, in Markdown, CSV, JSON or LaTeX.
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -15,8 +14,6 @@
 #include "reports/run_summary.h"
 
 namespace wiser::benchmark {
-
-namespace fs = std::filesystem;
 
 int ReportCommand(const std::vector<std::string>& args) {
   TaskFlags tasks;
@@ -46,16 +43,7 @@ int ReportCommand(const std::vector<std::string>& args) {
   const std::string markdown = reports::MarkdownReport(runs);
   std::cout << markdown;
   if (!out.empty()) {
-    if (format == "markdown") {
-      reports::WriteTextFile((fs::path(out) / "report.md").string(), markdown);
-    } else if (format == "csv") {
-      reports::WriteFiles(out, reports::CsvReport(runs));
-    } else if (format == "json") {
-      reports::WriteTextFile((fs::path(out) / "report.json").string(),
-                             reports::JsonText(reports::ReportJson(runs)));
-    } else {
-      reports::WriteFiles(out, reports::TexReport(runs));
-    }
+    reports::WriteFiles(out, reports::ReportFiles(format, runs));
     std::fprintf(stderr, "wiser report: wrote %s files to %s\n", format.c_str(), out.c_str());
   }
   return 0;

@@ -71,6 +71,21 @@ TEST(ReportFormatsTest, SameRunsGiveByteIdenticalFiles) {
   EXPECT_EQ(outputs[0], outputs[1]);
 }
 
+TEST(ReportFormatsTest, ReportFilesPicksTheFormatByName) {
+  const std::vector<RunSummary> runs = Load({SmallRun("a", 9)});
+  using Files = std::map<std::string, std::string>;
+  EXPECT_EQ(ReportFiles("markdown", runs), (Files{{"report.md", MarkdownReport(runs)}}));
+  EXPECT_EQ(ReportFiles("csv", runs), CsvReport(runs));
+  EXPECT_EQ(ReportFiles("json", runs), (Files{{"report.json", JsonText(ReportJson(runs))}}));
+  EXPECT_EQ(ReportFiles("tex", runs), TexReport(runs));
+  try {
+    ReportFiles("html", runs);
+    FAIL() << "no error for an unknown format";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "report: unknown format 'html'; valid: markdown, csv, json, tex");
+  }
+}
+
 TEST(ReportFormatsTest, JsonCarriesSchemaContextAndFixedPrecision) {
   const std::vector<RunSummary> runs = Load({SmallRun("a", 9)});
   const nlohmann::json j = ReportJson(runs);
