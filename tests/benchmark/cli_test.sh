@@ -61,16 +61,30 @@ check "a step that does not divide the control period" 1 \
   "$wiser" grasp-check --fixed-step 0.003 --cards-dir "$work/cards"
 check "grasp check in physics version 1" 0 "grasp check (cube slot 1): PASS" \
   "$wiser" grasp-check --physics-version 1 --hold-s 0.5 --cards-dir "$work/cards"
-# The v1 column of the speed-up rows is 1.00 by construction; the check reads the v2 figure.
+# bench sim, run once. The v1 column of the speed-up rows is 1.00 by construction, so the checks
+# read the v2 column: its speed-up must be a measured figure (a number), but how large it is is a
+# timing, which tests never assert (STYLE.md: speed lives in `wiser bench`); what is exact is
+# that v2 is another integrator, which takes another number of steps than v1.
 check "bench sim puts v1 and v2 side by side" 0 "| speed-up over v1, wall (median of pairs)     |" \
   "$wiser" bench sim --physics-only --repeats 1 --cards-dir "$work/cards"
+sim_table=$("$wiser" bench sim --physics-only --repeats 1 --cards-dir "$work/cards" 2>/dev/null)
 checks=$((checks + 1))
-speedup=$("$wiser" bench sim --physics-only --repeats 1 --cards-dir "$work/cards" 2>/dev/null |
-  sed -n 's/^| speed-up over v1, wall (median of pairs) *| *1\.00 | *\([0-9.]*\) |$/\1/p')
-if [ -n "$speedup" ] && awk -v s="$speedup" 'BEGIN { exit !(s > 1.0) }'; then
-  echo "ok   bench sim: physics v2 faster than v1 (${speedup}x)"
+speedup=$(echo "$sim_table" |
+  sed -n 's/^| speed-up over v1, wall (median of pairs) *| *1\.00 | *\([0-9]*\.[0-9][0-9]\) |$/\1/p')
+if [ -n "$speedup" ]; then
+  echo "ok   bench sim: the v2 speed-up is a measured figure (${speedup}x)"
 else
-  echo "FAIL bench sim: no v2 speed-up above 1.00 in the table (got '${speedup}')"
+  echo "FAIL bench sim: no v2 speed-up figure beside v1's 1.00 in the table:"
+  echo "$sim_table" | head -20
+  failures=$((failures + 1))
+fi
+checks=$((checks + 1))
+steps=$(echo "$sim_table" |
+  sed -n 's/^| integrator steps per episode *| *\([0-9]*\) | *\([0-9]*\) |$/\1 \2/p')
+if [ -n "$steps" ] && [ "${steps% *}" != "${steps#* }" ]; then
+  echo "ok   bench sim: v1 and v2 take different integrator steps (${steps% *} vs ${steps#* })"
+else
+  echo "FAIL bench sim: wanted v1 and v2 integrator steps that differ, got '${steps}'"
   failures=$((failures + 1))
 fi
 if [ "$mujoco" = mujoco ]; then
@@ -100,6 +114,7 @@ check "unwritable asset folder" 1 "test cards: cannot create '/proc/nonexistent-
 check "render writes images" 0 "wrote main.png" "$wiser" render --out "$work/render" \
   --cards-dir "$work/cards"
 for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only.png segments.json; do
+  checks=$((checks + 1))
   if [ ! -s "$work/render/$f" ]; then
     echo "FAIL render output $f missing"
     failures=$((failures + 1))
