@@ -59,13 +59,6 @@ pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 # (cmake/wiser_headers.cmake): CMake enforces the dependency order.
 include(cmake/wiser_headers.cmake)
 
-execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse --short=12 HEAD
-                OUTPUT_VARIABLE WISER_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT WISER_GIT_REVISION)
-  set(WISER_GIT_REVISION "unknown")
-endif()
-
 add_subdirectory(common)
 add_subdirectory(runs)
 add_subdirectory(scenes)

@@ -6,8 +6,7 @@ target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_tasks wiser_re
   PRIVATE opencv::core opencv::imgproc opencv::imgcodecs opencv::videoio msgpackc-cxx Boost::boost
           Threads::Threads)
 target_compile_definitions(wiser_benchmark PUBLIC
-  WISER_VERSION="${PROJECT_VERSION}" WISER_GIT_REVISION="${WISER_GIT_REVISION}"
-  WISER_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+  WISER_VERSION="${PROJECT_VERSION}" WISER_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 wiser_headers(wiser_benchmark)
 
 # wiser_cli: the `wiser` command line, one file per command, and the flags the

@@ -17,6 +17,7 @@
 
 #include "benchmark/progress.h"
 #include "common/parallel_for.h"
+#include "common/revision.h"
 #include "common/text.h"
 #include "runs/counts.h"
 #include "runs/json_fields.h"
@@ -192,7 +193,7 @@ runs::RunContext BuildContext(const std::vector<std::string>& command_line) {
   if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
   runs::RunContext c;
   c.wiser_version = WISER_VERSION;
-  c.git_revision = WISER_GIT_REVISION;
+  c.git_revision = common::GitRevision();
   c.build_type = WISER_BUILD_TYPE;
   c.compiler = std::string("GCC ") + __VERSION__;
   c.libraries = {{"physics", scenes::PhysicsLibraryVersions()},

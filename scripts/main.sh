@@ -26,7 +26,8 @@ pictures=out/pictures
 part render $wiser render --out out/render --cards-dir out/cards
 part grasp-check $wiser grasp-check --cards-dir out/cards
 
-revision=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
+# The revision the binary was built from (common/revision.h), as its run folders record it.
+revision=$($wiser version | sed -n 's/.*(git \(.*\))$/\1/p')
 runs=out/runs-$revision
 mkdir -p "$runs"
 eval_policy() {  # NAME [eval flags...]

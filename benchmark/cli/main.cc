@@ -10,6 +10,7 @@
 
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
+#include "common/revision.h"
 
 namespace {
 
@@ -71,7 +72,7 @@ int main(int argc, char** argv) {
     return args.empty() ? 2 : 0;
   }
   if (args[0] == "version" || args[0] == "--version") {
-    std::printf("wiser %s (git %s)\n", WISER_VERSION, WISER_GIT_REVISION);
+    std::printf("wiser %s (git %s)\n", WISER_VERSION, wiser::common::GitRevision());
     return 0;
   }
   for (const auto& command : kCommands) {

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "common/revision.h"
 #include "reports/run_data.h"
 
 namespace wiser::benchmark {
@@ -18,13 +19,15 @@ reports::ReportOptions ReportOptionsFor(const tasks::Catalog& catalog) {
   reports::ReportOptions options;
   options.catalog_version = catalog.version;
   options.category_order = catalog.CategoryNames();
-  options.git_revision = WISER_GIT_REVISION;
+  options.git_revision = common::GitRevision();
   char host[256] = {0};
   if (gethostname(host, sizeof host - 1) == 0) options.host = host;
   return options;
 }
 
-std::string Generator() { return "wiser " WISER_VERSION " (git " WISER_GIT_REVISION ")"; }
+std::string Generator() {
+  return std::string("wiser " WISER_VERSION " (git ") + common::GitRevision() + ")";
+}
 
 void NoteExclusions(const char* command, const reports::RunSummary& run) {
   for (const auto& e : run.exclusions) {
