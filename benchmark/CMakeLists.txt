@@ -1,7 +1,8 @@
 # wiser_benchmark: the evaluation library: the episode runner, evaluation runs
 # (plan, workers, resume, the run folder), replay verification, the
 # demonstration recorder and the progress line.
-add_library(wiser_benchmark episode_runner.cc evaluation.cc replay.cc demo_recorder.cc progress.cc)
+add_library(wiser_benchmark episode_runner.cc evaluation.cc replay.cc demo_recorder.cc progress.cc
+  scene_facts.cc)
 target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_tasks wiser_render wiser_runs
   PRIVATE opencv::core opencv::imgproc opencv::imgcodecs opencv::videoio msgpackc-cxx Boost::boost
           Threads::Threads)
@@ -18,7 +19,7 @@ add_library(wiser_cli
   cli/eval_command.cc cli/serve_command.cc cli/replay_command.cc cli/merge_command.cc
   cli/sweep_command.cc cli/report_command.cc cli/leaderboard_command.cc cli/web_command.cc
   cli/bench_command.cc cli/bench_sim_command.cc cli/mujoco_peer.cc cli/bench_demos_command.cc
-  cli/bench_socket_command.cc cli/bench_gwm_command.cc cli/corpus_command.cc)
+  cli/bench_socket_command.cc cli/bench_gwm_command.cc cli/corpus_command.cc cli/facts_command.cc)
 target_link_libraries(wiser_cli PUBLIC wiser_benchmark wiser_builtin_policies wiser_reports
   PRIVATE Threads::Threads)
 wiser_headers(wiser_cli HEADERS cli/commands.h)

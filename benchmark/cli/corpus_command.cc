@@ -34,6 +34,7 @@
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
 #include "benchmark/progress.h"
+#include "benchmark/scene_facts.h"
 #include "common/digest.h"
 #include "common/file_io.h"
 #include "scenes/inverse_kinematics.h"
@@ -375,6 +376,8 @@ int CorpusCommand(const std::vector<std::string>& args) {
     }
   }
   common::WriteFileAtomically(header_path, header.dump(2) + "\n");
+  WriteSceneFacts(cache, scenes::SceneDescription{}.wrist_width,
+                  (std::filesystem::path(o.out_dir) / "scene_facts.json").string());
   std::vector<int> todo;
   for (int s = 0; s < o.scenes; ++s) {
     std::ostringstream name;

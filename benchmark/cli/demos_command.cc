@@ -17,6 +17,7 @@
 #include "benchmark/cli/task_flags.h"
 #include "benchmark/demo_recorder.h"
 #include "benchmark/progress.h"
+#include "benchmark/scene_facts.h"
 #include "common/file_io.h"
 #include "common/numeric.h"
 #include "common/process_pool.h"
@@ -95,8 +96,8 @@ int DemosCommand(const std::vector<std::string>& args) {
   FlagParser flags("demos",
                    "Write the demonstration dataset: 6 expert trajectories per train task (1 from\n"
                    "the reset pose + 5 noisy starts) and 1 per test task, one HDF5 file per\n"
-                   "category and split, plus index.json. Re-running resumes: finished files are\n"
-                   "kept, unfinished ones redone.");
+                   "category and split, plus index.json and scene_facts.json (`wiser facts`).\n"
+                   "Re-running resumes: finished files are kept, unfinished ones redone.");
   flags.AddString("out", &out_dir, "output folder (required)");
   task_flags.Register(flags);
   flags.AddInt("jobs", &jobs, "worker processes, each with its own simulator and renderer", 1, 64);
@@ -110,6 +111,8 @@ int DemosCommand(const std::vector<std::string>& args) {
   const tasks::Catalog catalog = task_flags.Load();
   const auto selected = task_flags.SelectOrExplain(catalog);
   std::filesystem::create_directories(out_dir);
+  WriteSceneFacts(task_flags.picture_cache, wrist_size,
+                  (std::filesystem::path(out_dir) / "scene_facts.json").string());
 
   std::vector<FileJob> files;
   for (const tasks::Scene& scene : catalog.scenes) {

@@ -45,6 +45,8 @@ const Command kCommands[] = {
     {"web", "write the static HTML site for run folders", wiser::benchmark::WebCommand},
     {"corpus", "render the wiser-mini pretraining corpus (never reads the task catalog)",
      wiser::benchmark::CorpusCommand},
+    {"facts", "write the camera, layout and shape facts that Python reads (JSON)",
+     wiser::benchmark::FactsCommand},
     {"bench", "speed benchmarks: `wiser bench sim|demos|socket|gwm`",
      wiser::benchmark::BenchCommand},
 };

@@ -8,6 +8,7 @@
 #include "benchmark/cli/commands.h"
 #include "benchmark/cli/scene_flags.h"
 #include "benchmark/cli/task_flags.h"
+#include "benchmark/scene_facts.h"
 #include "common/file_io.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
@@ -22,7 +23,8 @@ int RenderCommand(const std::vector<std::string>& args) {
   TaskFlags task_flags;
   FlagParser flags("render",
                    "Render the reset state: main.png, wrist.png, depth, segmentation\n"
-                   "and robot-only images, plus segments.json (id -> object). With\n"
+                   "and robot-only images, plus segments.json (id -> object) and\n"
+                   "scene_facts.json (cameras, layout: `wiser facts`). With\n"
                    "--category, the catalog's scene of that category and --split.");
   flags.AddString("out", &out_dir, "output folder (created if missing)");
   flags.AddString("category", &category,
@@ -74,8 +76,10 @@ int RenderCommand(const std::vector<std::string>& args) {
   nlohmann::ordered_json segments = nlohmann::ordered_json::array();
   for (const auto& s : world->segments()) segments.push_back({{"id", s.id}, {"name", s.name}});
   common::WriteFileAtomically(path("segments.json"), segments.dump(2) + "\n");
+  WriteSceneFacts(world, path("scene_facts.json"));
   std::cout << "wrote main.png, main_depth.png, main_segmentation.png, main_robot_only.png, "
-               "wrist.png, wrist_depth.png, wrist_segmentation.png, segments.json to "
+               "wrist.png, wrist_depth.png, wrist_segmentation.png, segments.json, "
+               "scene_facts.json to "
             << out_dir << "\n"
             << "renderer: " << renderer.GlRenderer() << " (" << renderer.GlVersion() << ")\n";
   return 0;

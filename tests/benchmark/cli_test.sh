@@ -94,11 +94,19 @@ check "unwritable asset folder" 1 "test cards: cannot create '/proc/nonexistent-
   "$wiser" render --out "$work/bad" --cards-dir /proc/nonexistent-dir
 check "render writes images" 0 "wrote main.png" "$wiser" render --out "$work/render" \
   --cards-dir "$work/cards"
-for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only.png segments.json; do
+for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only.png segments.json \
+    scene_facts.json; do
   if [ ! -s "$work/render/$f" ]; then
     echo "FAIL render output $f missing"
     failures=$((failures + 1))
   fi
 done
+check "facts needs --out" 2 "--out: give the JSON file to write" "$wiser" facts
+check "facts writes the file" 0 "wrote $work/facts.json" "$wiser" facts --out "$work/facts.json" \
+  --cards-dir "$work/cards"
+if ! cmp -s "$work/facts.json" "$work/render/scene_facts.json"; then
+  echo "FAIL wiser facts and wiser render write different scene facts"
+  failures=$((failures + 1))
+fi
 echo "$(( checks - failures )) passed, $failures failed"
 [ "$failures" -eq 0 ]
