@@ -1,6 +1,6 @@
 """Contamination report: how close the corpus language comes to the catalog's phrases.
 
-    /usr/bin/python3 mini/contamination.py --knowledge K.json [--catalog tasks/catalog.json] \
+    /usr/bin/python3 -m mini.contamination --knowledge K.json [--catalog tasks/catalog.json] \
         [--samples 60000] [--split test] [--out report.json] [--runs RUN...]
 
 For every cube phrase and picture phrase of the catalog's split, the nearest phrase that the
@@ -29,12 +29,10 @@ import sys
 from collections import Counter, defaultdict
 from typing import Dict, List, Sequence, Tuple
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-sys.path.insert(0, HERE)
-import language  # noqa: E402
-import model as model_lib  # noqa: E402
-import train  # noqa: E402  (the vocabulary the piece table was counted on)
+from mini import language
+from mini import model as model_lib
+from mini import train  # the vocabulary the piece table was counted on
+from mini.provenance import ROOT
 
 # Words too common to find candidates by (they still count in the distance).
 COMMON = {"the", "a", "an", "of", "to", "on", "in", "it", "its", "and", "is", "that", "with"}

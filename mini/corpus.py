@@ -12,7 +12,7 @@ from mini/language.py.
 Nothing here reads the task catalog. The language is general English about
 table-top scenes, written from grammar and the knowledge table.
 
-    /usr/bin/python3 mini/corpus.py captions --corpus DIR --knowledge K.json
+    /usr/bin/python3 -m mini.corpus captions --corpus DIR --knowledge K.json
         writes DIR/captions.jsonl: one caption per frame (for reading the corpus)
 """
 
@@ -25,8 +25,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import language  # noqa: E402
+from mini import language
 
 BOTH_TEMPLATES = [
     "the {c} cube is held over {t}", "the robot holds the {c} block above a picture of {t}",

@@ -1,6 +1,6 @@
 """A grounded world model (GWM) in wiser-mini's space, trained on the training demonstrations.
 
-    /usr/bin/python3 mini/gwm.py --demos DEMOS --mini mini/weights/wiser-mini.pt \
+    /usr/bin/python3 -m mini.gwm --demos DEMOS --mini mini/weights/wiser-mini.pt \
         --out mini/weights/gwm [--half]
 
 GWM-MPC shows a candidate to its scorer as a rendered-action clip: the current
@@ -58,23 +58,18 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from mini import camera
+from mini import model as model_lib
+from mini.pooling import area_downsample, half_size
+from mini.provenance import command, revision, sha256_file, state_sha256, write_json
+from mini.train import export
+
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-import model as model_lib  # noqa: E402
-import probe  # noqa: E402  (camera projection)
-from train import export, git_revision, sha256_file, state_sha256  # noqa: E402
 
 # The default planner's keyframe offsets (60 steps, 6 keyframes: policies/gwm_mpc_policy.cc
 # KeyframeOffsets): the clip is [current frame, robot alone at each later offset].
 KEYFRAME_OFFSETS = [11, 23, 35, 47, 59]
 HORIZON_LAST = KEYFRAME_OFFSETS[-1]
-
-
-def half_size(frames: np.ndarray) -> np.ndarray:
-    """(..., 224, 448, 3) uint8 -> (..., 112, 224, 3), the mean of each 2 x 2 block, rounded."""
-    f = frames.astype(np.uint16)
-    s = f[..., 0::2, 0::2, :] + f[..., 1::2, 0::2, :] + f[..., 0::2, 1::2, :] + f[..., 1::2, 1::2, :]
-    return ((s + 2) // 4).astype(np.uint8)
 
 
 def floats(a: np.ndarray) -> torch.Tensor:
@@ -96,6 +91,11 @@ def load_demos(folder: str, steps: List[int], half: bool, mini: torch.jit.Script
         raise SystemExit(f"--demos: no *_train.h5 files in {folder}; make them with "
                          "`wiser demos --split train --out DIR`")
     categories = [os.path.basename(f)[:-len("_train.h5")] for f in files]
+    try:
+        main_camera = camera.load(folder, f"wiser demos --split train --out {folder}").cameras["main"]
+    except FileNotFoundError as e:
+        raise SystemExit(f"--demos: {e}")
+    frame_size = (main_camera.height // 2, main_camera.width // 2)  # the frames wiser-mini reads
     if half:
         keep = set(categories[0::2])
         files = [f for f, c in zip(files, categories) if c in keep]
@@ -119,16 +119,18 @@ def load_demos(folder: str, steps: List[int], half: bool, mini: torch.jit.Script
                 tcp = g["tcp_pose"][:]
                 idx = [t for t in steps if t + HORIZON_LAST < main.shape[0]]
                 # One frame at a time: h5py's list selection is ten times slower.
-                now.append(half_size(np.stack([main[t] for t in idx])))
-                robots.append(half_size(np.stack([np.stack([robot[t + o] for o in KEYFRAME_OFFSETS])
-                                                  for t in idx])))
-                future = half_size(np.stack([main[t + HORIZON_LAST] for t in idx]))
+                now.append(area_downsample(np.stack([main[t] for t in idx]), frame_size))
+                robots.append(area_downsample(
+                    np.stack([np.stack([robot[t + o] for o in KEYFRAME_OFFSETS]) for t in idx]),
+                    frame_size))
+                future = area_downsample(np.stack([main[t + HORIZON_LAST] for t in idx]), frame_size)
                 with torch.no_grad():
                     c, pic, s, _ = mini.frame_parts(floats(future))
                 target[0].append(c), target[1].append(pic), target[2].append(s)
                 for t in idx:
                     # tcp_pose[t] is frame t's TCP (tasks/demo_file.h).
-                    labels.append([np.concatenate([probe.project(p), probe.project(np.array([p[0], p[1], 0.0]))])
+                    labels.append([np.concatenate([main_camera.project(p, 2),
+                                                   main_camera.project(np.array([p[0], p[1], 0.0]), 2)])
                                    for p in (tcp[t + o, :3] for o in KEYFRAME_OFFSETS)])
                     names.append(f"{os.path.basename(path)}:{group}:{t}")
     return (np.concatenate(now), np.concatenate(robots), [torch.cat(t) for t in target],
@@ -191,8 +193,8 @@ class Gwm(nn.Module):
         first = clips[:, 0]
         # The planner shows every candidate the same current frame: locate it once.
         same = bool((first == first[0:1]).all())
-        now = F.avg_pool2d(first.permute(0, 3, 1, 2).to(torch.float32) / 255.0, 2)
-        robots = F.avg_pool2d(clips[:, 1:].flatten(0, 1).permute(0, 3, 1, 2).to(torch.float32) / 255.0, 2)
+        now = half_size(first)
+        robots = half_size(clips[:, 1:].flatten(0, 1))
         there = model_lib.heat_to_points(self.robot_locator(robots)).reshape(n, self.keyframes, 2, 2)
         if same:
             here = model_lib.heat_to_points(self.mini.locator(now[0:1])).expand(n, 2, 2)
@@ -378,8 +380,8 @@ def main(argv: List[str]) -> int:
         "samples": len(names),
         "half": args.half,
         "seed": args.seed,
-        "revision": git_revision(),
-        "command": "/usr/bin/python3 mini/gwm.py " + " ".join(argv),
+        "revision": revision(),
+        "command": command("mini.gwm", argv),
         "torch": torch.__version__,
         "hyperparameters": {k: v for k, v in vars(args).items() if k not in ("demos", "mini", "out")},
         "validation_categories": sorted(val_cats),
@@ -391,10 +393,7 @@ def main(argv: List[str]) -> int:
                               "val_locator_px": [e for e in log if "val_locator_px" in e][-1]["val_locator_px"]}
                              if val_rows.size else {}),
     }
-    with open(os.path.join(args.out, "manifest.json.tmp"), "w") as f:
-        json.dump(manifest, f, indent=2)
-        f.write("\n")
-    os.replace(os.path.join(args.out, "manifest.json.tmp"), os.path.join(args.out, "manifest.json"))
+    write_json(os.path.join(args.out, "manifest.json"), manifest)
     print(f"wrote {pt}, manifest.json, train_log.jsonl, loss.png in {time.time() - started:.0f} s",
           file=sys.stderr)
     return 0

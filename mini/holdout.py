@@ -1,6 +1,6 @@
 """How the positional text side generalises to phrasings it never saw (corpus data only).
 
-    /usr/bin/python3 mini/holdout.py --knowledge K.json [--steps 1500] [--layers 0 2]
+    /usr/bin/python3 -m mini.holdout --knowledge K.json [--steps 1500] [--layers 0 2]
 
 A proxy for rewordings written by someone else: the realisation templates of mini/language.py
 are split in two, by their place in each list the grammar picks from (every fourth one, at a
@@ -12,7 +12,6 @@ pooled as a bag; 2: the transformer wiser-mini uses), same seed and steps. Reads
 
 import argparse
 import json
-import os
 import random
 import sys
 from typing import List
@@ -20,12 +19,10 @@ from typing import List
 import torch
 import torch.nn.functional as F
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-import corpus as corpus_lib  # noqa: E402
-import language  # noqa: E402
-import model as model_lib  # noqa: E402
-import train  # noqa: E402
+from mini import corpus as corpus_lib
+from mini import language
+from mini import model as model_lib
+from mini import train
 
 _ORIGINAL_PICK = language._pick
 

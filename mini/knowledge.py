@@ -5,13 +5,14 @@ Every fact comes from a file that a Debian 12 package installs (emoji font,
 Unicode emoji data, CLDR, WordNet 3.0, X11 rgb.txt) or from generic rules
 written here (number arithmetic, shape geometry). Nothing is read from the
 benchmark's task catalog: this script never opens anything under tasks/, so
-the test set cannot leak into pretraining. The shape names below were copied
-by hand from the renderer's ShapeNames() (renderer code, not the catalog).
+the test set cannot leak into pretraining. The shape names are the renderer's
+(ShapeNames(), renderer code, not the catalog), read from the scene facts that
+`wiser facts --out FILE` writes.
 
 The output is deterministic: same package versions => identical bytes. It is
 written canonically (sorted keys) and atomically (FILE.tmp, then rename).
 
-Usage: /usr/bin/python3 mini/knowledge.py --out FILE.json
+Usage: /usr/bin/python3 -m mini.knowledge --facts FACTS.json --out FILE.json
 Exit codes: 0 written, 1 a source is missing or malformed, 2 usage error.
 """
 
@@ -26,6 +27,8 @@ import sys
 import unicodedata
 import xml.etree.ElementTree as ET
 
+from mini import camera
+
 SCHEMA = "wiser-mini-knowledge-1"
 MAX_TEXTS = 30
 
@@ -38,10 +41,6 @@ CLDR_MAIN = CLDR + "/main/en.xml"
 WORDNET = "/usr/share/wordnet"
 RGB_TXT_CANDIDATES = ["/usr/share/X11/rgb.txt", "/etc/X11/rgb.txt"]
 
-# The shapes the picture renderer draws (tasks/picture_shapes.cc ShapeNames(),
-# copied by hand so this script reads nothing under tasks/).
-SHAPE_NAMES = ["arrow", "circle", "crescent", "cross", "diamond", "heart", "hexagon", "octagon",
-               "oval", "pentagon", "rectangle", "ring", "semicircle", "square", "star", "triangle"]
 SHAPE_COLOR = "#D02020"
 SHAPE_COLOR_NAME = "red"
 NUMBER_COLOR = "#1A1A1A"
@@ -639,9 +638,9 @@ SHAPE_FACTS = {  # generic geometry, one or two phrases per shape
 }
 
 
-def ShapePictures(wn):
+def ShapePictures(wn, shape_names):
     pictures = []
-    for name in sorted(SHAPE_NAMES):
+    for name in sorted(shape_names):
         texts = [name, Article(name), f"{Article(SHAPE_COLOR_NAME)} {name}", "a shape",
                  "a geometric shape"]
         if name in SIDES:
@@ -690,7 +689,7 @@ def Colours(path):
 
 # ------------------------------------------------------------------- main --
 
-def Build():
+def Build(shape_names):
     charset = FontCharset(EMOJI_FONT)
     tests = EmojiTest()
     cldr = CldrAnnotations()
@@ -701,7 +700,7 @@ def Build():
     emoji = EmojiPictures(wn, cldr, tests, charset, gcide)
     flags, flags_wn = FlagPictures(wn, cldr, tests, Territories())
     numbers = NumberPictures(wn)
-    shapes = ShapePictures(wn)
+    shapes = ShapePictures(wn, shape_names)
     colours = Colours(rgb_path)
 
     print(f"knowledge: fonts-noto-color-emoji+unicode-data: {len(emoji)} single-code-point emoji",
@@ -736,10 +735,15 @@ def Build():
 
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--facts", required=True,
+                        help="scene facts of the wiser binary (`wiser facts --out FILE`): the shapes")
     parser.add_argument("--out", required=True, help="JSON file to write (atomically)")
     args = parser.parse_args(argv)  # exits 2 on a usage error
     try:
-        table = Build()
+        table = Build(camera.load(args.facts).picture_shapes)
+    except FileNotFoundError as e:
+        print(f"knowledge: {e}", file=sys.stderr)
+        return 1
     except (SourceError, ET.ParseError) as e:
         print(e, file=sys.stderr)
         return 1

@@ -37,6 +37,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from mini.pooling import half_size
+
 COLOUR_DIM = 64
 PICTURE_DIM = 128
 SLOTS = 4
@@ -407,8 +409,7 @@ class WiserMini(nn.Module):
     @torch.jit.export
     def encode_frames(self, frames: torch.Tensor) -> torch.Tensor:
         """uint8 (B, 224, 448, 3) main-camera frames -> (B, 196) unit embeddings."""
-        x = frames.permute(0, 3, 1, 2).to(torch.float32) / 255.0
-        x = F.avg_pool2d(x, 2)
+        x = half_size(frames)
         colour, picture, slots, _ = self.frame_parts(x)
         ones = torch.ones(x.shape[0], 3, dtype=x.dtype, device=x.device)
         return combine(colour, picture, slots, ones)

@@ -1,6 +1,6 @@
 """Zero-shot retrieval of wiser-mini on the task catalog (evaluation only).
 
-    /usr/bin/python3 mini/probe.py --weights mini/weights/wiser-mini.pt --wiser build/wiser \
+    /usr/bin/python3 -m mini.probe --weights mini/weights/wiser-mini.pt --wiser build/wiser \
         [--out mini/weights/probe.json]
 
 Renders the reset scene of every catalog scene (`wiser render --category C
@@ -20,7 +20,6 @@ the same TorchScript file the C++ backend loads, and its scripted submodules.
 
 import argparse
 import json
-import math
 import os
 import subprocess
 import sys
@@ -30,35 +29,16 @@ from typing import Dict, List
 import numpy as np
 import torch
 
+from mini import camera
+from mini import model as model_lib
+from mini.pooling import half_size
+from mini.provenance import write_json
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-sys.path.insert(0, HERE)
-import model as model_lib  # noqa: E402
-
-# Main camera (scenes/layout.h): eye, target, vertical field of view, 448 x 224.
-EYE = np.array([0.47, 0.0, 0.2])
-TARGET = np.array([0.02, 0.0, 0.08])
-FOV_Y_DEG = 38.0
-WIDTH, HEIGHT = 448, 224
-CUBE_X, CUBE_Y, CUBE_Z = -0.115, [-0.225, -0.075, 0.075, 0.225], 0.0201
-PICTURE_X, PICTURE_Y, PICTURE_Z = 0.085, [-0.2, 0.0, 0.2], 0.005
-
-
-def project(p: np.ndarray) -> np.ndarray:
-    """World point -> (u, v) pixel of the main camera at half size (224 x 112)."""
-    z = TARGET - EYE
-    z /= np.linalg.norm(z)
-    x = np.cross(z, np.array([0.0, 0.0, 1.0]))
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    pc = np.array([x @ (p - EYE), y @ (p - EYE), z @ (p - EYE)])
-    f = 0.5 * HEIGHT / math.tan(math.radians(FOV_Y_DEG) / 2)
-    u = f * pc[0] / pc[2] + WIDTH / 2
-    v = f * pc[1] / pc[2] + HEIGHT / 2
-    return np.array([u, v]) / 2
-
 
 def render(wiser: str, split: str, category: str, folder: str) -> np.ndarray:
+    """The main camera's reset frame of one catalog scene (`wiser render`, into folder)."""
     out = os.path.join(folder, f"{split}-{category}")
     subprocess.run([wiser, "render", "--category", category, "--split", split, "--out", out,
                     "--picture-cache", os.path.join(folder, "pictures")],
@@ -70,22 +50,31 @@ def render(wiser: str, split: str, category: str, folder: str) -> np.ndarray:
 
 
 def picture_items(catalog: dict, wiser: str, splits: List[str], folder: str):
-    """The catalog's pictures of these splits with their scene frames: (items, frames (F, 224,
-    448, 3) uint8). Each item: id "split/category/picture", literal, knowledge, frame, px."""
+    """The catalog's pictures of these splits with their scene frames and the scene facts of the
+    renders: (items, frames (F, 224, 448, 3) uint8, facts). Each item: id
+    "split/category/picture", literal, knowledge, frame, px (its centre in the half-size frame)."""
     items, frames = [], []
+    facts = None
     for cat in catalog["categories"]:
         for split in splits:
             frames.append(render(wiser, split, cat["name"], folder))
+            if facts is None:
+                try:
+                    facts = camera.load(os.path.join(folder, f"{split}-{cat['name']}"),
+                                        f"{wiser} render --out DIR")
+                except FileNotFoundError as e:  # a wiser older than the facts file
+                    raise SystemExit(f"--wiser: {e}")
+            main_camera = facts.cameras["main"]
             for j, pic in enumerate(cat[split]["pictures"]):
                 items.append({"id": f"{split}/{cat['name']}/{pic['id']}", "literal": pic["literal"],
                               "knowledge": pic["knowledge"], "frame": len(frames) - 1,
-                              "px": project(np.array([PICTURE_X, PICTURE_Y[j], PICTURE_Z]))})
-    return items, np.stack(frames)
+                              "px": main_camera.project(facts.picture_centre(j), 2)})
+    return items, np.stack(frames), facts
 
 
 def picture_embeddings(m, items: List[dict], frames: np.ndarray) -> torch.Tensor:
     """The picture tower's embedding of each item's picture, a glimpse at its centre."""
-    x = torch.nn.functional.avg_pool2d(torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255.0, 2)
+    x = half_size(torch.from_numpy(frames))
     with torch.no_grad():
         pf = x[[q["frame"] for q in items]]
         pc = torch.tensor(np.array([q["px"] for q in items]), dtype=torch.float32)
@@ -115,15 +104,14 @@ def main(argv: List[str]) -> int:
     with open(args.catalog) as f:
         catalog = json.load(f)
     with tempfile.TemporaryDirectory() as tmp:
-        pictures, frames = picture_items(catalog, args.wiser, ["train", "test"], tmp)
+        pictures, frames, facts = picture_items(catalog, args.wiser, ["train", "test"], tmp)
     cube_items = []
     for ci, cat in enumerate(catalog["categories"]):
         for s, split in enumerate(("train", "test")):  # frames in picture_items' order
             for i, colour in enumerate(cat[split]["cubes"]):
                 cube_items.append({"colour": colour, "frame": 2 * ci + s,
-                                   "px": project(np.array([CUBE_X, CUBE_Y[i], CUBE_Z]))})
-    x = torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255.0
-    x = torch.nn.functional.avg_pool2d(x, 2)
+                                   "px": facts.cameras["main"].project(facts.cube_rest(i), 2)})
+    x = half_size(torch.from_numpy(frames))
     pic_emb = picture_embeddings(m, pictures, frames)
     with torch.no_grad():
         cf = x[[q["frame"] for q in cube_items]]
@@ -175,9 +163,7 @@ def main(argv: List[str]) -> int:
     text = json.dumps(results, indent=2)
     print(text)
     if args.out:
-        with open(args.out + ".tmp", "w") as f:
-            f.write(text + "\n")
-        os.replace(args.out + ".tmp", args.out)
+        write_json(args.out, results)
     if args.manifest:
         with open(args.manifest) as f:
             manifest = json.load(f)
@@ -191,10 +177,7 @@ def main(argv: List[str]) -> int:
             "positions_slot_accuracy_train": round(results["positions"]["slot_accuracy_train"], 4),
             "positions_slot_accuracy_test": round(results["positions"]["slot_accuracy_test"], 4),
         }
-        with open(args.manifest + ".tmp", "w") as f:
-            json.dump(manifest, f, indent=2)
-            f.write("\n")
-        os.replace(args.manifest + ".tmp", args.manifest)
+        write_json(args.manifest, manifest)
     return 0
 
 

@@ -1,6 +1,6 @@
 """The knowledge second hop: wiser-mini reads a picture phrase through the knowledge table.
 
-    /usr/bin/python3 mini/second_hop.py --weights OUT/wiser-mini.pt --knowledge WORK/knowledge.json
+    /usr/bin/python3 -m mini.second_hop --weights OUT/wiser-mini.pt --knowledge WORK/knowledge.json
 
 A phrase that describes a picture by what is known about it ("the animal that ...") names
 words that the knowledge table's texts about that picture hold (WordNet glosses, GCIDE
@@ -40,12 +40,9 @@ from typing import Dict, List, Tuple
 import numpy as np
 import torch
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(HERE)
-sys.path.insert(0, HERE)
-import model as model_lib  # noqa: E402
-import probe  # noqa: E402
-from train import git_revision, sha256_file, state_sha256  # noqa: E402
+from mini import model as model_lib
+from mini import probe
+from mini.provenance import ROOT, command, revision, sha256_file, state_sha256, write_json
 
 # Function words that carry nothing about a picture (general English, not the catalog's).
 STOP = sorted(set("""a an the of to in on at by for from with without as and or but nor not no
@@ -120,7 +117,7 @@ def main(argv: List[str]) -> int:
     with open(args.catalog) as f:
         catalog = json.load(f)
     with tempfile.TemporaryDirectory() as tmp:
-        items, frames = probe.picture_items(catalog, args.wiser, ["train"], tmp)
+        items, frames, _ = probe.picture_items(catalog, args.wiser, ["train"], tmp)
     pic_emb = probe.picture_embeddings(net, items, frames)
     grid = []
     for alpha, beta, gamma, recognised in itertools.product(ALPHAS, BETAS, GAMMAS, RECOGNISED):
@@ -161,15 +158,12 @@ def main(argv: List[str]) -> int:
         "beta": best["beta"],
         "gamma": best["gamma"],
         "recognised": best["recognised"],
-        "revision": git_revision(),
-        "command": "/usr/bin/python3 mini/second_hop.py " + " ".join(argv),
+        "revision": revision(),
+        "command": command("mini.second_hop", argv),
     }
     manifest["weights_sha256"] = sha256_file(args.weights)
     manifest["state_sha256"] = state_sha256(net)
-    with open(manifest_path + ".tmp", "w") as f:
-        json.dump(manifest, f, indent=2)
-        f.write("\n")
-    os.replace(manifest_path + ".tmp", manifest_path)
+    write_json(manifest_path, manifest)
     print(f"second hop: alpha {best['alpha']}, beta {best['beta']}, gamma {best['gamma']}, recognised {best['recognised']} (train split literal {best['literal']}, "
           f"knowledge {best['knowledge']}); {len(postings)} words over {len(pictures)} entries; "
           f"wrote {args.weights}", file=sys.stderr)

@@ -1,6 +1,6 @@
 """Pretrain wiser-mini on the corpus and export it for the C++ `mini` backend.
 
-    /usr/bin/python3 mini/train.py --corpus DIR --knowledge K.json --out mini/weights
+    /usr/bin/python3 -m mini.train --corpus DIR --knowledge K.json --out mini/weights
 
 writes OUT/wiser-mini.pt (TorchScript, what `wiser eval --backend mini`
 loads), OUT/manifest.json (sources and their Debian versions, corpus and
@@ -24,12 +24,10 @@ matches the frame, through the full model (located glimpses).
 """
 
 import argparse
-import hashlib
 import json
 import math
 import os
 import random
-import subprocess
 import sys
 import time
 from typing import Dict, List
@@ -38,31 +36,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import corpus as corpus_lib  # noqa: E402
-import language  # noqa: E402
-import model as model_lib  # noqa: E402
-
-
-def sha256_file(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def state_sha256(module: torch.nn.Module) -> str:
-    """Digest of a module's parameters and buffers (names, dtypes, shapes, bytes), in order.
-
-    What determinism is checked by: the TorchScript file itself also holds generated code whose
-    bytes can differ between two exports of equal weights."""
-    h = hashlib.sha256()
-    for name, t in module.state_dict().items():
-        t = t.detach().contiguous().cpu()
-        h.update(f"{name}:{t.dtype}:{tuple(t.shape)}".encode())
-        h.update(t.numpy().tobytes() if t.dtype != torch.bfloat16 else t.float().numpy().tobytes())
-    return h.hexdigest()
+from mini import corpus as corpus_lib
+from mini import language
+from mini import model as model_lib
+from mini.provenance import command, revision, sha256_file, state_sha256, write_json
 
 
 def vocabulary_texts(pictures: Dict[str, dict], colours: Dict[str, list], seed: int) -> List[str]:
@@ -352,19 +329,6 @@ def export(module: torch.nn.Module, out: str, name: str, log: List[dict]) -> str
     return pt
 
 
-def git_revision() -> str:
-    """HEAD, with "+dirty" when the working tree has uncommitted changes."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                              cwd=here, check=True).stdout.strip()
-        status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                                capture_output=True, text=True, cwd=here, check=True).stdout
-        return head + ("+dirty" if status.strip() else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def plot(log: List[dict], path: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -465,8 +429,8 @@ def main(argv: List[str]) -> int:
         "parameters": sum(x.numel() for x in model.parameters()),
         "word_pieces": len(pieces),
         "seed": args.seed,
-        "revision": git_revision(),
-        "command": "/usr/bin/python3 mini/train.py " + " ".join(argv),
+        "revision": revision(),
+        "command": command("mini.train", argv),
         "threads": args.threads,
         "torch": torch.__version__,
         "knowledge_sha256": sha256_file(args.knowledge),
@@ -480,10 +444,7 @@ def main(argv: List[str]) -> int:
         "final_losses": {k: v for k, v in log[-2].items() if k != "step"} if len(log) > 1 else {},
         "final_validation": final,
     }
-    with open(os.path.join(args.out, "manifest.json.tmp"), "w") as f:
-        json.dump(manifest, f, indent=2)
-        f.write("\n")
-    os.replace(os.path.join(args.out, "manifest.json.tmp"), os.path.join(args.out, "manifest.json"))
+    write_json(os.path.join(args.out, "manifest.json"), manifest)
     print(f"wrote {pt} ({os.path.getsize(pt) / 1e6:.1f} MB), manifest.json, train_log.jsonl, loss.png "
           f"in {time.time() - started:.0f} s", file=sys.stderr)
     return 0

@@ -136,7 +136,7 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
     throw std::invalid_argument(
         "mini backend: the weights file " + path +
         (!exists ? " does not exist" : is_file ? " cannot be read" : " is not a regular file") +
-        "; make it with `/usr/bin/python3 mini/train.py` (wiser-mini) or `mini/gwm.py` (its "
+        "; make it with `/usr/bin/python3 -m mini.train` (wiser-mini) or `-m mini.gwm` (its "
         "world model; docs/scoring.md, \"The mini backend\"), or pass another TorchScript file "
         "with --backend-weights PATH");
   }

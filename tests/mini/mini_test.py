@@ -1,8 +1,11 @@
 """wiser-mini in miniature: the knowledge table, the corpus, a tiny training run.
 
-    /usr/bin/python3 tests/mini/mini_test.py <wiser binary> <work folder>
+    PYTHONPATH=.:tests/python /usr/bin/python3 tests/mini/mini_test.py <wiser binary> <work folder>
 
-Checks:
+(CTest sets PYTHONPATH: the repository root for the mini package, tests/python for
+test_support's checks.) Checks:
+  0. `wiser facts` writes the scene facts the knowledge table reads its shapes from; without
+     them the knowledge table and the world model stop with a message naming the command;
   1. the corpus does not depend on the task catalog: `wiser corpus` run with
      the bundled catalog and with a changed one (WISER_CATALOG; every picture
      drawn differently) writes byte-identical folders, while `wiser render
@@ -24,13 +27,14 @@ Checks:
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
-PY = "/usr/bin/python3"
+from test_support import PYTHON as PY, ROOT, Checks
+
+check = Checks()
 
 
 def digest_tree(folder):
@@ -45,11 +49,23 @@ def digest_tree(folder):
     return h.hexdigest()
 
 
+def attempt(cmd, env=None, timeout=600):
+    """(exit code, or None on a timeout; stdout; stderr) of cmd, run from the repository root."""
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout, cwd=ROOT)
+        return r.returncode, r.stdout, r.stderr
+    except subprocess.TimeoutExpired as e:
+        return None, e.stdout or "", e.stderr or ""
+
+
 def run(cmd, env=None, timeout=600):
-    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
-    if r.returncode != 0:
-        raise SystemExit(f"FAIL: {' '.join(cmd)} exited {r.returncode}\n{r.stdout}\n{r.stderr}")
-    return r
+    """stdout of cmd, which must exit 0: a failure is a failed check and ends the test, since the
+    later steps use what this one makes."""
+    code, out, err = attempt(cmd, env, timeout)
+    if not check(code == 0, f"{' '.join(os.path.basename(c) for c in cmd[:3])} exits 0",
+                 f"{' '.join(cmd)} exited {code}\n{out[-3000:]}\n{err[-3000:]}"):
+        check.finish()
+    return out
 
 
 def main():
@@ -57,7 +73,17 @@ def main():
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     knowledge = os.path.join(work, "knowledge.json")
-    run([PY, os.path.join(ROOT, "mini", "knowledge.py"), "--out", knowledge])
+    facts = os.path.join(work, "scene_facts.json")
+    missing = os.path.join(work, "no", "scene_facts.json")
+    code, _, err = attempt([PY, "-m", "mini.knowledge", "--facts", missing, "--out", knowledge])
+    check(code == 1 and f"`wiser facts --out {missing}` writes it" in err,
+          "knowledge without scene facts: exit 1 naming `wiser facts`", f"exit {code}: {err[-500:]}")
+    run([wiser, "facts", "--out", facts, "--cards-dir", os.path.join(work, "cards")])
+    run([PY, "-m", "mini.knowledge", "--facts", facts, "--out", knowledge])
+    shapes = sorted(p["name"] for p in json.load(open(knowledge))["pictures"]
+                    if p["id"].startswith("shape-"))
+    check(shapes == json.load(open(facts))["picture_shapes"] and len(shapes) == 16,
+          "the knowledge table's shapes are the scene facts' 16", str(shapes))
 
     # 1. Catalog independence.
     with open(os.path.join(ROOT, "tasks", "catalog.json")) as f:
@@ -81,25 +107,25 @@ def main():
         run([wiser, "corpus", "--knowledge", knowledge, "--out", out, "--scenes", "6",
              "--frames", "4", "--seed", "3"], env=env)
         outputs[name] = digest_tree(out)
-        render = run([wiser, "render", "--category", "animal", "--split", "test", "--out",
+        run([wiser, "render", "--category", "animal", "--split", "test", "--out",
                       os.path.join(work, f"render-{name}"),
                       "--picture-cache", os.path.join(work, f"render-pictures-{name}")], env=env)
         outputs[name + "-render"] = hashlib.sha256(
             open(os.path.join(work, f"render-{name}", "main.png"), "rb").read()).hexdigest()
-    assert outputs["bundled-render"] != outputs["changed-render"], \
-        "the changed catalog did not reach `wiser render` (WISER_CATALOG ignored?)"
-    assert outputs["bundled"] == outputs["changed"], \
-        f"the corpus changed with the catalog: {outputs['bundled']} != {outputs['changed']}"
-    print(f"ok: corpus identical under a changed catalog ({outputs['bundled'][:16]}), "
-          "render differs")
+    check(outputs["bundled-render"] != outputs["changed-render"],
+          "the changed catalog reaches `wiser render` (WISER_CATALOG)")
+    check(outputs["bundled"] == outputs["changed"],
+          f"the corpus is identical under a changed catalog ({outputs['bundled'][:16]})",
+          f"{outputs['bundled']} != {outputs['changed']}")
+    check(open(os.path.join(work, "corpus-bundled", "scene_facts.json")).read() == open(facts).read(),
+          "the corpus folder holds the scene facts, equal to `wiser facts`'")
 
     # 2. Resume re-makes a removed scene byte-identically.
     corpus = os.path.join(work, "corpus-bundled")
     os.remove(os.path.join(corpus, "scenes", "000002.rgb"))
     run([wiser, "corpus", "--knowledge", knowledge, "--out", corpus, "--scenes", "6",
          "--frames", "4", "--seed", "3"])
-    assert digest_tree(corpus) == outputs["bundled"], "resumed corpus differs"
-    print("ok: resume re-makes the removed scene identically")
+    check(digest_tree(corpus) == outputs["bundled"], "resume re-makes the removed scene identically")
 
     # 3. A tiny training run.
     weights = os.path.join(work, "weights")
@@ -109,21 +135,31 @@ def main():
             "--colour-width", "8", "--picture-width", "8", "--text-width", "32", "--text-layers", "1",
             "--max-pieces", "3000"]
     for out in (weights, weights + "-again"):
-        run([PY, os.path.join(ROOT, "mini", "train.py"), "--out", out] + tiny, env=env, timeout=300)
+        run([PY, "-m", "mini.train", "--out", out] + tiny, env=env, timeout=300)
     states = [json.load(open(os.path.join(out, "manifest.json")))["state_sha256"]
               for out in (weights, weights + "-again")]
-    assert states[0] == states[1], f"two runs with one seed gave different weights: {states}"
-    print(f"ok: deterministic from the seed (weights {states[0][:16]} twice)")
+    check(states[0] == states[1], f"deterministic from the seed (weights {states[0][:16]} twice)",
+          str(states))
     log = [json.loads(line) for line in open(os.path.join(weights, "train_log.jsonl"))]
     totals = [e["total"] for e in log if "total" in e]
-    assert len(totals) >= 2 and totals[-1] < totals[0], f"loss did not fall: {totals}"
-    print(f"ok: loss fell {totals[0]:.3f} -> {totals[-1]:.3f}")
+    check(len(totals) >= 2 and totals[-1] < totals[0], "the training loss falls", str(totals))
     manifest = json.load(open(os.path.join(weights, "manifest.json")))
-    for key in ("weights_sha256", "seed", "revision", "knowledge_sources", "wall_time_s",
-                "final_losses", "command"):
-        assert key in manifest, f"manifest lacks {key}"
-    assert os.path.getsize(os.path.join(weights, "loss.png")) > 1000
-    check = (
+    check(all(key in manifest for key in ("weights_sha256", "seed", "revision", "knowledge_sources",
+                                          "wall_time_s", "final_losses", "command")),
+          "the manifest holds the digests, seed, revision, sources, times, losses and command",
+          str(sorted(manifest)))
+    # One revision format in the binary and the manifests (12 hex digits, "-dirty" when a tracked
+    # file differs from the commit); equal values only if nothing was committed since the build.
+    version = re.search(r"\(git (\S+)\)", run([wiser, "version"]))
+    stamp = re.compile(r"[0-9a-f]{12}(-dirty)?|unknown")
+    check(version is not None and stamp.fullmatch(version.group(1))
+          and stamp.fullmatch(manifest["revision"]),
+          "the manifest's revision has the format `wiser version` prints",
+          f"{manifest['revision']} vs {version.group(1) if version else None}")
+    check(manifest["command"].startswith("/usr/bin/python3 -m mini.train --out "),
+          "the manifest's command runs the module", manifest["command"])
+    check(os.path.getsize(os.path.join(weights, "loss.png")) > 1000, "loss.png is drawn")
+    embed = (
         "import torch,sys\n"
         "m=torch.jit.load(sys.argv[1])\n"
         "t=m.encode_text(['Pick up the red cube from the table','a picture of a dog'])\n"
@@ -134,17 +170,20 @@ def main():
         "assert torch.allclose(t.norm(dim=1),torch.ones(2),atol=1e-4)\n"
         "assert torch.allclose(c.norm(dim=1),torch.ones(3),atol=1e-4)\n"
         "print('ok')\n")
-    run([PY, "-c", check, os.path.join(weights, "wiser-mini.pt")], env=env)
-    print("ok: the exported module embeds texts and clips")
+    code, _, err = attempt([PY, "-c", embed, os.path.join(weights, "wiser-mini.pt")], env=env)
+    check(code == 0, "the exported module embeds texts and clips into unit vectors, no word dropped",
+          err[-1500:])
 
     # The knowledge second hop: chosen on the training split, set in the weights in place.
-    run([PY, os.path.join(ROOT, "mini", "second_hop.py"), "--weights", os.path.join(weights, "wiser-mini.pt"),
+    run([PY, "-m", "mini.second_hop", "--weights", os.path.join(weights, "wiser-mini.pt"),
          "--knowledge", knowledge, "--wiser", wiser], env=env, timeout=300)
     hop = json.load(open(os.path.join(weights, "manifest.json")))["second_hop"]
-    assert hop["entries"] > 1000 and len(hop["grid"]) > 1 and 0.0 <= hop["alpha"] <= 1.0, hop
-    assert any(r["alpha"] == 1.0 for r in hop["grid"]), "the grid lacks the text tower alone"
-    assert json.load(open(os.path.join(weights, "manifest.json")))["weights_sha256"] == hashlib.sha256(
-        open(os.path.join(weights, "wiser-mini.pt"), "rb").read()).hexdigest()
+    check(hop["entries"] > 1000 and len(hop["grid"]) > 1 and 0.0 <= hop["alpha"] <= 1.0,
+          "second hop: entries, grid and alpha recorded", json.dumps(hop)[:500])
+    check(any(r["alpha"] == 1.0 for r in hop["grid"]), "second hop: the grid has the text tower alone")
+    check(json.load(open(os.path.join(weights, "manifest.json")))["weights_sha256"] == hashlib.sha256(
+        open(os.path.join(weights, "wiser-mini.pt"), "rb").read()).hexdigest(),
+        "second hop: the manifest names the rewritten weights' digest")
     check_hop = (
         "import json,sys,torch\n"
         "m=torch.jit.load(sys.argv[1])\n"
@@ -162,20 +201,23 @@ def main():
         "assert found>=0.8*len(tried),(found,len(tried))\n"
         "assert torch.allclose(m.encode_text(['qzxv']),m.encode_text(['qzxv'])), 'nondeterministic'\n"
         "print(found,len(tried))\n")
-    out = run([PY, "-c", check_hop, os.path.join(weights, "wiser-mini.pt"), knowledge], env=env).stdout.split()
-    print(f"ok: second hop set (alpha {hop['alpha']}, beta {hop['beta']}); an entry's own longest "
-          f"gloss finds it {out[0]} of {out[1]} times")
+    code, out, err = attempt([PY, "-c", check_hop, os.path.join(weights, "wiser-mini.pt"), knowledge],
+                             env=env)
+    found = out.split() if code == 0 else ["?", "?"]
+    check(code == 0, f"second hop set (alpha {hop['alpha']}, beta {hop['beta']}); an entry's own "
+          f"longest gloss finds it {found[0]} of {found[-1]} times", err[-1500:])
 
     # The contamination report on the committed corpus configuration (a smaller sample).
     report = os.path.join(work, "contamination.json")
-    out = run([PY, os.path.join(ROOT, "mini", "contamination.py"), "--knowledge", knowledge,
-               "--samples", "3000", "--out", report], timeout=300).stdout
+    out = run([PY, "-m", "mini.contamination", "--knowledge", knowledge,
+               "--samples", "3000", "--out", report], timeout=300)
     rows = json.load(open(report))["phrases"]
     kinds = {r["kind"] for r in rows}
-    assert kinds == {"cube_colour", "cube_position", "picture_literal", "picture_knowledge"}, kinds
-    assert all(r["distance"] >= 0 and isinstance(r["unknown_words"], list) for r in rows)
-    assert "cube_position" in out, out
-    print(f"ok: contamination report on {len(rows)} test phrases")
+    check(kinds == {"cube_colour", "cube_position", "picture_literal", "picture_knowledge"},
+          f"contamination report on {len(rows)} test phrases of the four kinds", str(kinds))
+    check(all(r["distance"] >= 0 and isinstance(r["unknown_words"], list) for r in rows),
+          "contamination: every row has a distance and its unknown words")
+    check("cube_position" in out, "contamination: the summary is printed", out[-500:])
 
     # 4. The world model on a few demonstrations.
     demos = os.path.join(work, "demos")
@@ -183,15 +225,23 @@ def main():
          "--filter", "animal/(0|7)$", "--jobs", "2",
          "--picture-cache", os.path.join(work, "pictures")], timeout=300)
     gwm_out = os.path.join(work, "gwm")
-    run([PY, os.path.join(ROOT, "mini", "gwm.py"), "--demos", demos, "--mini",
-         os.path.join(weights, "wiser-mini.pt"), "--out", gwm_out, "--steps", "50", "--batch", "16",
-         "--val-categories", "0"], env=env, timeout=300)
+    gwm = [PY, "-m", "mini.gwm", "--mini", os.path.join(weights, "wiser-mini.pt"), "--out", gwm_out,
+           "--steps", "50", "--batch", "16", "--val-categories", "0"]
+    bare = os.path.join(work, "demos-without-facts")
+    os.makedirs(bare)
+    for name in os.listdir(demos):
+        if name.endswith(".h5"):
+            os.link(os.path.join(demos, name), os.path.join(bare, name))
+    code, _, err = attempt(gwm + ["--demos", bare], env=env, timeout=300)
+    check(code != 0 and "scene_facts.json: no scene facts" in err and "`wiser demos" in err,
+          "gwm on demonstrations without scene facts: stops naming `wiser demos`", err[-600:])
+    run(gwm + ["--demos", demos], env=env, timeout=300)
     log = [json.loads(line) for line in open(os.path.join(gwm_out, "train_log.jsonl"))]
     totals = [e["total"] for e in log if "total" in e]
-    assert len(totals) >= 2 and totals[-1] < totals[0], f"GWM loss did not fall: {totals}"
+    check(len(totals) >= 2 and totals[-1] < totals[0], "the GWM loss falls", str(totals))
     manifest = json.load(open(os.path.join(gwm_out, "manifest.json")))
-    assert manifest["mini_weights_sha256"] and manifest["demos_sha256"], manifest
-    print(f"ok: GWM loss fell {totals[0]:.3f} -> {totals[-1]:.3f}")
+    check(bool(manifest["mini_weights_sha256"] and manifest["demos_sha256"]),
+          "the GWM manifest holds both digests", json.dumps(manifest)[:500])
     run_dir = os.path.join(work, "gwm-run")
     run([wiser, "eval", "--policy", "gwm-mpc", "--backend", "mini", "--backend-weights",
          os.path.join(gwm_out, "wiser-gwm.pt"), "--split", "test", "--filter", "animal/4$",
@@ -199,11 +249,11 @@ def main():
         env=env, timeout=300)
     header = json.load(open(os.path.join(run_dir, "run.json")))
     backend = header["context"]["policy"]["parameters"]["backend"]
-    assert backend["backend"] == "mini" and backend["privileged"] is False, backend
-    assert backend["weights_sha256"].endswith(manifest["weights_sha256"]), backend
-    assert header["context"]["policy"]["parameters"]["compares_with"] == "GWM-MPC"
-    print("ok: gwm-mpc ran an episode with the world model; run.json names its digest")
-    print("PASS")
+    check(backend["backend"] == "mini" and backend["privileged"] is False
+          and backend["weights_sha256"].endswith(manifest["weights_sha256"])
+          and header["context"]["policy"]["parameters"]["compares_with"] == "GWM-MPC",
+          "gwm-mpc ran an episode with the world model; run.json names its digest", str(backend))
+    check.finish()
 
 
 if __name__ == "__main__":

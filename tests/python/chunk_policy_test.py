@@ -25,8 +25,8 @@ import numpy as np
 
 sys.dont_write_bytecode = True
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from test_support import (EXAMPLES, HERE, PYTHON, Background, Checks, read_episodes,  # noqa: E402
-                          run)
+from test_support import (EXAMPLES, HERE, PYTHON, ROOT, Background, Checks,  # noqa: E402
+                          read_episodes, run)
 
 sys.path.insert(0, os.path.join(EXAMPLES, ".."))
 import wiser_policy  # noqa: E402
@@ -188,7 +188,7 @@ with h5py.File(os.path.join(demos, "country_train.h5"), "r") as f:
     demo = {k: g[k][()] for k in ("main_rgb", "wrist_rgb", "joint_positions", "actions")}
     demo_hash, demo_instruction = g.attrs["final_state_hash"], g.attrs["instruction"]
     # The cache reads the images through libdeflate: the same bytes as h5py's own read.
-    sys.path.insert(0, POLICY)
+    sys.path[:0] = [POLICY, ROOT]  # the chunk policy's modules, and the mini package they use
     import data as chunk_data  # noqa: E402
     inflater = chunk_data._Inflater()
     check(inflater.lib is not None, "libdeflate found (scripts/install-deps.sh: libdeflate-dev)")

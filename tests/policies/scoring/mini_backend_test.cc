@@ -191,7 +191,7 @@ TEST(MiniBackendTest, MissingWeightsNameThePathAndHowToMakeThem) {
   const std::string message = InvalidArgument([&] { Load("no_such_weights.pt"); });
   EXPECT_THAT(message, HasSubstr(missing));
   EXPECT_THAT(message, HasSubstr("does not exist"));
-  EXPECT_THAT(message, HasSubstr("mini/train.py"));
+  EXPECT_THAT(message, HasSubstr("/usr/bin/python3 -m mini.train"));
   EXPECT_THAT(message, HasSubstr("docs/scoring.md"));
   // A folder is no weights file either.
   EXPECT_THAT(InvalidArgument([&] { Load("plain"); }),

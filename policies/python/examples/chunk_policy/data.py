@@ -3,8 +3,8 @@
 `wiser demos --out DIR` writes one HDF5 file per category and split and DIR/index.json (layout:
 docs/tasks.md). Reading 1728 trajectories of full-size images for every training run would take
 longer than the training, so `prepare` reduces each file once to the model's image sizes (exact
-block averages, model.area_downsample) and writes one .npz per file into a cache folder, with a
-cache.json that says what it was made from. Most of that time is inflating the gzip-compressed
+block averages, mini.pooling.area_downsample) and writes one .npz per file into a cache folder,
+with a cache.json that says what it was made from. Most of that time is inflating the gzip-compressed
 images; `_Inflater` does it with libdeflate. A cache made from other demonstrations or sizes is
 refused, never silently reused. Files are written under a temporary name and renamed when complete.
 
@@ -23,7 +23,8 @@ import time
 import h5py
 import numpy as np
 
-from model import MAIN_SOURCE, WRIST_SOURCE, area_downsample
+from mini.pooling import area_downsample
+from model import MAIN_SOURCE, WRIST_SOURCE
 
 CACHE_FORMAT = "wiser-chunk-policy-cache-1"
 

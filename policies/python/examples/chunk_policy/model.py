@@ -33,33 +33,6 @@ PAD, UNK = "<pad>", "<unk>"
 _TOKEN = re.compile(r"[a-z0-9]+|[^\sa-z0-9]")
 
 
-def area_downsample(images: np.ndarray, size) -> np.ndarray:
-    """(..., H, W, 3) uint8 -> (..., h, w, 3) uint8 by averaging whole blocks of pixels (rounded).
-
-    H and W must be integer multiples of h and w; raises ValueError naming the sizes otherwise.
-    Exact integer arithmetic, so training and serving see the same pixels bit for bit.
-    """
-    h, w = int(size[0]), int(size[1])
-    H, W = images.shape[-3], images.shape[-2]
-    if h <= 0 or w <= 0 or H % h or W % w:
-        raise ValueError(f"area_downsample: {H} x {W} images cannot be reduced to {h} x {w}; "
-                         f"valid sizes divide both ({H} x {W}) exactly, e.g. {H // 4} x {W // 4}")
-    fy, fx = H // h, W // w
-    if fy == 1 and fx == 1:
-        return np.ascontiguousarray(images)
-    # Strided sums (the sum of up to 257 pixels fits uint16): ten times faster than a
-    # reshape-and-sum, which matters when the whole training split is reduced.
-    acc = np.uint16 if fy * fx <= 257 else np.uint32
-    rows = images[..., 0::fy, :, :].astype(acc)
-    for i in range(1, fy):
-        rows += images[..., i::fy, :, :]
-    total = rows[..., 0::fx, :].copy()
-    for j in range(1, fx):
-        total += rows[..., j::fx, :]
-    n = fy * fx
-    return ((total + n // 2) // n).astype(np.uint8)
-
-
 def tokenize(text: str):
     """Lower-case words and punctuation marks: 'Pick up the red cube.' -> pick up the red cube ."""
     return _TOKEN.findall(text.lower())

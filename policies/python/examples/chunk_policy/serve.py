@@ -4,7 +4,7 @@
     /usr/bin/python3 policies/python/examples/chunk_policy/serve.py --checkpoint /data/policy.pt
     wiser eval --policy ws://127.0.0.1:8000 --split both --run-dir runs/chunk-policy
 
-Each query's images are reduced exactly as in training (model.area_downsample), the instruction is
+Each query's images are reduced exactly as in training (mini.pooling.area_downsample), the instruction is
 encoded with the checkpoint's text encoder, and the reply is the next H actions as absolute joint
 targets plus the gripper command (+1 open, -1 closed). The metadata declares the configuration's
 replan_steps and names the checkpoint (its SHA-256), so the run records which weights it measured.
@@ -24,11 +24,13 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-sys.path.insert(0, os.path.join(HERE, "..", ".."))
+sys.path.insert(0, os.path.join(HERE, "..", ".."))  # wiser_policy
+sys.path.insert(0, os.path.join(HERE, "..", "..", "..", ".."))  # the repository root: mini
 import wiser_policy  # noqa: E402
-from model import area_downsample, load_checkpoint  # noqa: E402
-from text import MiniTextEncoder, TextInputs, file_sha256  # noqa: E402
+from mini.pooling import area_downsample  # noqa: E402
+from mini.provenance import sha256_file  # noqa: E402
+from model import load_checkpoint  # noqa: E402
+from text import MiniTextEncoder, TextInputs  # noqa: E402
 
 
 class ChunkPolicy(wiser_policy.BasePolicy):
@@ -57,7 +59,7 @@ class ChunkPolicy(wiser_policy.BasePolicy):
             "needs_wrist_camera": True,
             "policy": self.config["name"],
             "variant": f"text encoder {m['text_encoder']}",
-            "checkpoint": "sha256:" + file_sha256(checkpoint),
+            "checkpoint": "sha256:" + sha256_file(checkpoint),
             "horizon": int(m["horizon"]),
             "compares_with": "VLA",
         })

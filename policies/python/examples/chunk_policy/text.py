@@ -13,22 +13,14 @@ mini:    wiser-mini's text tower, frozen: a TorchScript module (mini/weights/wis
 `TextInputs` turns a list of instructions into the tensor the policy's text encoder takes; frozen
 features are cached per distinct instruction (the frozen encoder runs once per instruction).
 """
-import hashlib
 import logging
 import os
 import re
 
 import torch
 
+from mini.provenance import sha256_file
 from model import Vocabulary
-
-
-def file_sha256(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 # The instruction template, as policies/gwm_mpc_policy.cc's DecomposeInstruction reads it.
@@ -67,7 +59,7 @@ class MiniTextEncoder:
                              "TorchScript export")
         self.module = module.float().eval()
         self.path = path
-        self.sha256 = file_sha256(path)
+        self.sha256 = sha256_file(path)
         probe = "Pick up the red cube and place it onto the flag of France."
         self.dim = int(self([probe]).shape[1])
 

@@ -20,7 +20,6 @@ import json
 import math
 import os
 import platform
-import subprocess
 import sys
 import time
 
@@ -33,22 +32,12 @@ import torch  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.join(HERE, "..", "..", "..", ".."))  # the repository root: mini
 import config as config_lib  # noqa: E402
 import data as data_lib  # noqa: E402
+from mini.provenance import revision as git_revision, sha256_file, write_json  # noqa: E402
 from model import ARM_JOINTS, ChunkPolicyNet, describe, save_checkpoint  # noqa: E402
-from text import TextInputs, file_sha256  # noqa: E402
-
-
-def git_revision():
-    try:
-        rev = subprocess.run(["git", "-C", HERE, "rev-parse", "--short=12", "HEAD"],
-                             capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", HERE, "status", "--porcelain", "--", "."],
-                               capture_output=True, text=True, check=True).stdout.strip()
-        return rev + ("-dirty" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+from text import TextInputs  # noqa: E402
 
 
 def blas_library():
@@ -63,14 +52,6 @@ def blas_library():
         if "openblas" in path or "blis" in path or "mkl" in path:
             return os.path.realpath(path)
     return next((os.path.realpath(p) for p in sorted(paths) if "libblas" in p), "unknown")
-
-
-def write_json(path, value):
-    tmp = path + ".partial"
-    with open(tmp, "w") as f:
-        json.dump(value, f, indent=2, sort_keys=True)
-        f.write("\n")
-    os.replace(tmp, path)
 
 
 class LineWriter:
@@ -371,9 +352,9 @@ def train(config, args):
         "environment": {"python": platform.python_version(), "torch": torch.__version__,
                         "numpy": np.__version__, "threads": torch.get_num_threads(), "blas": blas,
                         "host": platform.node(), "cpus": os.cpu_count()},
-        "checkpoint": {"file": "policy.pt", "sha256": file_sha256(checkpoint)},
+        "checkpoint": {"file": "policy.pt", "sha256": sha256_file(checkpoint)},
     }
-    write_json(os.path.join(args.out, "manifest.json"), manifest)
+    write_json(os.path.join(args.out, "manifest.json"), manifest, sort_keys=True)
     print(f"train: {t['steps']} steps in {train_s:.0f} s ({t['steps'] / train_s:.2f} steps/s); "
           f"final loss {ema:.4f}"
           + "".join(f", {k} {final[k]['loss']:.4f} (arm {final[k]['arm_err_rad']:.4f} rad, "
