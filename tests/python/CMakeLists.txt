@@ -1,6 +1,7 @@
 # The Python tests: the policy protocol's Python side (policies/python/wiser_policy.py) and the
 # mini package (mini/), run with Debian's /usr/bin/python3 (python3-numpy, python3-msgpack,
-# python3-websockets, python3-torch).
+# python3-websockets, python3-torch). One idiom: each test is a script that reports every check
+# with test_support.Checks (`ok`/`FAIL` per line, all checks run, exit 1 if any failed).
 
 # The repository root (the mini package) and tests/python (test_support) on PYTHONPATH, as a user
 # runs the scripts from the root.

@@ -12,7 +12,6 @@ import subprocess
 import sys
 import threading
 import time
-import unittest
 import urllib.error
 import urllib.request
 
@@ -23,9 +22,12 @@ import numpy as np  # noqa: E402
 import websockets  # noqa: E402
 
 import wiser_policy  # noqa: E402
+from test_support import Checks  # noqa: E402
 from wiser_policy import packb, unpackb  # noqa: E402
 
 JOIN_S = 30  # bound on every wait: a hang fails the test instead of blocking CI
+
+check = Checks()
 
 
 class RecordingPolicy(wiser_policy.BasePolicy):
@@ -107,197 +109,210 @@ def free_port():
         return s.getsockname()[1]
 
 
-class ServeTest(unittest.TestCase):
-    """serve() as wiser eval sees it."""
+def start_server(policy):
+    """A PolicyServer on a free port, running in a thread: (server, thread)."""
+    server = wiser_policy.PolicyServer(policy, "127.0.0.1", 0)
+    ready = threading.Event()
+    thread = threading.Thread(target=server.run, args=(ready.set,), daemon=True)
+    thread.start()
+    if not check(ready.wait(JOIN_S), "the server starts"):
+        check.finish()
+    return server, thread
 
-    @classmethod
-    def setUpClass(cls):
-        cls.made = Made({"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
-        cls.server = wiser_policy.PolicyServer(cls.made, "127.0.0.1", 0)
-        ready = threading.Event()
-        cls.thread = threading.Thread(target=cls.server.run, args=(ready.set,), daemon=True)
-        cls.thread.start()
-        assert ready.wait(JOIN_S), "server did not start"
-        cls.url = f"ws://127.0.0.1:{cls.server.port}"
 
-    @classmethod
-    def tearDownClass(cls):
-        cls.server.stop()
-        cls.thread.join(JOIN_S)
-        assert not cls.thread.is_alive(), "server did not stop"
+def stop_server(server, thread):
+    server.stop()
+    thread.join(JOIN_S)
+    check(not thread.is_alive(), "the server stops")
 
-    def client(self):
-        return wiser_policy.PolicyClient(self.url, timeout=JOIN_S)
 
-    def test_port_zero_binds_a_real_port(self):
-        self.assertGreater(self.server.port, 0)
+# serve() as wiser eval sees it.
 
-    def test_metadata_reset_and_infer(self):
-        with self.client() as client:
-            self.assertEqual(client.metadata,
-                             {"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
+def serve_as_wiser_eval_sees_it():
+    made = Made({"replan_steps": 5, "wiser/episode_events": True, "name": "rec"})
+    server, thread = start_server(made)
+    url = f"ws://127.0.0.1:{server.port}"
+
+    def client():
+        return wiser_policy.PolicyClient(url, timeout=JOIN_S)
+
+    try:
+        check(server.port > 0, "serve: port 0 binds a real port", str(server.port))
+
+        with client() as c:
+            check(c.metadata == {"replan_steps": 5, "wiser/episode_events": True, "name": "rec"},
+                  "serve: the client reads the metadata", repr(c.metadata))
             info = {"prompt": "Pick up the cat.", "wiser/task_id": "test/animal/4", "wiser/episode": 0}
-            self.assertEqual(client.reset(info), {})
-            self.assertEqual(self.made.last.resets[-1], info)  # "endpoint" is not passed on
-            obs = wiser_policy.example_observation(client.metadata, step=20)
+            check(c.reset(info) == {}, "serve: reset replies {}")
+            check(made.last.resets[-1] == info, "serve: reset reaches the policy without endpoint",
+                  repr(made.last.resets[-1]))
+            obs = wiser_policy.example_observation(c.metadata, step=20)
             obs["observation/state"][:7] = np.arange(7) * 0.1
-            reply = client.infer(obs)
-            seen = self.made.last.observations[-1]
-            self.assertNotIn("endpoint", seen)
-            self.assertEqual(seen["wiser/step"], 20)
-            np.testing.assert_array_equal(seen["observation/image"], obs["observation/image"])
-            self.assertEqual(seen["observation/image"].dtype, np.uint8)
-            self.assertEqual(seen["observation/wrist_image"].shape, (128, 128, 3))
+            reply = c.infer(obs)
+            seen = made.last.observations[-1]
+            check("endpoint" not in seen and seen["wiser/step"] == 20,
+                  "serve: the policy sees the observation without endpoint", repr(sorted(seen)))
+            check(np.array_equal(seen["observation/image"], obs["observation/image"])
+                  and seen["observation/image"].dtype == np.uint8
+                  and seen["observation/wrist_image"].shape == (128, 128, 3),
+                  "serve: the images arrive whole (uint8, wrist 128 x 128)")
             actions = wiser_policy.check_reply(reply)
-            self.assertEqual((actions.shape, actions.dtype), ((5, 8), np.float32))
-            np.testing.assert_array_equal(actions[:, :7], np.tile(obs["observation/state"][:7], (5, 1)))
-            np.testing.assert_array_equal(actions[:, 7], np.ones(5, np.float32))
-            self.assertEqual(reply["policy_timing"], {"model_ms": 1.5})
-            self.assertIn("infer_ms", reply["server_timing"])
+            check((actions.shape, actions.dtype) == ((5, 8), np.float32)
+                  and np.array_equal(actions[:, :7], np.tile(obs["observation/state"][:7], (5, 1)))
+                  and np.array_equal(actions[:, 7], np.ones(5, np.float32)),
+                  "serve: the reply's actions are the policy's chunk", repr(actions))
+            check(reply["policy_timing"] == {"model_ms": 1.5} and "infer_ms" in reply["server_timing"],
+                  "serve: the reply carries policy and server timing", repr(reply))
             # Lock-step keeps going on the same connection.
-            self.assertEqual(client.infer(obs)["actions"].shape, (5, 8))
+            check(c.infer(obs)["actions"].shape == (5, 8), "serve: a second query on the connection")
 
-    def test_exception_is_a_text_frame_then_close_1011(self):
-        client = self.client()
+        c = client()
         try:
-            obs = wiser_policy.example_observation(client.metadata)
+            obs = wiser_policy.example_observation(c.metadata)
             obs["prompt"] = "boom"
-            with self.assertRaises(wiser_policy.ServerError) as caught:
-                client.infer(obs)
-            self.assertIn("Traceback", caught.exception.text)
-            self.assertIn("RuntimeError: boom: the model failed", caught.exception.text)
-            self.assertEqual(caught.exception.close_code, 1011)
+            error = check.raises(wiser_policy.ServerError, lambda: c.infer(obs),
+                                 "serve: a policy exception reaches the client as ServerError")
+            if error is not None:
+                check("Traceback" in error.text and "RuntimeError: boom: the model failed" in error.text
+                      and error.close_code == 1011,
+                      "serve: ... a text frame with the traceback, then close 1011",
+                      f"{error.close_code}: {error.text[-300:]}")
         finally:
-            client.close()
+            c.close()
         # The server itself keeps serving new connections.
-        with self.client() as again:
-            self.assertEqual(again.infer(wiser_policy.example_observation())["actions"].shape, (5, 8))
+        with client() as again:
+            check(again.infer(wiser_policy.example_observation())["actions"].shape == (5, 8),
+                  "serve: the server keeps serving new connections")
 
-    def test_every_connection_gets_its_own_instance(self):
-        before = len(self.made.instances)
-        with self.client() as a, self.client() as b:
+        before = len(made.instances)
+        with client() as a, client() as b:
             a.reset({"prompt": "a", "wiser/task_id": "test/animal/0", "wiser/episode": 0})
             b.reset({"prompt": "b", "wiser/task_id": "test/animal/1", "wiser/episode": 0})
             a.infer(wiser_policy.example_observation(a.metadata, prompt="a"))
             b.infer(wiser_policy.example_observation(b.metadata, prompt="b"))
-        made = self.made.instances[before:]
-        self.assertEqual(len(made), 2)
-        self.assertEqual([[r["prompt"] for r in p.resets] for p in made], [["a"], ["b"]])
-        self.assertEqual([[o["prompt"] for o in p.observations] for p in made], [["a"], ["b"]])
+        instances = made.instances[before:]
+        check(len(instances) == 2
+              and [[r["prompt"] for r in p.resets] for p in instances] == [["a"], ["b"]]
+              and [[o["prompt"] for o in p.observations] for p in instances] == [["a"], ["b"]],
+              "serve: every connection gets its own instance", str(len(instances)))
 
-    def test_text_frame_from_the_client_is_an_error(self):
         async def talk():
-            async with websockets.connect(self.url, compression=None) as ws:
+            async with websockets.connect(url, compression=None) as ws:
                 unpackb(await ws.recv())
                 await ws.send("hello")
                 text = await asyncio.wait_for(ws.recv(), JOIN_S)
                 await asyncio.wait_for(ws.wait_closed(), JOIN_S)
                 return text, ws.close_code
         text, code = asyncio.run(talk())
-        self.assertIn("text frame", text)
-        self.assertEqual(code, 1011)
+        check("text frame" in text and code == 1011,
+              "serve: a text frame from the client is an error (close 1011)", f"{code}: {text}")
 
-    def test_unknown_endpoint_is_an_error(self):
-        with self.client() as client:
-            with self.assertRaises(wiser_policy.ServerError) as caught:
-                client._request({"endpoint": "dance"})
-            self.assertIn("unknown endpoint 'dance'", caught.exception.text)
+        with client() as c:
+            error = check.raises(wiser_policy.ServerError, lambda: c._request({"endpoint": "dance"}),
+                                 "serve: an unknown endpoint is a ServerError")
+            if error is not None:
+                check("unknown endpoint 'dance'" in error.text, "serve: ... naming the endpoint",
+                      error.text)
 
-    def test_healthz(self):
-        with urllib.request.urlopen(f"http://127.0.0.1:{self.server.port}/healthz", timeout=JOIN_S) as r:
-            self.assertEqual(r.status, 200)
-        with self.assertRaises(urllib.error.HTTPError):  # any other plain GET is not a WebSocket
-            urllib.request.urlopen(f"http://127.0.0.1:{self.server.port}/", timeout=JOIN_S)
+        with urllib.request.urlopen(f"http://127.0.0.1:{server.port}/healthz", timeout=JOIN_S) as r:
+            check(r.status == 200, "serve: GET /healthz is 200", str(r.status))
+        check.raises(urllib.error.HTTPError,  # any other plain GET is not a WebSocket
+                     lambda: urllib.request.urlopen(f"http://127.0.0.1:{server.port}/", timeout=JOIN_S),
+                     "serve: any other plain GET is an HTTP error")
+    finally:
+        stop_server(server, thread)
 
 
-class InstanceTest(unittest.TestCase):
-    """serve() given an instance: a deep copy per connection; one that cannot be copied fails early."""
+# serve() given an instance: a deep copy per connection; one that cannot be copied fails early.
 
-    def test_an_instance_is_copied_for_each_connection(self):
-        template = RecordingPolicy({"replan_steps": 5})
-        server = wiser_policy.PolicyServer(template, "127.0.0.1", 0)
-        ready = threading.Event()
-        thread = threading.Thread(target=server.run, args=(ready.set,), daemon=True)
-        thread.start()
+def serve_copies_an_instance_for_each_connection():
+    template = RecordingPolicy({"replan_steps": 5})
+    server, thread = start_server(template)
+    try:
+        url = f"ws://127.0.0.1:{server.port}"
+        for _ in range(2):
+            with wiser_policy.PolicyClient(url, timeout=JOIN_S) as client:
+                check(client.metadata == {"replan_steps": 5}, "instance: the copy serves its metadata")
+                client.infer(wiser_policy.example_observation(client.metadata))
+        check(template.observations == [], "instance: the copies saw the queries, not the original")
+    finally:
+        server.stop()
+        thread.join(JOIN_S)
+
+
+def serve_refuses_an_instance_that_cannot_be_copied():
+    policy = RecordingPolicy({})
+    policy.lock = threading.Lock()
+    check.raises(TypeError, lambda: wiser_policy.PolicyServer(policy, "127.0.0.1", 0),
+                 "instance: one that cannot be copied is refused at start", "pass a factory instead")
+
+
+# wiser_policy.serve (in a process of its own, as a user runs it) with each form of policy.
+
+def serve_process(form):
+    """(url or None, process) of serve() run with FORMS[form] in a process of its own."""
+    code = SERVE_FORM.format(here=os.path.dirname(os.path.abspath(__file__)), form=form)
+    proc = subprocess.Popen([sys.executable, "-B", "-c", code], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    for line in proc.stderr:  # ends when the process exits
+        match = re.search(r"serving on ws://127\.0\.0\.1:(\d+)", line)
+        if match:
+            return f"ws://127.0.0.1:{match.group(1)}", proc
+    return None, proc
+
+
+def serve_every_form():
+    for form in FORMS:
+        url, proc = serve_process(form)
         try:
-            self.assertTrue(ready.wait(JOIN_S))
-            url = f"ws://127.0.0.1:{server.port}"
-            for _ in range(2):
+            if not check(url is not None, f"serve({form}) starts", f"exit {proc.poll()}"):
+                continue
+            for connection in range(2):
                 with wiser_policy.PolicyClient(url, timeout=JOIN_S) as client:
-                    self.assertEqual(client.metadata, {"replan_steps": 5})
-                    client.infer(wiser_policy.example_observation(client.metadata))
-            self.assertEqual(template.observations, [])  # the copies saw the queries
+                    queries = [client.infer(wiser_policy.example_observation())["queries"]
+                               for _ in range(2)]
+                    check(client.metadata == FormPolicy.METADATA and queries == [1, 2],
+                          f"serve({form}), connection {connection}: its metadata and a fresh instance",
+                          f"{client.metadata} {queries}")
         finally:
-            server.stop()
-            thread.join(JOIN_S)
-
-    def test_an_instance_that_cannot_be_copied_is_refused_at_start(self):
-        policy = RecordingPolicy({})
-        policy.lock = threading.Lock()
-        with self.assertRaisesRegex(TypeError, "pass a factory instead"):
-            wiser_policy.PolicyServer(policy, "127.0.0.1", 0)
+            proc.terminate()
+            proc.wait(JOIN_S)
+            proc.stderr.close()
 
 
-class ServeFormsTest(unittest.TestCase):
-    """wiser_policy.serve (in a process of its own, as a user runs it) with each form of policy."""
+def serve_refuses_what_is_no_policy():
+    for what, (value, needle) in NOT_POLICIES.items():
+        # In a thread, so that a serve that takes the value runs on there and fails the check
+        # instead of blocking the test.
+        result = {}
 
-    def serve_process(self, form):
-        code = SERVE_FORM.format(here=os.path.dirname(os.path.abspath(__file__)), form=form)
-        proc = subprocess.Popen([sys.executable, "-B", "-c", code], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        self.addCleanup(proc.stderr.close)
-        self.addCleanup(proc.wait, JOIN_S)
-        self.addCleanup(proc.terminate)
-        for line in proc.stderr:  # ends when the process exits
-            match = re.search(r"serving on ws://127\.0\.0\.1:(\d+)", line)
-            if match:
-                return f"ws://127.0.0.1:{match.group(1)}"
-        self.fail(f"serve({form}) did not start (exit {proc.wait(JOIN_S)})")
-
-    def test_every_form_serves_its_metadata_and_a_fresh_instance_per_connection(self):
-        for form in FORMS:
-            with self.subTest(form=form):
-                url = self.serve_process(form)
-                for _ in range(2):
-                    with wiser_policy.PolicyClient(url, timeout=JOIN_S) as client:
-                        self.assertEqual(client.metadata, FormPolicy.METADATA)
-                        queries = [client.infer(wiser_policy.example_observation())["queries"]
-                                   for _ in range(2)]
-                        self.assertEqual(queries, [1, 2])
-
-    def test_a_value_that_is_no_policy_is_refused_naming_it(self):
-        for what, (value, needle) in NOT_POLICIES.items():
-            with self.subTest(what=what):
-                # In a thread, so that a serve that takes the value runs on there and fails the
-                # check instead of blocking the test.
-                result = {}
-
-                def target():
-                    try:
-                        wiser_policy.serve(value(), "127.0.0.1", 0)
-                    except Exception as error:
-                        result["error"] = error
-                thread = threading.Thread(target=target, daemon=True)
-                thread.start()
-                thread.join(5)
-                self.assertFalse(thread.is_alive(), "serve took the value and is serving it")
-                self.assertIsInstance(result.get("error"), TypeError)
-                self.assertIn(needle, str(result["error"]))
-
-    def test_a_factory_that_returns_no_policy_fails_the_connection_naming_it(self):
-        server = wiser_policy.PolicyServer(lambda: "not a policy", "127.0.0.1", 0)
-        ready = threading.Event()
-        thread = threading.Thread(target=server.run, args=(ready.set,), daemon=True)
+        def target():
+            try:
+                wiser_policy.serve(value(), "127.0.0.1", 0)
+            except Exception as error:
+                result["error"] = error
+        thread = threading.Thread(target=target, daemon=True)
         thread.start()
-        try:
-            self.assertTrue(ready.wait(JOIN_S))
-            with self.assertRaises(wiser_policy.ServerError) as caught:
-                wiser_policy.PolicyClient(f"ws://127.0.0.1:{server.port}", timeout=JOIN_S)
-            self.assertIn("returned 'not a policy' (type str), which has no infer method",
-                          caught.exception.text)
-        finally:
-            server.stop()
-            thread.join(JOIN_S)
+        thread.join(5)
+        check(not thread.is_alive() and isinstance(result.get("error"), TypeError)
+              and needle in str(result["error"]),
+              f"serve refuses {what} with a TypeError naming it",
+              "still serving" if thread.is_alive() else repr(result.get("error")))
+
+
+def serve_fails_a_connection_whose_factory_returns_no_policy():
+    server, thread = start_server(lambda: "not a policy")
+    try:
+        error = check.raises(
+            wiser_policy.ServerError,
+            lambda: wiser_policy.PolicyClient(f"ws://127.0.0.1:{server.port}", timeout=JOIN_S),
+            "serve: a factory that returns no policy fails the connection")
+        if error is not None:
+            check("returned 'not a policy' (type str), which has no infer method" in error.text,
+                  "serve: ... naming what it returned", error.text)
+    finally:
+        server.stop()
+        thread.join(JOIN_S)
 
 
 class FakeWiserServe:
@@ -361,175 +376,205 @@ def observation(step, prompt="Pick up the cat."):
     return obs
 
 
-class DialInTest(unittest.TestCase):
-    """dial_in() as wiser serve sees it."""
+# dial_in() as wiser serve sees it.
 
-    def setUp(self):
+class DialIn:
+    """One dial_in case: a recording policy factory, a free port and a fake `wiser serve`."""
+
+    def __init__(self):
         self.policy = Made({"needs_wrist_camera": False, "wiser/episode_events": True})
         self.port = free_port()
         self.url = f"ws://127.0.0.1:{self.port}"
 
-    def finish(self, fake, thread):
+    def run(self, what, script, start_delay_s=0.0, **kwargs):
+        """dial_in (kwargs: its options; connect_timeout JOIN_S unless given) against a fake wiser
+        serve that runs `script` (reachable from it as self.fake); returns dial_in's result."""
+        self.fake = FakeWiserServe(self.port, script, start_delay_s)
+        kwargs.setdefault("connect_timeout", JOIN_S)
+        thread, result = run_dial_in(self.policy, self.url, **kwargs)
         thread.join(JOIN_S)
-        fake.stop()
-        self.assertFalse(thread.is_alive(), "dial_in did not return")
-        self.assertEqual(fake.errors, [])
+        self.fake.stop()
+        check(not thread.is_alive(), f"{what}: dial_in returns")
+        check(self.fake.errors == [], f"{what}: the fake wiser serve saw no error",
+              str(self.fake.errors))
+        return result
 
-    def test_retries_until_wiser_listens_then_returns_on_close_1000(self):
-        seen = {}
 
-        async def script(ws, index):
-            seen["metadata"] = unpackb(await ws.recv())  # the policy speaks first
-            await ws.send(packb({"endpoint": "reset", "prompt": "Pick up the cat.",
-                                 "wiser/task_id": "test/animal/4", "wiser/episode": 0}))
-            seen["reset_reply"] = unpackb(await ws.recv())
-            for step in (0, 20):
-                await ws.send(packb(observation(step)))
-                seen[step] = unpackb(await ws.recv())
+def dial_in_retries_until_wiser_listens_then_returns_on_close_1000():
+    case, seen = DialIn(), {}
+
+    async def script(ws, index):
+        seen["metadata"] = unpackb(await ws.recv())  # the policy speaks first
+        await ws.send(packb({"endpoint": "reset", "prompt": "Pick up the cat.",
+                             "wiser/task_id": "test/animal/4", "wiser/episode": 0}))
+        seen["reset_reply"] = unpackb(await ws.recv())
+        for step in (0, 20):
+            await ws.send(packb(observation(step)))
+            seen[step] = unpackb(await ws.recv())
+        await ws.close(1000)
+
+    what = "dial_in retries until wiser listens"
+    result = case.run(what, script, start_delay_s=0.7)  # nothing listens at first
+    check("error" not in result and case.fake.connections == 1, f"{what}: one connection, no error",
+          f"{case.fake.connections} connections; {result}")
+    check(seen.get("metadata") == {"needs_wrist_camera": False, "wiser/episode_events": True}
+          and seen.get("reset_reply") == {}, f"{what}: the metadata first, then reset's reply",
+          repr(seen))
+    check(case.policy.last.resets[0]["wiser/task_id"] == "test/animal/4"
+          and [o["wiser/step"] for o in case.policy.last.observations] == [0, 20]
+          and seen[20]["actions"].shape == (5, 8), f"{what}: reset and queries reach the policy")
+
+
+def dial_in_reconnects_after_a_drop():
+    case, events = DialIn(), []
+
+    async def script(ws, index):
+        events.append(unpackb(await ws.recv())["wiser/episode_events"])
+        await ws.send(packb(observation(0)))
+        unpackb(await ws.recv())
+        if index == 0:
+            ws.transport.abort()  # the network drops: no close frame
+        else:
             await ws.close(1000)
 
-        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
-        fake = FakeWiserServe(self.port, script, start_delay_s=0.7)  # nothing listens at first
-        self.finish(fake, thread)
-        self.assertNotIn("error", result)
-        self.assertEqual(fake.connections, 1)
-        self.assertEqual(seen["metadata"], {"needs_wrist_camera": False, "wiser/episode_events": True})
-        self.assertEqual(seen["reset_reply"], {})
-        self.assertEqual(self.policy.last.resets[0]["wiser/task_id"], "test/animal/4")
-        self.assertEqual([o["wiser/step"] for o in self.policy.last.observations], [0, 20])
-        self.assertEqual(seen[20]["actions"].shape, (5, 8))
+    what = "dial_in reconnects after a drop"
+    result = case.run(what, script)
+    check("error" not in result and case.fake.connections == 2 and events == [True, True],
+          f"{what}: two connections, no error", f"{case.fake.connections}; {result}; {events}")
+    check(len(case.policy.instances) == 2, f"{what}: a fresh instance for the new connection")
 
-    def test_reconnects_after_a_drop(self):
-        async def script(ws, index):
-            self.assertEqual(unpackb(await ws.recv())["wiser/episode_events"], True)
+
+def dial_in_policy_exception_sends_text_closes_1011_and_dials_again():
+    case, seen = DialIn(), {}
+
+    async def script(ws, index):
+        unpackb(await ws.recv())
+        if index == 0:
+            await ws.send(packb(observation(0, prompt="boom")))
+            seen["text"] = await ws.recv()
+            await ws.wait_closed()
+            seen["code"] = ws.close_code
+        else:
+            await ws.close(1000)
+
+    what = "dial_in, a policy exception"
+    result = case.run(what, script)
+    check(isinstance(seen.get("text"), str) and "RuntimeError: boom" in seen["text"]
+          and seen.get("code") == 1011 and case.fake.connections == 2,
+          f"{what}: a text frame with the traceback, close 1011, then dials again", repr(seen))
+    # wiser then ended the evaluation (1000), but an episode had failed: not a clean end.
+    error = result.get("error")
+    check(isinstance(error, wiser_policy.EvaluationError)
+          and isinstance(error, ConnectionError)  # what dial_in scripts catch
+          and "ended the evaluation, but 1 episode this policy served ended in error; "
+              "first: the policy raised RuntimeError: boom: the model failed" in str(error),
+          f"{what}: the end is an EvaluationError naming the error", repr(error))
+
+
+def dial_in_an_episode_wiser_ended_in_error_makes_the_end_an_error():
+    case = DialIn()
+
+    async def script(ws, index):
+        unpackb(await ws.recv())
+        if index < 2:
             await ws.send(packb(observation(0)))
             unpackb(await ws.recv())
+            await ws.close(1011, "episode ended in error")  # e.g. non_finite_action
+        else:
+            await ws.close(1000, "evaluation finished")
+
+    what = "dial_in, episodes wiser ended in error"
+    result = case.run(what, script)
+    error = result.get("error")
+    check(case.fake.connections == 3 and isinstance(error, wiser_policy.EvaluationError)
+          and error.errors == ["wiser closed with code 1011 (episode ended in error)"] * 2
+          and "2 episodes this policy served ended in error" in str(error),
+          f"{what}: the end is an EvaluationError counting them", f"{case.fake.connections}; {error!r}")
+
+
+def dial_in_wiser_gone_after_errors_names_the_errors():
+    case = DialIn()
+    async def script(ws, index):
+        unpackb(await ws.recv())
+        await ws.send(packb(observation(0, prompt="boom")))
+        await ws.recv()  # the traceback
+        await ws.wait_closed()
+        case.fake.stop_soon()  # wiser stopped the run (fail-fast) and is gone
+
+    what = "dial_in, wiser gone after errors"
+    result = case.run(what, script, connect_timeout=1.0)
+    error = result.get("error")
+    check(isinstance(error, wiser_policy.EvaluationError) and "cannot connect to" in str(error)
+          and "after 1 episode this policy served ended in error; first: the policy raised "
+              "RuntimeError: boom" in str(error), f"{what}: the error names them", repr(error))
+
+
+def dial_in_every_form():
+    for form, make in FORMS.items():
+        seen = []
+
+        async def script(ws, index):
+            metadata = unpackb(await ws.recv())
+            queries = []
+            for step in (0, 5):
+                await ws.send(packb(observation(step)))
+                queries.append(unpackb(await ws.recv())["queries"])
+            seen.append((metadata, queries))
             if index == 0:
-                ws.transport.abort()  # the network drops: no close frame
+                ws.transport.abort()  # a drop: dial_in dials in again with a new instance
             else:
                 await ws.close(1000)
 
-        fake = FakeWiserServe(self.port, script)
-        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
-        self.finish(fake, thread)
-        self.assertNotIn("error", result)
-        self.assertEqual(fake.connections, 2)
-        self.assertEqual(len(self.policy.instances), 2)  # a fresh instance for the new connection
+        case = DialIn()
+        case.policy = make()
+        what = f"dial_in({form})"
+        result = case.run(what, script)
+        check("error" not in result and seen == [(FormPolicy.METADATA, [1, 2])] * 2,
+              f"{what}: its metadata and a fresh instance per connection", f"{seen}; {result}")
 
-    def test_policy_exception_sends_text_closes_1011_and_dials_again(self):
-        seen = {}
 
-        async def script(ws, index):
-            unpackb(await ws.recv())
-            if index == 0:
-                await ws.send(packb(observation(0, prompt="boom")))
-                seen["text"] = await ws.recv()
-                await ws.wait_closed()
-                seen["code"] = ws.close_code
-            else:
-                await ws.close(1000)
+def dial_in_refuses_what_is_no_policy():
+    url = DialIn().url
+    for what, (value, needle) in NOT_POLICIES.items():
+        check.raises(TypeError, lambda: wiser_policy.dial_in(value(), url, connect_timeout=1.0),
+                     f"dial_in refuses {what} with a TypeError naming it", needle)
 
-        fake = FakeWiserServe(self.port, script)
-        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
-        self.finish(fake, thread)
-        self.assertIsInstance(seen["text"], str)
-        self.assertIn("RuntimeError: boom", seen["text"])
-        self.assertEqual(seen["code"], 1011)
-        self.assertEqual(fake.connections, 2)
-        # wiser then ended the evaluation (1000), but an episode had failed: not a clean end.
-        self.assertIsInstance(result.get("error"), wiser_policy.EvaluationError)
-        self.assertIsInstance(result["error"], ConnectionError)  # what dial_in scripts catch
-        self.assertIn("ended the evaluation, but 1 episode this policy served ended in error; "
-                      "first: the policy raised RuntimeError: boom: the model failed",
-                      str(result["error"]))
 
-    def test_an_episode_wiser_ended_in_error_makes_the_end_an_error(self):
-        async def script(ws, index):
-            unpackb(await ws.recv())
-            if index < 2:
-                await ws.send(packb(observation(0)))
-                unpackb(await ws.recv())
-                await ws.close(1011, "episode ended in error")  # e.g. non_finite_action
-            else:
-                await ws.close(1000, "evaluation finished")
+def dial_in_gives_up_after_max_reconnects():
+    case = DialIn()
 
-        fake = FakeWiserServe(self.port, script)
-        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S)
-        self.finish(fake, thread)
-        self.assertEqual(fake.connections, 3)
-        error = result.get("error")
-        self.assertIsInstance(error, wiser_policy.EvaluationError)
-        self.assertEqual(error.errors, ["wiser closed with code 1011 (episode ended in error)"] * 2)
-        self.assertIn("2 episodes this policy served ended in error", str(error))
+    async def script(ws, index):
+        unpackb(await ws.recv())
+        await ws.close(1011)
 
-    def test_wiser_gone_after_errors_names_the_errors(self):
-        async def script(ws, index):
-            unpackb(await ws.recv())
-            await ws.send(packb(observation(0, prompt="boom")))
-            await ws.recv()  # the traceback
-            await ws.wait_closed()
-            fake.stop_soon()  # wiser stopped the run (fail-fast) and is gone
+    what = "dial_in, max_reconnects 2"
+    result = case.run(what, script, max_reconnects=2)
+    error = result.get("error")
+    check(isinstance(error, ConnectionError)
+          and "connection closed with code 1011; gave up after 2 reconnects" in str(error)
+          and case.fake.connections == 3, f"{what}: gives up after 3 connections", repr(error))
 
-        fake = FakeWiserServe(self.port, script)
-        thread, result = run_dial_in(self.policy, self.url, connect_timeout=1.0)
-        self.finish(fake, thread)
-        error = result.get("error")
-        self.assertIsInstance(error, wiser_policy.EvaluationError)
-        self.assertIn("cannot connect to", str(error))
-        self.assertIn("after 1 episode this policy served ended in error; first: the policy raised "
-                      "RuntimeError: boom", str(error))
 
-    def test_every_form_dials_in_with_its_metadata_and_a_fresh_instance_per_connection(self):
-        for form, make in FORMS.items():
-            with self.subTest(form=form):
-                seen = []
-
-                async def script(ws, index):
-                    metadata = unpackb(await ws.recv())
-                    queries = []
-                    for step in (0, 5):
-                        await ws.send(packb(observation(step)))
-                        queries.append(unpackb(await ws.recv())["queries"])
-                    seen.append((metadata, queries))
-                    if index == 0:
-                        ws.transport.abort()  # a drop: dial_in dials in again with a new instance
-                    else:
-                        await ws.close(1000)
-
-                port = free_port()
-                fake = FakeWiserServe(port, script)
-                thread, result = run_dial_in(make(), f"ws://127.0.0.1:{port}",
-                                             connect_timeout=JOIN_S)
-                self.finish(fake, thread)
-                self.assertNotIn("error", result)
-                self.assertEqual(seen, [(FormPolicy.METADATA, [1, 2])] * 2)
-
-    def test_a_value_that_is_no_policy_is_refused_naming_it(self):
-        for what, (value, needle) in NOT_POLICIES.items():
-            with self.subTest(what=what):
-                with self.assertRaises(TypeError) as caught:
-                    wiser_policy.dial_in(value(), self.url, connect_timeout=1.0)
-                self.assertIn(needle, str(caught.exception))
-
-    def test_gives_up_after_max_reconnects(self):
-        async def script(ws, index):
-            unpackb(await ws.recv())
-            await ws.close(1011)
-
-        fake = FakeWiserServe(self.port, script)
-        thread, result = run_dial_in(self.policy, self.url, connect_timeout=JOIN_S, max_reconnects=2)
-        self.finish(fake, thread)
-        self.assertIsInstance(result.get("error"), ConnectionError)
-        self.assertIn("connection closed with code 1011; gave up after 2 reconnects",
-                      str(result["error"]))
-        self.assertEqual(fake.connections, 3)
-
-    def test_gives_up_when_nothing_listens(self):
-        start = time.monotonic()
-        with self.assertRaisesRegex(ConnectionError, "cannot connect to"):
-            wiser_policy.dial_in(self.policy, self.url, connect_timeout=1.0)
-        self.assertLess(time.monotonic() - start, JOIN_S)
+def dial_in_gives_up_when_nothing_listens():
+    case = DialIn()
+    start = time.monotonic()
+    check.raises(ConnectionError,
+                 lambda: wiser_policy.dial_in(case.policy, case.url, connect_timeout=1.0),
+                 "dial_in gives up when nothing listens", "cannot connect to")
+    check(time.monotonic() - start < JOIN_S, "dial_in: ... within its connect timeout")
 
 
 if __name__ == "__main__":
-    unittest.main(argv=sys.argv[:1], verbosity=2)
+    for case in (serve_as_wiser_eval_sees_it, serve_copies_an_instance_for_each_connection,
+                 serve_refuses_an_instance_that_cannot_be_copied, serve_every_form,
+                 serve_refuses_what_is_no_policy,
+                 serve_fails_a_connection_whose_factory_returns_no_policy,
+                 dial_in_retries_until_wiser_listens_then_returns_on_close_1000,
+                 dial_in_reconnects_after_a_drop,
+                 dial_in_policy_exception_sends_text_closes_1011_and_dials_again,
+                 dial_in_an_episode_wiser_ended_in_error_makes_the_end_an_error,
+                 dial_in_wiser_gone_after_errors_names_the_errors, dial_in_every_form,
+                 dial_in_refuses_what_is_no_policy, dial_in_gives_up_after_max_reconnects,
+                 dial_in_gives_up_when_nothing_listens):
+        case()
+    check.finish()

@@ -33,6 +33,20 @@ class Checks:
                 self.failures.append(what)
         return bool(condition)
 
+    def raises(self, exception, call, what, needle=""):
+        """Checks that call() raises `exception` with `needle` in its text; returns the exception
+        (None if it raised none or another)."""
+        try:
+            call()
+        except exception as error:
+            self(needle in str(error), what, f"raised {error!r}; wanted {needle!r} in its text")
+            return error
+        except Exception as error:  # noqa: BLE001 (the check reports whatever it was)
+            self(False, what, f"raised {error!r}, not {exception.__name__}")
+            return None
+        self(False, what, f"raised no {exception.__name__}")
+        return None
+
     def finish(self):
         print(f"{self.count - len(self.failures)} of {self.count} checks passed", flush=True)
         for failure in self.failures:
