@@ -331,7 +331,8 @@ class FakeWiserServe:
         self._stop = asyncio.Event()
         self._loop = asyncio.get_running_loop()
         async with websockets.serve(self._handle, "127.0.0.1", self.port, compression=None,
-                                    max_size=None):
+                                    max_size=None) as server:
+            self._listener = server.server  # the asyncio server: its listening sockets
             self._ready.set()
             await self._stop.wait()
 
@@ -343,8 +344,15 @@ class FakeWiserServe:
         except Exception as error:  # reported by the test, never swallowed
             self.errors.append(f"connection {index}: {error!r}")
 
+    def stop_listening(self):
+        """From a script: close the listening sockets at once; running connections go on, and a
+        client that dials again finds nothing there, however fast it is."""
+        self._listener.close()
+
     def stop_soon(self):
-        """From a script: stop listening once the running connections are done."""
+        """From a script: stop listening, and stop the server once the running connections are
+        done."""
+        self.stop_listening()
         self._stop.set()
 
     def stop(self):
@@ -496,10 +504,13 @@ def dial_in_wiser_gone_after_errors_names_the_errors():
     case = DialIn()
     async def script(ws, index):
         unpackb(await ws.recv())
+        # Wiser will have stopped the run (fail-fast) and be gone when the policy dials again:
+        # nothing listens from before the error on.
+        case.fake.stop_listening()
         await ws.send(packb(observation(0, prompt="boom")))
         await ws.recv()  # the traceback
         await ws.wait_closed()
-        case.fake.stop_soon()  # wiser stopped the run (fail-fast) and is gone
+        case.fake.stop_soon()
 
     what = "dial_in, wiser gone after errors"
     result = case.run(what, script, connect_timeout=1.0)
