@@ -4,13 +4,13 @@
 # wiser-mini pretraining corpus and the progress line. It returns results;
 # the command line prints them.
 add_library(wiser_benchmark episode_runner.cc evaluation.cc work_selection.cc identity_guard.cc
-  stop_rule.cc replay.cc demo_recorder.cc progress.cc corpus.cc)
+  stop_rule.cc replay.cc demo_recorder.cc progress.cc corpus.cc
+  scene_facts.cc)
 target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_tasks wiser_render wiser_runs
   PRIVATE opencv::core opencv::imgproc opencv::imgcodecs opencv::videoio msgpackc-cxx Boost::boost
           Threads::Threads)
 target_compile_definitions(wiser_benchmark PUBLIC
-  WISER_VERSION="${PROJECT_VERSION}" WISER_GIT_REVISION="${WISER_GIT_REVISION}"
-  WISER_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+  WISER_VERSION="${PROJECT_VERSION}" WISER_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 wiser_headers(wiser_benchmark)
 
 # wiser_cli: the `wiser` command line, one file per command, and the flags the
@@ -22,7 +22,7 @@ add_library(wiser_cli
   cli/eval_command.cc cli/serve_command.cc cli/replay_command.cc cli/merge_command.cc
   cli/sweep_command.cc cli/report_command.cc cli/leaderboard_command.cc cli/web_command.cc
   cli/bench_command.cc cli/bench_sim_command.cc cli/mujoco_peer.cc cli/bench_demos_command.cc
-  cli/bench_socket_command.cc cli/bench_gwm_command.cc cli/corpus_command.cc)
+  cli/bench_socket_command.cc cli/bench_gwm_command.cc cli/corpus_command.cc cli/facts_command.cc)
 target_link_libraries(wiser_cli PUBLIC wiser_benchmark wiser_builtin_policies wiser_reports
   PRIVATE Threads::Threads)
 wiser_headers(wiser_cli HEADERS cli/commands.h)

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "benchmark/progress.h"
+#include "benchmark/scene_facts.h"
 #include "common/digest.h"
 #include "common/file_io.h"
 #include "scenes/inverse_kinematics.h"
@@ -331,6 +332,8 @@ CorpusSummary MakeCorpus(const CorpusOptions& o) {
     }
   }
   common::WriteFileAtomically(header_path, header.dump(2) + "\n");
+  WriteSceneFacts(cache, scenes::SceneDescription{}.wrist_width,
+                  (std::filesystem::path(o.out_dir) / "scene_facts.json").string());
   std::vector<int> todo;
   for (int s = 0; s < o.scenes; ++s) {
     std::ostringstream name;

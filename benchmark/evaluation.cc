@@ -16,6 +16,10 @@
 #include "benchmark/stop_rule.h"
 #include "benchmark/work_selection.h"
 #include "common/parallel_for.h"
+#include "common/revision.h"
+#include "common/text.h"
+#include "runs/counts.h"
+#include "runs/json_fields.h"
 #include "runs/run_folder.h"
 #include "scenes/point_cloud/point_cloud.h"
 #include "tasks/scene_setup.h"
@@ -377,7 +381,7 @@ runs::RunContext BuildContext(const std::vector<std::string>& command_line) {
   if (gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "unknown");
   runs::RunContext c;
   c.wiser_version = WISER_VERSION;
-  c.git_revision = WISER_GIT_REVISION;
+  c.git_revision = common::GitRevision();
   c.build_type = WISER_BUILD_TYPE;
   c.compiler = std::string("GCC ") + __VERSION__;
   c.libraries = {{"physics", scenes::PhysicsLibraryVersions()},

@@ -10,6 +10,7 @@
 
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
+#include "common/revision.h"
 
 namespace {
 
@@ -44,6 +45,8 @@ const Command kCommands[] = {
     {"web", "write the static HTML site for run folders", wiser::benchmark::WebCommand},
     {"corpus", "render the wiser-mini pretraining corpus (never reads the task catalog)",
      wiser::benchmark::CorpusCommand},
+    {"facts", "write the camera, layout and shape facts that Python reads (JSON)",
+     wiser::benchmark::FactsCommand},
     {"bench", "speed benchmarks: `wiser bench sim|demos|socket|gwm`",
      wiser::benchmark::BenchCommand},
 };
@@ -71,7 +74,7 @@ int main(int argc, char** argv) {
     return args.empty() ? 2 : 0;
   }
   if (args[0] == "version" || args[0] == "--version") {
-    std::printf("wiser %s (git %s)\n", WISER_VERSION, WISER_GIT_REVISION);
+    std::printf("wiser %s (git %s)\n", WISER_VERSION, wiser::common::GitRevision());
     return 0;
   }
   for (const auto& command : kCommands) {
