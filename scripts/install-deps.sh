@@ -33,8 +33,15 @@ packages=(
   # The yardstick of `wiser bench sim --peer mujoco`, so the suite runs it too: a build that finds
   # its headers compiles the peer, which loads libmujoco.so at run time; evaluations never use it.
   libmujoco-dev
+  # `wiser export` (docs/datasets.md): the Parquet footer through Thrift's compact protocol, mp4
+  # through FFmpeg's libraries, tf.train.Example through protobuf; ffprobe and python3-protobuf
+  # are the independent readers of its tests (the Parquet readers come from npm).
+  libthrift-dev libavcodec-dev libavformat-dev libavutil-dev libswscale-dev
+  libprotobuf-dev protobuf-compiler python3-protobuf python3-crc32c python3-pil ffmpeg nodejs
   "$@"
 )
+# npm for the export test's Parquet readers; a Node.js that ships its own npm needs no package.
+if ! command -v npm > /dev/null; then packages+=(npm); fi
 
 missing=()
 for p in "${packages[@]}"; do

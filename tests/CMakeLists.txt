@@ -87,3 +87,4 @@ add_test(NAME kill_resume
 set_tests_properties(kill_resume PROPERTIES TIMEOUT 900 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 add_subdirectory(reports)
 add_subdirectory(policies/builtin)
+add_subdirectory(datasets)

@@ -27,5 +27,6 @@ int ReportCommand(const std::vector<std::string>& args);
 int LeaderboardCommand(const std::vector<std::string>& args);
 int WebCommand(const std::vector<std::string>& args);
 int CorpusCommand(const std::vector<std::string>& args);  // wiser-mini pretraining corpus
+int ExportCommand(const std::vector<std::string>& args);  // demos as LeRobot / RLDS datasets
 
 }  // namespace wiser::benchmark

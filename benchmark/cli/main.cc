@@ -28,6 +28,8 @@ const Command kCommands[] = {
      wiser::benchmark::ExpertCommand},
     {"demos", "write the demonstration dataset (HDF5 per category and split, resumable)",
      wiser::benchmark::DemosCommand},
+    {"export", "write demonstrations as a training dataset (LeRobot), resumable",
+     wiser::benchmark::ExportCommand},
     {"eval", "evaluate a policy (built-in, or a WebSocket policy server) into a run folder",
      wiser::benchmark::EvalCommand},
     {"serve", "listen for a policy that dials in, and evaluate it into a run folder",

@@ -1,0 +1,19 @@
+# wiser_datasets: the demonstration set in the formats training code reads
+# (`wiser export`): LeRobot datasets (Parquet + mp4) and RLDS (TFRecord).
+# Reads `wiser demos` files through wiser_tasks; links no simulator code at
+# run time beyond that library. Parquet is written here (parquet_writer.h),
+# its Thrift footer through libthrift; video through FFmpeg's libraries.
+pkg_check_modules(THRIFT REQUIRED IMPORTED_TARGET thrift)
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+add_library(wiser_datasets
+  demo_source.cc
+  exporter.cc
+  lerobot_features.cc
+  lerobot_v21.cc
+  parquet_writer.cc
+  video_writer.cc
+)
+target_link_libraries(wiser_datasets
+  PUBLIC wiser_tasks nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::THRIFT PkgConfig::LIBAV PkgConfig::HDF5 PkgConfig::DEFLATE)
+wiser_headers(wiser_datasets)
