@@ -1,5 +1,6 @@
 // Dataset exporters: one class per format behind one interface, chosen by
-// name (`wiser export --format NAME`).
+// name (`wiser export --format NAME`); each class lives in its format's .cc
+// file, made by that file's factory (lerobot_v21.h, rlds.h).
 //
 // An export is cut into units of work, each a set of episodes whose files no
 // other unit touches (LeRobot v2.1: one episode; RLDS: one TFRecord shard).
@@ -35,22 +36,26 @@ struct ExportUnit {
   std::vector<std::size_t> episodes;  // indices into the episode list, ascending
 };
 
+using Json = nlohmann::ordered_json;
+using Episodes = std::vector<DemoEpisodeRef>;
+
 class DatasetExporter {
  public:
+  explicit DatasetExporter(ExportOptions options) : options_(std::move(options)) {}
   virtual ~DatasetExporter() = default;
-  virtual std::string Format() const = 0;
   // The units, in order; together they hold every episode once.
-  virtual std::vector<ExportUnit> Plan(const std::vector<DemoEpisodeRef>& episodes) const = 0;
+  virtual std::vector<ExportUnit> Plan(const Episodes& episodes) const = 0;
   // Writes the unit's files under out_dir; returns its record. Throws
   // std::runtime_error naming the file on any failure (no partial file is
   // left under its final name).
-  virtual nlohmann::ordered_json WriteUnit(const ExportUnit& unit,
-                                   const std::vector<DemoEpisodeRef>& episodes) const = 0;
+  virtual Json WriteUnit(const ExportUnit& unit, const Episodes& episodes) const = 0;
   // Writes the dataset-wide files from the records of all units (in Plan's
   // order).
-  virtual void Finish(const std::vector<DemoEpisodeRef>& episodes,
-                      const std::vector<ExportUnit>& units,
-                      const std::vector<nlohmann::ordered_json>& records) const = 0;
+  virtual void Finish(const Episodes& episodes, const std::vector<ExportUnit>& units,
+                      const std::vector<Json>& records) const = 0;
+
+ protected:
+  ExportOptions options_;
 };
 
 // The formats `wiser export` offers.

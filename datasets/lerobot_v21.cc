@@ -93,101 +93,109 @@ Json LeRobotEpisodeEntry(const DemoEpisodeRef& e, std::size_t index) {
               {"source", e.file + ":" + e.group}};
 }
 
-LeRobotV21Exporter::LeRobotV21Exporter(ExportOptions options) : options_(std::move(options)) {}
+namespace {
 
-std::vector<ExportUnit> LeRobotV21Exporter::Plan(const std::vector<DemoEpisodeRef>& episodes) const {
-  std::vector<ExportUnit> units;
-  for (std::size_t i = 0; i < episodes.size(); ++i) {
-    units.push_back({Formatted("episode_%06zu", i, 0), {i}});
-  }
-  return units;
-}
+// One unit per episode: its Parquet file and its two videos.
+class LeRobotV21Exporter : public DatasetExporter {
+ public:
+  using DatasetExporter::DatasetExporter;
 
-Json LeRobotV21Exporter::WriteUnit(const ExportUnit& unit,
-                                   const std::vector<DemoEpisodeRef>& episodes) const {
-  const std::size_t i = unit.episodes.at(0);
-  const DemoEpisodeRef& ref = episodes.at(i);
-  const tasks::DemoTrajectory t = ReadDemoEpisode(ref);
-  const std::int64_t task_index = LeRobotTaskIndices(episodes).at(ref.instruction);
-  const std::int64_t first_index = LeRobotFirstIndices(episodes)[i];
-  const fs::path out(options_.out_dir);
-
-  const std::string data_path = (out / DataPath(i)).string();
-  fs::create_directories(fs::path(data_path).parent_path());
-  ParquetFileWriter parquet(data_path, LeRobotColumns());
-  std::vector<ParquetColumn> columns = parquet.NewColumns();
-  AppendLeRobotRows(t, static_cast<std::int64_t>(i), first_index, task_index, &columns);
-  parquet.WriteRowGroup(columns);
-  parquet.Close({{"huggingface", LeRobotHfFeaturesJson()}});
-
-  const std::string main_path = (out / VideoPath(kMainVideoKey, i)).string();
-  const std::string wrist_path = (out / VideoPath(kWristVideoKey, i)).string();
-  EncodeVideo(main_path, t.main_rgb, t.frames, t.main_width, t.main_height, options_);
-  EncodeVideo(wrist_path, t.wrist_rgb, t.frames, t.wrist_width, t.wrist_height, options_);
-
-  Json record = LeRobotEpisodeEntry(ref, i);
-  record["cameras"] = Json{{kMainVideoKey, {t.main_width, t.main_height}},
-                           {kWristVideoKey, {t.wrist_width, t.wrist_height}}};
-  record["stats"] = LeRobotEpisodeStats(t, static_cast<std::int64_t>(i), first_index, task_index);
-  record["bytes"] = fs::file_size(data_path) + fs::file_size(main_path) + fs::file_size(wrist_path);
-  return record;
-}
-
-void LeRobotV21Exporter::Finish(const std::vector<DemoEpisodeRef>& episodes,
-                                const std::vector<ExportUnit>& units,
-                                const std::vector<Json>& records) const {
-  (void)units;
-  const fs::path meta = fs::path(options_.out_dir) / "meta";
-  fs::create_directories(meta);
-  std::string episodes_jsonl, stats_jsonl, tasks_jsonl;
-  std::vector<Json> stats;
-  std::int64_t frames = 0;
-  for (std::size_t i = 0; i < episodes.size(); ++i) {
-    episodes_jsonl += LeRobotEpisodeEntry(episodes[i], i).dump() + "\n";
-    const Json& s = records.at(i).at("stats");
-    stats_jsonl += Json{{"episode_index", i}, {"stats", s}}.dump() + "\n";
-    stats.push_back(s);
-    frames += episodes[i].frames;
-  }
-  const auto task_indices = LeRobotTaskIndices(episodes);
-  std::vector<const std::string*> tasks(task_indices.size());
-  for (const auto& [task, index] : task_indices) tasks[static_cast<std::size_t>(index)] = &task;
-  for (std::size_t k = 0; k < tasks.size(); ++k) {
-    tasks_jsonl += Json{{"task_index", k}, {"task", *tasks[k]}}.dump() + "\n";
+  std::vector<ExportUnit> Plan(const Episodes& episodes) const override {
+    std::vector<ExportUnit> units(episodes.size());
+    for (std::size_t i = 0; i < units.size(); ++i) units[i] = {Formatted("episode_%06zu", i, 0), {i}};
+    return units;
   }
 
-  const Json& cameras = records.at(0).at("cameras");
-  const int main_w = cameras[kMainVideoKey][0], main_h = cameras[kMainVideoKey][1];
-  const int wrist_w = cameras[kWristVideoKey][0], wrist_h = cameras[kWristVideoKey][1];
-  for (const Json& r : records) {
-    if (r.at("cameras") != cameras) {
-      throw std::runtime_error("export: episode " + r.at("source").get<std::string>() +
-                               " has other camera sizes than " +
-                               records[0].at("source").get<std::string>() +
-                               "; one LeRobot dataset has one size per camera");
+  Json WriteUnit(const ExportUnit& unit, const Episodes& episodes) const override {
+    const std::size_t i = unit.episodes.at(0);
+    const DemoEpisodeRef& ref = episodes.at(i);
+    const tasks::DemoTrajectory t = ReadDemoEpisode(ref);
+    const std::int64_t task_index = LeRobotTaskIndices(episodes).at(ref.instruction);
+    const std::int64_t first_index = LeRobotFirstIndices(episodes)[i];
+    const fs::path out(options_.out_dir);
+
+    const std::string data_path = (out / DataPath(i)).string();
+    fs::create_directories(fs::path(data_path).parent_path());
+    ParquetFileWriter parquet(data_path, LeRobotColumns());
+    std::vector<ParquetColumn> columns = parquet.NewColumns();
+    AppendLeRobotRows(t, static_cast<std::int64_t>(i), first_index, task_index, &columns);
+    parquet.WriteRowGroup(columns);
+    parquet.Close({{"huggingface", LeRobotHfFeaturesJson()}});
+
+    const std::string main_path = (out / VideoPath(kMainVideoKey, i)).string();
+    const std::string wrist_path = (out / VideoPath(kWristVideoKey, i)).string();
+    EncodeVideo(main_path, t.main_rgb, t.frames, t.main_width, t.main_height, options_);
+    EncodeVideo(wrist_path, t.wrist_rgb, t.frames, t.wrist_width, t.wrist_height, options_);
+
+    Json record = LeRobotEpisodeEntry(ref, i);
+    record["cameras"] = Json{{kMainVideoKey, {t.main_width, t.main_height}},
+                             {kWristVideoKey, {t.wrist_width, t.wrist_height}}};
+    record["stats"] = LeRobotEpisodeStats(t, static_cast<std::int64_t>(i), first_index, task_index);
+    record["bytes"] = fs::file_size(data_path) + fs::file_size(main_path) + fs::file_size(wrist_path);
+    return record;
+  }
+
+  void Finish(const Episodes& episodes, const std::vector<ExportUnit>& units,
+                const std::vector<Json>& records) const override {
+    (void)units;
+    const fs::path meta = fs::path(options_.out_dir) / "meta";
+    fs::create_directories(meta);
+    std::string episodes_jsonl, stats_jsonl, tasks_jsonl;
+    std::vector<Json> stats;
+    std::int64_t frames = 0;
+    for (std::size_t i = 0; i < episodes.size(); ++i) {
+      episodes_jsonl += LeRobotEpisodeEntry(episodes[i], i).dump() + "\n";
+      const Json& s = records.at(i).at("stats");
+      stats_jsonl += Json{{"episode_index", i}, {"stats", s}}.dump() + "\n";
+      stats.push_back(s);
+      frames += episodes[i].frames;
     }
+    const auto task_indices = LeRobotTaskIndices(episodes);
+    std::vector<const std::string*> tasks(task_indices.size());
+    for (const auto& [task, index] : task_indices) tasks[static_cast<std::size_t>(index)] = &task;
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      tasks_jsonl += Json{{"task_index", k}, {"task", *tasks[k]}}.dump() + "\n";
+    }
+
+    const Json& cameras = records.at(0).at("cameras");
+    const int main_w = cameras[kMainVideoKey][0], main_h = cameras[kMainVideoKey][1];
+    const int wrist_w = cameras[kWristVideoKey][0], wrist_h = cameras[kWristVideoKey][1];
+    for (const Json& r : records) {
+      if (r.at("cameras") != cameras) {
+        throw std::runtime_error("export: episode " + r.at("source").get<std::string>() +
+                                 " has other camera sizes than " +
+                                 records[0].at("source").get<std::string>() +
+                                 "; one LeRobot dataset has one size per camera");
+      }
+    }
+    Json video_info{{kMainVideoKey, LeRobotVideoInfo(main_w, main_h, options_.codec)},
+                    {kWristVideoKey, LeRobotVideoInfo(wrist_w, wrist_h, options_.codec)}};
+    Json info{{"codebase_version", "v2.1"},
+              {"robot_type", "panda"},
+              {"total_episodes", episodes.size()},
+              {"total_frames", frames},
+              {"total_tasks", tasks.size()},
+              {"total_videos", 2 * episodes.size()},
+              {"total_chunks", (episodes.size() + kChunkSize - 1) / kChunkSize},
+              {"chunks_size", kChunkSize},
+              {"fps", kFps},
+              {"splits", LeRobotSplits(episodes)},
+              {"data_path", "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"},
+              {"video_path",
+               "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"},
+              {"features", LeRobotFeatures(main_w, main_h, wrist_w, wrist_h, video_info)}};
+    WriteFileReplacing((meta / "episodes.jsonl").string(), episodes_jsonl);
+    WriteFileReplacing((meta / "episodes_stats.jsonl").string(), stats_jsonl);
+    WriteFileReplacing((meta / "tasks.jsonl").string(), tasks_jsonl);
+    WriteFileReplacing((meta / "stats.json").string(), AggregateLeRobotStats(stats).dump(4) + "\n");
+    WriteFileReplacing((meta / "info.json").string(), info.dump(4) + "\n");
   }
-  Json video_info{{kMainVideoKey, LeRobotVideoInfo(main_w, main_h, options_.codec)},
-                  {kWristVideoKey, LeRobotVideoInfo(wrist_w, wrist_h, options_.codec)}};
-  Json info{{"codebase_version", "v2.1"},
-            {"robot_type", "panda"},
-            {"total_episodes", episodes.size()},
-            {"total_frames", frames},
-            {"total_tasks", tasks.size()},
-            {"total_videos", 2 * episodes.size()},
-            {"total_chunks", (episodes.size() + kChunkSize - 1) / kChunkSize},
-            {"chunks_size", kChunkSize},
-            {"fps", kFps},
-            {"splits", LeRobotSplits(episodes)},
-            {"data_path", "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"},
-            {"video_path",
-             "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"},
-            {"features", LeRobotFeatures(main_w, main_h, wrist_w, wrist_h, video_info)}};
-  WriteFileReplacing((meta / "episodes.jsonl").string(), episodes_jsonl);
-  WriteFileReplacing((meta / "episodes_stats.jsonl").string(), stats_jsonl);
-  WriteFileReplacing((meta / "tasks.jsonl").string(), tasks_jsonl);
-  WriteFileReplacing((meta / "stats.json").string(), AggregateLeRobotStats(stats).dump(4) + "\n");
-  WriteFileReplacing((meta / "info.json").string(), info.dump(4) + "\n");
+};
+
+}  // namespace
+
+std::unique_ptr<DatasetExporter> MakeLeRobotV21Exporter(const ExportOptions& options) {
+  return std::make_unique<LeRobotV21Exporter>(options);
 }
 
 }  // namespace wiser::datasets

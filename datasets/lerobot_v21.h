@@ -13,19 +13,7 @@
 
 namespace wiser::datasets {
 
-class LeRobotV21Exporter : public DatasetExporter {
- public:
-  explicit LeRobotV21Exporter(ExportOptions options);
-  std::string Format() const override { return "lerobot-v2.1"; }
-  std::vector<ExportUnit> Plan(const std::vector<DemoEpisodeRef>& episodes) const override;
-  nlohmann::ordered_json WriteUnit(const ExportUnit& unit,
-                           const std::vector<DemoEpisodeRef>& episodes) const override;
-  void Finish(const std::vector<DemoEpisodeRef>& episodes, const std::vector<ExportUnit>& units,
-              const std::vector<nlohmann::ordered_json>& records) const override;
-
- private:
-  ExportOptions options_;
-};
+std::unique_ptr<DatasetExporter> MakeLeRobotV21Exporter(const ExportOptions& options);
 
 // Task index of each instruction: in order of first appearance.
 std::map<std::string, std::int64_t> LeRobotTaskIndices(const std::vector<DemoEpisodeRef>& episodes);

@@ -14,7 +14,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <set>
+#include <regex>
 #include <stdexcept>
 
 #include "benchmark/cli/cli_flags.h"
@@ -53,6 +53,19 @@ double CpuSeconds() {
              1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   }
   return total;
+}
+
+// Removes what a killed export left half-written: the temporary files the
+// writers name "<file>.<pid>.part" (one export per OUT at a time).
+void RemoveStaleTemporaries(const fs::path& dir) {
+  const std::regex temporary(R"(.*\.[0-9]+\.part$)");
+  std::vector<fs::path> stale;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (entry.is_regular_file() && std::regex_match(entry.path().filename().string(), temporary)) {
+      stale.push_back(entry.path());
+    }
+  }
+  for (const fs::path& path : stale) fs::remove(path);
 }
 
 Json ReadJson(const fs::path& path) {
@@ -140,6 +153,7 @@ int ExportCommand(const std::vector<std::string>& args) {
                              "folder");
   }
   fs::create_directories(markers);
+  RemoveStaleTemporaries(out_dir);
   datasets::WriteFileReplacing((state / "config.json").string(), config.dump(2) + "\n");
 
   std::vector<std::size_t> todo;

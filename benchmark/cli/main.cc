@@ -28,7 +28,7 @@ const Command kCommands[] = {
      wiser::benchmark::ExpertCommand},
     {"demos", "write the demonstration dataset (HDF5 per category and split, resumable)",
      wiser::benchmark::DemosCommand},
-    {"export", "write demonstrations as a training dataset (LeRobot), resumable",
+    {"export", "write demonstrations as a training dataset (LeRobot, RLDS), resumable",
      wiser::benchmark::ExportCommand},
     {"eval", "evaluate a policy (built-in, or a WebSocket policy server) into a run folder",
      wiser::benchmark::EvalCommand},

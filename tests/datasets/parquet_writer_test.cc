@@ -76,7 +76,7 @@ TEST(ExportFactories, NameTheValidChoices) {
     MakeExporter("lerobot-v9", ExportOptions{});
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("unknown format 'lerobot-v9'; valid: lerobot-v2.1"));
+    EXPECT_THAT(e.what(), HasSubstr("unknown format 'lerobot-v9'; valid: lerobot-v2.1, rlds"));
   }
   try {
     ParseVideoCodec("vp9");
