@@ -85,7 +85,7 @@ int ExportCommand(const std::vector<std::string>& args) {
                    "training code reads, into OUT (docs/datasets.md). Re-running the same command\n"
                    "resumes: finished episodes (or shards) are kept.",
                    "DEMOS OUT --format " + formats + " [flags]");
-  flags.AddChoice("format", &format, "dataset format (required)", datasets::ExportFormats());
+  flags.AddString("format", &format, "dataset format (required): " + formats);
   flags.AddChoice("split", &split,
                   "which demonstrations: train (the ones to fine-tune on), test (the test tasks' "
                   "ground-truth trajectories) or both, train first",
@@ -105,6 +105,16 @@ int ExportCommand(const std::vector<std::string>& args) {
                      " positional arguments; usage: wiser export DEMOS OUT --format " + formats);
   }
   if (format.empty()) throw UsageError("--format is required; valid: " + formats);
+  if (format == "lerobot-v3" || format == "lerobot-v3.0") {
+    throw UsageError("--format " + format +
+                     " is not written yet; valid: " + formats +
+                     ". LeRobot converts a v2.1 dataset to v3.0 with its own "
+                     "lerobot.datasets.v30.convert_dataset_v21_to_v30 (docs/datasets.md)");
+  }
+  const auto& valid = datasets::ExportFormats();
+  if (std::find(valid.begin(), valid.end(), format) == valid.end()) {
+    throw UsageError("--format: '" + format + "' is invalid; valid: " + formats);
+  }
   const std::string demos_dir = positionals[0], out_dir = positionals[1];
 
   std::vector<datasets::DemoEpisodeRef> episodes;

@@ -341,6 +341,9 @@ def main():
     r = run(wiser, "export", demos_dir, os.path.join(work, "x"), "--format", "nope")
     check(r.returncode == 2 and "valid: " in r.stderr and "lerobot-v2.1" in r.stderr,
           "an unknown --format exits 2 naming the valid ones: " + r.stderr.strip()[-200:])
+    r = run(wiser, "export", demos_dir, os.path.join(work, "x"), "--format", "lerobot-v3")
+    check(r.returncode == 2 and "not written yet" in r.stderr and "convert_dataset_v21_to_v30" in r.stderr,
+          "--format lerobot-v3 is refused, naming LeRobot's converter")
     r = run(wiser, "export", demos_dir, os.path.join(work, "x"), "--format", fmt, "--jobz", "2")
     check(r.returncode == 2 and "--jobz" in r.stderr, "an unknown flag exits 2")
     r = run(wiser, "export", os.path.join(work, "missing"), os.path.join(work, "x"), "--format", fmt)
