@@ -28,5 +28,6 @@ int LeaderboardCommand(const std::vector<std::string>& args);
 int WebCommand(const std::vector<std::string>& args);
 int CorpusCommand(const std::vector<std::string>& args);  // wiser-mini pretraining corpus
 int FactsCommand(const std::vector<std::string>& args);   // scene facts for Python
+int ExportCommand(const std::vector<std::string>& args);  // demos as LeRobot / RLDS datasets
 
 }  // namespace wiser::benchmark
