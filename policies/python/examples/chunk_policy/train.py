@@ -201,31 +201,15 @@ def warmup_steps(t):
     return used
 
 
-def train(config, args):
-    t_start = time.monotonic()
-    load_start = os.getloadavg()
-    revision = git_revision()  # the code that trains, not whatever is checked out at the end
-    blas = blas_library()
-    if "/blas/" in blas:
-        print(f"train: matrix products go through the reference BLAS ({blas}); with OpenBLAS "
-              "(Debian: libopenblas0-openmp, which scripts/install-deps.sh installs) training is "
-              "about 4.5 times faster", file=sys.stderr)
-    d, m, t = config["data"], config["model"], config["train"]
-    torch.set_num_threads(t["threads"])
-    torch.manual_seed(config["seed"])
-    torch.use_deterministic_algorithms(True)
-    os.makedirs(args.out, exist_ok=True)
-    cache = args.cache or os.path.join(
-        args.demos, "cache-chunk-policy-{}x{}-{}x{}".format(*d["main_size"], *d["wrist_size"]))
-    cache_info = data_lib.prepare(args.demos, cache, d["main_size"], d["wrist_size"], args.jobs)
-    prepare_s = time.monotonic() - t_start
-    demos = data_lib.Demonstrations(cache)
+def split_trajectories(demos, d, demos_dir):
+    """The training trajectories and the held-out sets data.val_episodes / data.val_categories
+    name: (training categories, training ids, {set name: ids}). Raises ValueError naming a bad
+    category or an empty training set."""
     categories = d["categories"] or demos.categories()
     unknown = sorted(set(categories) - set(demos.categories()))
     if unknown:
-        print(f"train: data.categories {unknown} are not in {args.demos}; present: "
-              f"{', '.join(demos.categories())}", file=sys.stderr)
-        return 1
+        raise ValueError(f"data.categories {unknown} are not in {demos_dir}; present: "
+                         f"{', '.join(demos.categories())}")
     train_cats = [c for c in categories if c not in d["val_categories"]]
     train_ids = demos.trajectories(categories=train_cats, exclude_episodes=d["val_episodes"])
     if d["trajectories"] is not None:
@@ -238,11 +222,14 @@ def train(config, args):
         val_sets["val_categories"] = demos.trajectories(categories=d["val_categories"])
     val_sets = {k: v for k, v in val_sets.items() if len(v)}
     if len(train_ids) == 0:
-        print("train: no training trajectories left after the hold-outs", file=sys.stderr)
-        return 1
-    print(f"train: {len(train_ids)} training trajectories ({len(train_cats)} categories), "
-          + ", ".join(f"{k} {len(v)}" for k, v in val_sets.items()), file=sys.stderr, flush=True)
+        raise ValueError("no training trajectories left after the hold-outs")
+    return train_cats, train_ids, val_sets
 
+
+def make_net(config, demos, train_ids):
+    """The network, its text inputs and the rows of every demonstration's instruction, with the
+    normalisation statistics of the training trajectories."""
+    m = config["model"]
     instructions = [demos.meta[i]["instruction"] for i in train_ids]
     text = TextInputs.for_training(config, instructions)
     text_rows = text([mm["instruction"] for mm in demos.meta])
@@ -254,30 +241,31 @@ def train(config, args):
     net.delta_mean.copy_(stats[2])
     net.delta_std.copy_(stats[3])
     print(f"train: parameters {describe(net)}", file=sys.stderr, flush=True)
+    return net, text, text_rows, vocab_size
 
-    batches = Batches(demos, text_rows, m["horizon"], t["shift_px"])
-    rng = np.random.default_rng(config["seed"])
-    val_rng = np.random.default_rng(config["seed"] + 1)
-    val_samples = {k: (val_rng.choice(v, t["val_samples"]),
-                       val_rng.integers(0, demos.frames, t["val_samples"]))
-                   for k, v in val_sets.items()}
-    optimizer = torch.optim.AdamW(net.parameters(), lr=t["lr"], weight_decay=t["weight_decay"],
-                                  foreach=True)
 
-    warmup = warmup_steps(t)
-
+def lr_schedule(t, warmup):
+    """Linear warm-up over `warmup` steps, then cosine from train.lr to train.min_lr."""
     def lr_at(step):
         if step < warmup:
             return t["lr"] * (step + 1) / warmup
         span = max(1, t["steps"] - warmup)
         cos = 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / span)))
         return t["min_lr"] + (t["lr"] - t["min_lr"]) * cos
+    return lr_at
 
-    log_path = os.path.join(args.out, "train_log.jsonl")
+
+def optimise(net, config, demos, batches, train_ids, val_samples, lr_at, log_path):
+    """The training loop; writes log_path (atomically, at the end). Returns (validation history,
+    final loss EMA, final loss, seconds). Raises ValueError on a loss that is not finite."""
+    t = config["train"]
+    rng = np.random.default_rng(config["seed"])
+    optimizer = torch.optim.AdamW(net.parameters(), lr=t["lr"], weight_decay=t["weight_decay"],
+                                  foreach=True)
     log = open(log_path + ".partial", "w")
     replan = config["serve"]["replan_steps"]
     history = []
-    ema = None
+    ema = value = None
     train_start = time.monotonic()
     bar = progress_bar(t["steps"], "train")
     for step in range(t["steps"]):
@@ -292,8 +280,7 @@ def train(config, args):
         optimizer.step()
         value = float(loss)
         if not math.isfinite(value):
-            print(f"train: the loss is {value} at step {step}; lower train.lr", file=sys.stderr)
-            return 1
+            raise ValueError(f"the loss is {value} at step {step}; lower train.lr")
         ema = value if ema is None else 0.98 * ema + 0.02 * value
         done = step + 1
         if done % 50 == 0 or done == t["steps"]:
@@ -313,7 +300,42 @@ def train(config, args):
     bar.close()
     log.close()
     os.replace(log_path + ".partial", log_path)
-    train_s = time.monotonic() - train_start
+    return history, ema, value, time.monotonic() - train_start
+
+
+def train(config, args):
+    t_start = time.monotonic()
+    load_start = os.getloadavg()
+    revision = git_revision()  # the code that trains, not whatever is checked out at the end
+    blas = blas_library()
+    if "/blas/" in blas:
+        print(f"train: matrix products go through the reference BLAS ({blas}); with OpenBLAS "
+              "(Debian: libopenblas0-openmp, which scripts/install-deps.sh installs) training is "
+              "about 4.5 times faster", file=sys.stderr)
+    d, m, t = config["data"], config["model"], config["train"]
+    torch.set_num_threads(t["threads"])
+    torch.manual_seed(config["seed"])
+    torch.use_deterministic_algorithms(True)
+    os.makedirs(args.out, exist_ok=True)
+    cache = args.cache or os.path.join(
+        args.demos, "cache-chunk-policy-{}x{}-{}x{}".format(*d["main_size"], *d["wrist_size"]))
+    cache_info = data_lib.prepare(args.demos, cache, d["main_size"], d["wrist_size"], args.jobs)
+    prepare_s = time.monotonic() - t_start
+    demos = data_lib.Demonstrations(cache)
+    train_cats, train_ids, val_sets = split_trajectories(demos, d, args.demos)
+    print(f"train: {len(train_ids)} training trajectories ({len(train_cats)} categories), "
+          + ", ".join(f"{k} {len(v)}" for k, v in val_sets.items()), file=sys.stderr, flush=True)
+    net, text, text_rows, vocab_size = make_net(config, demos, train_ids)
+
+    batches = Batches(demos, text_rows, m["horizon"], t["shift_px"])
+    val_rng = np.random.default_rng(config["seed"] + 1)
+    val_samples = {k: (val_rng.choice(v, t["val_samples"]),
+                       val_rng.integers(0, demos.frames, t["val_samples"]))
+                   for k, v in val_sets.items()}
+    warmup = warmup_steps(t)
+    history, ema, value, train_s = optimise(net, config, demos, batches, train_ids, val_samples,
+                                            lr_schedule(t, warmup),
+                                            os.path.join(args.out, "train_log.jsonl"))
 
     checkpoint = os.path.join(args.out, "policy.pt")
     extra = {"text_feature_dim": text.feature_dim(),
