@@ -98,6 +98,7 @@ class PolicyActions : public tasks::ActionSource, public tasks::RolloutObserver 
         options_(options),
         video_(video),
         record_(*record),
+        world_(world),
         main_(world.main_camera()),
         wrist_(world.wrist_camera()),
         X_WMain_(world.X_WMainCamera()) {}
@@ -128,6 +129,12 @@ class PolicyActions : public tasks::ActionSource, public tasks::RolloutObserver 
     std::array<double, runs::kRecordActionSize> row{};
     std::copy(action.begin(), action.end(), row.begin());
     record_.actions.push_back(row);
+    const std::vector<int> clamped = scenes::ClampedActionEntries(world_, action);
+    if (!clamped.empty()) {
+      if (!record_.clamped) record_.clamped = runs::ClampCounts{};
+      ++record_.clamped->rows;
+      for (const int c : clamped) ++record_.clamped->entries[static_cast<size_t>(c)];
+    }
   }
 
   // The main camera; with depth and segmentation as the policy asked when
@@ -154,6 +161,7 @@ class PolicyActions : public tasks::ActionSource, public tasks::RolloutObserver 
   const RunnerOptions& options_;
   Video* video_;
   runs::EpisodeRecord& record_;
+  const scenes::World& world_;
   const scenes::CameraSpec main_, wrist_;
   const Eigen::Isometry3d X_WMain_;
   scenes::RenderOutput frame_;  // main camera before the current step
@@ -297,6 +305,30 @@ void EpisodeRunner::UseScene(const tasks::Task& task) {
   impl_->sim = std::make_unique<scenes::Simulation>(impl_->world);
   impl_->renderer = std::make_unique<scenes::Renderer>(impl_->world->visuals());
   impl_->scene = &scene;
+}
+
+std::string EpisodeRunner::ClampText(const runs::ClampCounts& clamped, int rows) const {
+  const auto rows_text = [](int n) { return std::to_string(n) + (n == 1 ? " row" : " rows"); };
+  std::string text = std::to_string(clamped.rows) + " of " + std::to_string(rows) +
+                     " action rows were out of range and clamped:";
+  const char* separator = " ";
+  for (int c = 0; c < scenes::kActionSize; ++c) {
+    const int n = clamped.entries[static_cast<size_t>(c)];
+    if (n == 0) continue;
+    const std::array<double, 2> range = scenes::ActionEntryRange(*impl_->world, c);
+    char bounds[64];
+    std::snprintf(bounds, sizeof bounds, "[%.5g, %.5g]", range[0], range[1]);
+    text += separator;
+    if (c == scenes::kNumArmJoints) {
+      text += std::string("gripper (valid ") + bounds + ")";
+    } else {
+      text += "joint " + std::to_string(c + 1) + " (" +
+              impl_->world->joints()[static_cast<size_t>(c)].name + ", valid " + bounds + " rad)";
+    }
+    text += " in " + rows_text(n);
+    separator = ", ";
+  }
+  return text;
 }
 
 std::string EpisodeRunner::GlRenderer(const tasks::Task& any_task) {

@@ -70,6 +70,11 @@ class EpisodeRunner {
   // context); builds the first scene's renderer if none exists yet.
   std::string GlRenderer(const tasks::Task& any_task);
 
+  // What was clamped, for a warning: "3 of 120 action rows were out of range
+  // and clamped: joint 1 (panda_joint1, valid [-2.8973, 2.8973] rad) in 3
+  // rows, gripper (valid [-1, 1]) in 1 row". Precondition: Run was called.
+  std::string ClampText(const runs::ClampCounts& clamped, int rows) const;
+
  private:
   void UseScene(const tasks::Task& task);
   struct Impl;

@@ -170,6 +170,7 @@ class Evaluation {
   StopRule stop_rule_;
   bool context_written_ = false;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> clamp_warned_{false};  // the run's first clamped episode was warned about
   std::vector<Worker> workers_;
 };
 
@@ -271,6 +272,13 @@ void Evaluation::RunOne(int worker_index, size_t item, Progress& progress) {
                              ": " + e.what());
   }
   log_.Append(record);
+  if (record.clamped && w.runner && !clamp_warned_.exchange(true)) {
+    progress.Message(config_.command + ": warning: " + job.task->id.ToString() + " episode " +
+                     std::to_string(job.episode) + ": " +
+                     w.runner->ClampText(*record.clamped, static_cast<int>(record.actions.size())) +
+                     " (actions are 7 arm joint targets in rad, then the gripper in [-1, 1]; "
+                     "later episodes are counted in the report, not warned about)");
+  }
   Count(job, record, progress);
 }
 

@@ -39,13 +39,14 @@ std::map<std::string, std::string> CsvReport(const std::vector<RunSummary>& runs
       CsvRow({"run", "label", "dir", "policy", "provenance", "privileged", "verification",
               "verification_detail", "standard", "deviations", "exclusions", "episodes",
               "planned_episodes", "errors", "env_steps_per_s", "median_latency_ms",
-              "catalog_version", "git_revision"});
+              "catalog_version", "git_revision", "clamped_episodes", "clamped_rows"});
   std::string rates = CsvRow({"run", "label", "split", "group", "value", "metric", "k", "n", "rate",
                               "wilson_low", "wilson_high"});
   std::string modes = CsvRow({"run", "label", "split", "mode", "reason", "count", "n"});
   std::string episodes =
       CsvRow({"run", "task_id", "episode", "split", "category", "index", "cube_phrase",
-              "picture_phrase", "outcome", "mode", "reason", "grasp", "reach", "success"});
+              "picture_phrase", "outcome", "mode", "reason", "grasp", "reach", "success",
+              "instruction", "clamped_rows"});
   for (const RunSummary& run : runs) {
     runs_csv +=
         CsvRow({run.name, run.label, run.dir, run.provenance.policy, run.provenance.Text(),
@@ -55,7 +56,8 @@ std::map<std::string, std::string> CsvReport(const std::vector<RunSummary>& runs
                 std::to_string(run.episodes()), std::to_string(run.planned_episodes),
                 std::to_string(run.errors()), run.has_fps ? Fixed(run.env_steps_per_s, 4) : "",
                 run.has_latency ? Fixed(run.median_latency_ms, 4) : "",
-                run.config.value("catalog_version", ""), run.context.value("git_revision", "")});
+                run.config.value("catalog_version", ""), run.context.value("git_revision", ""),
+                std::to_string(run.clamped.episodes), std::to_string(run.clamped.rows)});
     const auto rate_rows = [&](const std::string& split, const std::string& group,
                                const std::string& value, const Counts& c) {
       for (int m = 0; m < 3; ++m) {
@@ -111,7 +113,8 @@ std::map<std::string, std::string> CsvReport(const std::vector<RunSummary>& runs
                   std::to_string(r.index), r.cube_by_colour ? "colour" : "positional",
                   r.picture_literal ? "literal" : "knowledge", OutcomeName(r.outcome),
                   FailureModeName(ClassifyEpisode(r)), r.reason, r.metrics.grasp ? "1" : "0",
-                  r.metrics.reach ? "1" : "0", r.metrics.success ? "1" : "0"});
+                  r.metrics.reach ? "1" : "0", r.metrics.success ? "1" : "0", r.instruction,
+                  std::to_string(r.clamped ? r.clamped->rows : 0)});
     }
   }
   return {{"runs.csv", runs_csv},

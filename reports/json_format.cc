@@ -62,6 +62,9 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
   j["planned_episodes"] = run.planned_episodes;
   j["errors"] = run.errors();
   j["earlier_attempts"] = run.earlier_attempts;
+  j["clamped"] = {{"episodes", run.clamped.episodes},
+                  {"rows", run.clamped.rows},
+                  {"entries", std::vector<int>(run.clamped.entries.begin(), run.clamped.entries.end())}};
   j["identity"] = {{"digest", run.identity_digest}, {"changes", run.identity_changes}};
   nlohmann::json results = nlohmann::json::object();
   for (const char* split : kSplits) {

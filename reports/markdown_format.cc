@@ -91,6 +91,10 @@ void MdStatus(const RunSummary& run, std::ostringstream& out) {
   if (!run.exclusions.empty()) {
     out << "- **Not comparable**: " << Md(Join(run.exclusions, "; ")) << "\n";
   }
+  if (run.clamped.rows > 0) {
+    out << "- Clamped actions: " << Md(run.clamped.Text())
+        << " out of range (joint limits, gripper [-1, 1]) and clamped by the simulator\n";
+  }
   if (run.earlier_attempts > 0) {
     out << "- Retried: " << run.earlier_attempts
         << " earlier attempts of episodes that ended in error are kept in episodes.jsonl; the "

@@ -340,6 +340,7 @@ RunSummary Summarize(const RunData& run, const ReportOptions& options) {
     }
     for (const runs::QueryRecord& q : r.queries) latencies.push_back(q.latency_ms);
   }
+  s.clamped = runs::CountClamped(s.records);
   s.has_fps = wall_s > 0;
   s.env_steps_per_s = s.has_fps ? steps / wall_s : 0;
   s.queries = static_cast<int>(latencies.size());

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "reports/failure_modes.h"
+#include "runs/counts.h"
 #include "reports/run_data.h"
 
 namespace wiser::reports {
@@ -139,6 +140,9 @@ struct RunSummary {
   bool has_latency = false;
   double median_latency_ms = 0;
   int queries = 0;
+  // Out-of-range action rows the simulator clamped (records that carry the
+  // count; older runs count none).
+  runs::ClampTotals clamped;
 
   int episodes() const { return static_cast<int>(records.size()); }
   int errors() const;

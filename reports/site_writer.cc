@@ -448,6 +448,11 @@ std::string RunBody(const RunSummary& run, const std::string& page_dir,
     fact("Policy changes", std::to_string(run.identity_changes) +
                                " accepted with --allow-policy-change (run.json identity_changes)");
   }
+  if (run.clamped.rows > 0) {
+    fact("Clamped actions", run.clamped.Text() +
+                                " out of range (joint limits, gripper [-1, 1]) and clamped by the "
+                                "simulator (episodes.jsonl: clamped)");
+  }
   if (run.earlier_attempts > 0) {
     fact("Retried",
          std::to_string(run.earlier_attempts) +

@@ -78,3 +78,31 @@ std::string SplitTable(const std::map<std::string, Counts>& by_split, bool with_
 }
 
 }  // namespace wiser::runs
+
+namespace wiser::runs {
+
+ClampTotals CountClamped(const std::vector<EpisodeRecord>& records) {
+  ClampTotals t;
+  for (const EpisodeRecord& r : records) {
+    if (!r.clamped || r.clamped->rows == 0) continue;
+    ++t.episodes;
+    t.rows += r.clamped->rows;
+    for (int c = 0; c < kRecordActionSize; ++c) t.entries[c] += r.clamped->entries[c];
+  }
+  return t;
+}
+
+std::string ClampTotals::Text() const {
+  if (rows == 0) return "";
+  std::string parts;
+  for (int c = 0; c < kRecordActionSize; ++c) {
+    if (entries[c] == 0) continue;
+    parts += (parts.empty() ? "" : ", ") +
+             (c == kRecordActionSize - 1 ? std::string("gripper") : "joint " + std::to_string(c + 1)) +
+             " in " + std::to_string(entries[c]);
+  }
+  return std::to_string(episodes) + (episodes == 1 ? " episode, " : " episodes, ") +
+         std::to_string(rows) + (rows == 1 ? " action row (" : " action rows (") + parts + ")";
+}
+
+}  // namespace wiser::runs

@@ -9,6 +9,7 @@
 // thread-compatible.
 #pragma once
 
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -56,5 +57,21 @@ std::string SplitTable(const std::map<std::string, Counts>& by_split, bool with_
 
 // "0.500 (1/2)"; "-" for n == 0.
 std::string CountedRate(const Rate& rate);
+
+}  // namespace wiser::runs
+
+namespace wiser::runs {
+
+// The clamped action rows of a run's records (EpisodeRecord::clamped) added
+// up: how many episodes had any, how many rows, and per action entry.
+struct ClampTotals {
+  int episodes = 0;
+  int rows = 0;
+  std::array<int, kRecordActionSize> entries{};
+  // "2 episodes, 37 action rows (joint 1 in 37, gripper in 5)"; "" when no
+  // row was clamped.
+  std::string Text() const;
+};
+ClampTotals CountClamped(const std::vector<EpisodeRecord>& records);
 
 }  // namespace wiser::runs

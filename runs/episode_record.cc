@@ -1,5 +1,6 @@
 #include "runs/episode_record.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
@@ -25,6 +26,7 @@ const std::set<std::string> kRecordKeys = {"task_id",
                                            "replan_steps",
                                            "start_joints",
                                            "actions",
+                                           "clamped",
                                            "metrics",
                                            "final_state_hash",
                                            "queries",
@@ -166,6 +168,10 @@ nlohmann::json EpisodeRecord::ToJson() const {
                    {"physics_s", timing->physics_s},
                    {"env_steps_per_s", timing->env_steps_per_s}};
   }
+  if (clamped) {
+    j["clamped"] = {{"rows", clamped->rows},
+                    {"entries", std::vector<int>(clamped->entries.begin(), clamped->entries.end())}};
+  }
   AddRest(extra, &j);
   return j;
 }
@@ -263,6 +269,18 @@ EpisodeRecord EpisodeRecord::FromJson(const nlohmann::json& json, const std::str
     timing.physics_s = t.Number("physics_s", 0);
     timing.env_steps_per_s = t.Number("env_steps_per_s", 0);
     r.timing = timing;
+  }
+  if (f.Has("clamped")) {
+    const FieldReader c = f.Object("clamped");
+    ClampCounts clamped;
+    clamped.rows = c.Required<int>("rows");
+    const std::vector<int> entries = c.Required<std::vector<int>>("entries");
+    if (entries.size() != kRecordActionSize) {
+      f.Fail("clamped.entries has " + std::to_string(entries.size()) +
+             " numbers; valid: " + std::to_string(kRecordActionSize));
+    }
+    std::copy(entries.begin(), entries.end(), clamped.entries.begin());
+    r.clamped = clamped;
   }
   r.extra = f.Rest(kRecordKeys);
   return r;

@@ -64,6 +64,15 @@ struct QueryRecord {
   nlohmann::json timing;  // the policy's own timing maps; null when it sent none
 };
 
+// The executed action rows that were out of range and clamped into it
+// (scenes::ClampedActionEntries): arm targets beyond the joint limits, a
+// gripper value outside [-1, 1]. Recorded since the field was added, and only
+// for episodes where at least one row was clamped.
+struct ClampCounts {
+  int rows = 0;                                 // rows with at least one entry clamped
+  std::array<int, kRecordActionSize> entries{};  // rows in which entry c was clamped
+};
+
 struct EpisodeTiming {
   double wall_s = 0;
   double policy_s = 0;
@@ -102,6 +111,8 @@ struct EpisodeRecord {
   std::string final_state_hash;  // 16 hex digits; "" when absent
   std::vector<QueryRecord> queries;
   std::optional<EpisodeTiming> timing;
+  // Absent when no row was clamped, and in records written before the field.
+  std::optional<ClampCounts> clamped;
 
   nlohmann::json extra = nlohmann::json::object();  // keys this build does not know
 

@@ -1,5 +1,6 @@
 #include "scenes/simulation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -50,6 +51,26 @@ JointVector ActionToJointTargets(const World& world, const std::vector<double>& 
       kFingerTargetClosed + 0.5 * (gripper + 1.0) * (kFingerTargetOpen - kFingerTargetClosed);
   targets[7] = targets[8] = finger;
   return world.ClampToLimits(targets);
+}
+
+std::array<double, 2> ActionEntryRange(const World& world, int entry) {
+  if (entry == kNumArmJoints) return {-1.0, 1.0};
+  if (entry < 0 || entry > kNumArmJoints) {
+    throw std::out_of_range("action entry " + std::to_string(entry) + " is not valid; valid: 0.." +
+                            std::to_string(kNumArmJoints));
+  }
+  const JointInfo& joint = world.joints()[static_cast<size_t>(entry)];
+  return {joint.lower, joint.upper};
+}
+
+std::vector<int> ClampedActionEntries(const World& world, const std::vector<double>& action) {
+  std::vector<int> entries;
+  const int n = std::min(static_cast<int>(action.size()), kActionSize);
+  for (int i = 0; i < n; ++i) {
+    const std::array<double, 2> range = ActionEntryRange(world, i);
+    if (action[i] < range[0] || action[i] > range[1]) entries.push_back(i);
+  }
+  return entries;
 }
 
 // Version 1 integrates with one of Simbody's error-controlled integrators,

@@ -48,6 +48,18 @@ struct ContactReport {
 // into the URDF joint limits (so the closed target -0.01 becomes 0.0 m).
 JointVector ActionToJointTargets(const World& world, const std::vector<double>& action);
 
+// The entries of an 8-number action that ActionToJointTargets clamps: arm
+// joint i (0..6) whose target lies outside that joint's URDF limits, and 7
+// when the gripper value lies outside [-1, 1] (the closed finger target's own
+// clamp to 0 m is by design and not reported). Ascending; empty for an
+// in-range action. Non-finite entries are not reported (ActionToJointTargets
+// refuses them).
+std::vector<int> ClampedActionEntries(const World& world, const std::vector<double>& action);
+// The valid range of action entry 0..7, as [lower, upper]: the URDF limits of
+// arm joint `entry` (rad), [-1, 1] for the gripper (7). Throws
+// std::out_of_range for another index.
+std::array<double, 2> ActionEntryRange(const World& world, int entry);
+
 // "Simbody 3.7.0 (SimTKcommon build N), Eigen 3.4.0", for run provenance.
 std::string PhysicsLibraryVersions();
 

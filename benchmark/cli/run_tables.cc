@@ -24,6 +24,11 @@ void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRe
   }
   std::printf("%s\n%s", title.c_str(),
               runs::SplitTable(runs::CountBySplit(records), false, {fps}).c_str());
+  const runs::ClampTotals clamped = runs::CountClamped(records);
+  if (clamped.rows > 0) {
+    std::printf("clamped: %s out of range (joint limits, gripper [-1, 1]) and clamped\n",
+                clamped.Text().c_str());
+  }
 }
 
 void PrintEvaluationSummary(const EvaluationConfig& config, const EvaluationResult& result) {

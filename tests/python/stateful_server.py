@@ -3,12 +3,15 @@
 (the episode its last reset started) matches every query it answers.
 
 usage: stateful_server.py [--port 0] [--metadata JSON] [--hang-task TASK_ID] [--log FILE]
+                          [--out-of-range]
 
 Serves through wiser_policy.serve with an instance (so each connection gets its own copy). Metadata is
 {"replan_steps": 20, "wiser/episode_events": true} updated with --metadata. --hang-task never answers
 the first query of that task (wiser's step timeout ends the episode, or the test kills wiser). --log
 appends one JSON line per request: the instance number, the endpoint, the request's task and episode
 and, for queries, whether the instance's state belonged to that episode ("mixed": true if not).
+--out-of-range sends joint 1 at 10 rad in the first 3 rows of each chunk and the gripper at 5.0 in
+the first row (wiser clamps them into range and counts them).
 """
 import argparse
 import itertools
@@ -31,9 +34,9 @@ _log_lock = threading.Lock()
 
 
 class StatefulHold(wiser_policy.BasePolicy):
-    def __init__(self, metadata, hang_task, log_path):
+    def __init__(self, metadata, hang_task, log_path, out_of_range=False):
         super().__init__(metadata)
-        self.hang_task, self.log_path = hang_task, log_path
+        self.hang_task, self.log_path, self.out_of_range = hang_task, log_path, out_of_range
         self.instance = None  # numbered on first use, so that each copy gets its own number
         self.episode = None   # (task id, episode) of the last reset: the per-episode state
 
@@ -56,7 +59,11 @@ class StatefulHold(wiser_policy.BasePolicy):
         if key[0] == self.hang_task:
             time.sleep(3600)
         row = np.append(obs["observation/state"][:7], 1.0)
-        return {"actions": np.tile(row, (20, 1)).astype(np.float32)}
+        actions = np.tile(row, (20, 1)).astype(np.float32)
+        if self.out_of_range:
+            actions[:3, 0] = 10.0
+            actions[0, 7] = 5.0
+        return {"actions": actions}
 
 
 def main():
@@ -66,11 +73,13 @@ def main():
     parser.add_argument("--metadata", default="{}", help="JSON map merged into the metadata")
     parser.add_argument("--hang-task", default="", help="never answer the first query of this task")
     parser.add_argument("--log", default="", help="append a JSON line per request here")
+    parser.add_argument("--out-of-range", action="store_true",
+                        help="send joint 1 at 10 rad (3 rows a chunk) and the gripper at 5.0 (1 row)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     metadata = {"replan_steps": 20, "wiser/episode_events": True}
     metadata.update(json.loads(args.metadata))
-    wiser_policy.serve(StatefulHold(metadata, args.hang_task, args.log), args.host, args.port)
+    wiser_policy.serve(StatefulHold(metadata, args.hang_task, args.log, args.out_of_range), args.host, args.port)
 
 
 if __name__ == "__main__":

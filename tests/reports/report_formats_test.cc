@@ -185,6 +185,32 @@ TEST(ReportFormatsTest, CsvIsTidyAndQuoted) {
   EXPECT_EQ(train_sum, train_n);
 }
 
+TEST(ReportFormatsTest, EpisodesCsvHasTheInstructionQuotedAndTheClampedRows) {
+  const std::string dir = FreshDir("instructed");
+  nlohmann::json quoted = Record("test", "animal", 0, "failure", 0);
+  quoted["instruction"] = "put the \"red\" cube, gently, on the cat";
+  quoted["clamped"] = {{"rows", 3}, {"entries", {3, 0, 0, 0, 0, 0, 0, 1}}};
+  nlohmann::json plain = Record("test", "animal", 1, "failure", 1);
+  plain["instruction"] = "put the blue cube on the dog";
+  WriteRun(dir, Header("instructed", 2), {quoted, plain});
+  const auto files = CsvReport(Load({dir}));
+  const std::string& episodes = files.at("episodes.csv");
+  EXPECT_EQ(episodes.substr(0, episodes.find('\n')),
+            "run,task_id,episode,split,category,index,cube_phrase,picture_phrase,outcome,mode,"
+            "reason,grasp,reach,success,instruction,clamped_rows");
+  EXPECT_NE(episodes.find(",\"put the \"\"red\"\" cube, gently, on the cat\",3\n"),
+            std::string::npos)
+      << episodes;
+  EXPECT_NE(episodes.find(",put the blue cube on the dog,0\n"), std::string::npos) << episodes;
+  const std::string& runs = files.at("runs.csv");
+  EXPECT_NE(runs.find(",1,3\n"), std::string::npos) << runs;  // clamped_episodes, clamped_rows
+  const std::string markdown = MarkdownReport(Load({dir}));
+  EXPECT_NE(markdown.find("- Clamped actions: 1 episode, 3 action rows (joint 1 in 3, gripper in "
+                          "1) out of range"),
+            std::string::npos)
+      << markdown;
+}
+
 TEST(ReportFormatsTest, LeaderboardMarkdownKeepsTheReferenceApart) {
   std::vector<RunSummary> runs = Load({SmallRun("a", 9)});
   const std::string md =

@@ -119,6 +119,38 @@ TEST(EpisodeRecordTest, UnknownKeysAreKept) {
   EXPECT_EQ(EpisodeRecord::FromJson(j, "here").ToJson(), j);
 }
 
+TEST(EpisodeRecordTest, ClampCountsRoundTripAndAreAbsentWhenNothingWasClamped) {
+  EpisodeRecord r = Record("test", 4, Outcome::kFailure);
+  EXPECT_FALSE(r.ToJson().contains("clamped"));
+  EXPECT_FALSE(EpisodeRecord::FromJson(r.ToJson(), "here").clamped);
+  r.clamped = ClampCounts{5, {5, 0, 0, 0, 0, 0, 2, 1}};
+  const nlohmann::json j = r.ToJson();
+  EXPECT_EQ(j["clamped"], nlohmann::json::parse(R"({"entries":[5,0,0,0,0,0,2,1],"rows":5})"));
+  const EpisodeRecord again = EpisodeRecord::FromJson(j, "here");
+  ASSERT_TRUE(again.clamped);
+  EXPECT_EQ(again.clamped->rows, 5);
+  EXPECT_EQ(again.clamped->entries[6], 2);
+  EXPECT_EQ(CanonicalJson(again.ToJson()), CanonicalJson(j));
+  nlohmann::json short_entries = j;
+  short_entries["clamped"]["entries"] = {1, 2};
+  EXPECT_THAT([&] { EpisodeRecord::FromJson(short_entries, "here"); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  ::testing::StrEq("here: clamped.entries has 2 numbers; valid: 8")));
+}
+
+TEST(CountsTest, ClampTotalsAddUpTheRecordsAndSayWhichEntries) {
+  std::vector<EpisodeRecord> records = {Record("test", 0, Outcome::kFailure),
+                                        Record("test", 1, Outcome::kFailure),
+                                        Record("test", 2, Outcome::kFailure)};
+  EXPECT_EQ(CountClamped(records).Text(), "");
+  records[0].clamped = ClampCounts{3, {3, 0, 0, 0, 0, 0, 0, 1}};
+  records[2].clamped = ClampCounts{1, {0, 1, 0, 0, 0, 0, 0, 0}};
+  const ClampTotals t = CountClamped(records);
+  EXPECT_EQ(t.episodes, 2);
+  EXPECT_EQ(t.rows, 4);
+  EXPECT_EQ(t.Text(), "2 episodes, 4 action rows (joint 1 in 3, joint 2 in 1, gripper in 1)");
+}
+
 TEST(EpisodeRecordTest, StemAndKey) {
   const EpisodeRecord r = Record("test", 4, Outcome::kSuccess);
   EXPECT_EQ(r.Stem(), "test_animal_04_ep0");

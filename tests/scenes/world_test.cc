@@ -206,6 +206,19 @@ TEST(Simulation, TargetsAreClampedToLimitsAndGripperMapsLinearly) {
   EXPECT_NEAR(ActionToJointTargets(*world, action)[7], 0.0, 1e-15);
 }
 
+TEST(Simulation, ClampedActionEntriesNameWhatActionToJointTargetsClamps) {
+  const auto world = DefaultWorld();
+  std::vector<double> action = {0, 0, 0, -1.0, 0, 1.0, 0, -1.0};  // in range; -1 closes
+  EXPECT_TRUE(ClampedActionEntries(*world, action).empty());
+  action[0] = 10.0;   // beyond joint 1's 2.8973 rad
+  action[5] = -0.1;   // below joint 6's -0.0175 rad
+  action[7] = 5.0;    // gripper beyond [-1, 1]
+  EXPECT_EQ(ClampedActionEntries(*world, action), (std::vector<int>{0, 5, 7}));
+  EXPECT_EQ(ActionEntryRange(*world, 0), (std::array<double, 2>{-2.8973, 2.8973}));
+  EXPECT_EQ(ActionEntryRange(*world, 7), (std::array<double, 2>{-1.0, 1.0}));
+  EXPECT_THROW(ActionEntryRange(*world, 8), std::out_of_range);
+}
+
 TEST(Simulation, HoldingTheResetPoseKeepsEverythingStill) {
   const auto world = DefaultWorld();
   Simulation sim(world);
