@@ -23,10 +23,11 @@ int ReportCommand(const std::vector<std::string>& args) {
                    "Grasp / Reach / Success of run folders, laid out like the paper's Table 1\n"
                    "(each rate with n and a Wilson 95% interval), with rollout speed, policy\n"
                    "latency and breakdowns: per category, by cube and picture phrasing, and\n"
-                   "failure modes (docs/reports.md). Prints Markdown to stdout; --out DIR also\n"
-                   "writes the chosen format's files (csv: runs, rates, failure_modes,\n"
-                   "episodes; json: report.json; tex: table.tex, categories.tex; markdown:\n"
-                   "report.md). The same runs give byte-identical files.",
+                   "failure modes (docs/reports.md). Prints Markdown to stdout; --out DIR writes\n"
+                   "the chosen format's files instead (csv: runs, rates, failure_modes,\n"
+                   "episodes; json: report.json; tex: table.tex, categories.tex) and names\n"
+                   "them on stderr; markdown with --out prints and writes report.md. The same\n"
+                   "runs give byte-identical files.",
                    "RUN... [flags]");
   flags.AddChoice("format", &format, "file format written with --out",
                   {"markdown", "csv", "json", "tex"});
@@ -40,11 +41,15 @@ int ReportCommand(const std::vector<std::string>& args) {
   }
   const std::vector<reports::RunSummary> runs =
       SummarizeRuns("report", dirs, ReportOptionsFor(tasks.Load()));
-  const std::string markdown = reports::MarkdownReport(runs);
-  std::cout << markdown;
+  // stdout carries what was asked: the Markdown, or nothing when another
+  // format goes to files (so `> file` never mixes two formats).
+  if (format == "markdown") std::cout << reports::MarkdownReport(runs);
   if (!out.empty()) {
-    reports::WriteFiles(out, reports::ReportFiles(format, runs));
-    std::fprintf(stderr, "wiser report: wrote %s files to %s\n", format.c_str(), out.c_str());
+    const auto files = reports::ReportFiles(format, runs);
+    reports::WriteFiles(out, files);
+    std::string names;
+    for (const auto& [name, text] : files) names += (names.empty() ? "" : ", ") + name;
+    std::fprintf(stderr, "wiser report: wrote %s to %s\n", names.c_str(), out.c_str());
   }
   return 0;
 }
