@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <msgpack/version.hpp>
 #include <mutex>
 #include <opencv2/core/version.hpp>
@@ -25,6 +26,8 @@
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
+
+namespace fs = std::filesystem;
 namespace {
 
 int ParseNonNegative(const std::string& text, const std::string& what) {
@@ -85,6 +88,18 @@ nlohmann::json PolicyInfoJson(const policies::PolicyInfo& info) {
           {"episode_events", info.episode_events},
           {"parameters", info.parameters},
           {"weights", info.weights}};
+}
+
+// The label of a run without --label: the `policy` its metadata declares,
+// else what kind of policy it is.
+std::string DefaultRunLabel(const std::string& policy, const nlohmann::json& metadata) {
+  if (metadata.is_object() && metadata.contains("policy") && metadata["policy"].is_string() &&
+      !metadata["policy"].get<std::string>().empty()) {
+    return metadata["policy"].get<std::string>();
+  }
+  if (policy == "socket") return "socket policy";
+  if (policy == "dial-in") return "dial-in policy";
+  return policy;
 }
 
 // A policy's detail (a traceback, say) as it was sent, indented under the
@@ -236,6 +251,7 @@ void Evaluation::WriteContext(const policies::PolicyInfo& info, int replan_steps
   const bool resumed = log_.resumed();
   log_.UpdateHeader([&](runs::RunHeader& h) {
     runs::RunContext& context = h.context;
+    if (h.config.label.empty()) h.config.label = DefaultRunLabel(config_.policy, info.metadata);
     if (!context.replan_steps) {
       context.replan_steps = replan_steps;
       context.policy = PolicyInfoJson(info);
@@ -325,6 +341,7 @@ EvaluationResult Evaluation::Run() {
   result_.folder_missing = CountMissing(plan_, run.records);
   result_.folder_errors = run.errors();
   result_.records = std::move(run.records);
+  result_.label = run.header.config.label;
   return result_;
 }
 }  // namespace
@@ -409,6 +426,11 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
   if (plan.empty()) throw std::invalid_argument("no episode to run: the selection is empty");
   runs::RunHeader header;
   header.config = RunConfigOf(catalog, config);
+  // Without --label a resume keeps the folder's label (the default the first
+  // connection chose, or the fixed one of older builds), so the configs match.
+  if (config.label.empty() && fs::exists(runs::HeaderPath(config.run_dir))) {
+    header.config.label = runs::ReadRunFolder(config.run_dir).header.config.label;
+  }
   header.operational = RunOperationalOf(config);
   header.context = BuildContext(config.command_line);
   header.context.planned_episodes = static_cast<int>(plan.size());

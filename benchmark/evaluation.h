@@ -75,6 +75,9 @@ struct EvaluationResult {
   int errors = 0;            // outcome error, this invocation
   bool stopped = false;      // --on-error stop, fail-fast, or a run-stopping policy error
   std::string stop_reason;
+  // The run's label: config.label, else the folder's, else the default set at
+  // the first connection (DefaultRunLabel); "" if no policy ever connected.
+  std::string label;
   // The folder as it stands at the end.
   int folder_errors = 0;   // planned episodes whose latest attempt is an error
   int folder_missing = 0;  // planned episodes without a record

@@ -258,9 +258,41 @@ const char* VerificationName(Verification v) {
   return "?";
 }
 
+namespace {
+
+// A digest cut to what tells runs apart: "sha256:0123abcd" of
+// "sha256:0123abcd...", a long hex string to its first 8 digits.
+std::string ShortDigest(const std::string& value) {
+  const auto hex = [](const std::string& s) {
+    return !s.empty() && s.find_first_not_of("0123456789abcdefABCDEF") == std::string::npos;
+  };
+  const std::string prefix = "sha256:";
+  if (value.rfind(prefix, 0) == 0 && value.size() > prefix.size() + 8 &&
+      hex(value.substr(prefix.size()))) {
+    return value.substr(0, prefix.size() + 8);
+  }
+  if (value.size() >= 32 && hex(value)) return value.substr(0, 8);
+  return value;
+}
+
+}  // namespace
+
 std::string Provenance::ShortText() const {
+  // The metadata's own name of the policy leads; the other model details
+  // follow with digests cut short (Text() has them whole).
   std::string text = name.empty() ? policy : name;
-  if (!model_details.empty()) text += " (" + common::Join(model_details) + ")";
+  std::vector<std::string> rest;
+  for (const std::string& detail : model_details) {
+    const size_t eq = detail.find('=');
+    const std::string key = detail.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : detail.substr(eq + 1);
+    if (key == "policy" && !value.empty()) {
+      text = value;
+    } else {
+      rest.push_back(key + "=" + ShortDigest(value));
+    }
+  }
+  if (!rest.empty()) text += " (" + common::Join(rest) + ")";
   if (text.size() > kShortTextChars) {
     size_t cut = kShortTextChars - 3;
     while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;  // UTF-8

@@ -62,8 +62,10 @@ struct Provenance {
   std::vector<std::string> details;
   // "expert (builtin; above_m=0.05, ...)"
   std::string Text() const;
-  // The name and what model it runs, for tables that must stay narrow:
-  // "socket (model=tiny-vla)", "gwm-mpc"; at most kShortTextChars characters.
+  // The name (the metadata's `policy` when it has one) and what model it
+  // runs, digests cut to 8 hex digits, for tables that must stay narrow:
+  // "tiny-vla (checkpoint=sha256:0123abcd)", "socket (model=tiny-vla)",
+  // "gwm-mpc"; at most kShortTextChars characters.
   std::string ShortText() const;
   // The metadata details that name a model (checkpoint=..., model=...), kept
   // apart for ShortText.

@@ -62,7 +62,8 @@ int EvalCommand(const std::vector<std::string>& args) {
     throw UsageError("--policy '" + policy + "' is not valid; valid: " +
                      policies::BuiltinPolicyNames() + ", ws://HOST:PORT");
   }
-  if (c.label.empty()) c.label = c.policy == "socket" ? "socket policy" : c.policy;
+  // A socket policy's label, when --label is not given, is the metadata's
+  // `policy` (RunEvaluation sets it at the first connection).
   if (dry_run) {
     for (const EpisodeJob& job : PlanEpisodes(catalog, c)) {
       std::printf("%d %s episode %d\n", job.plan_index, job.task->id.ToString().c_str(),

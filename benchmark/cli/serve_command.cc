@@ -112,7 +112,8 @@ int ServeCommand(const std::vector<std::string>& args) {
                c.jobs, c.jobs == 1 ? "" : "s", dial_in.connections_log.c_str());
   std::fflush(stderr);
   c.endpoint = "ws://" + host + ":" + std::to_string(server->port());
-  if (c.label.empty()) c.label = "dial-in policy";
+  // Without --label the run is labelled by the metadata's `policy`
+  // (RunEvaluation sets it at the first connection).
   // One SocketPolicy per worker, and a fresh one after a policy error (the
   // evaluation's rule): each holds one slot of the server while it lives.
   policies::DialInServer* listener = server.get();
