@@ -1,5 +1,6 @@
 #include "reports/site_writer.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -143,6 +144,64 @@ std::string PolicyCell(const RunSummary& run) {
          E(run.provenance.ShortText()) + "</td>";
 }
 
+// A deviation's tag: its text up to the note on what the standard is
+// ("split 'test'" of "split 'test' (standard: both)").
+std::string DeviationTag(const std::string& deviation) {
+  const size_t note = deviation.find(" (");
+  return note == std::string::npos ? deviation : deviation.substr(0, note);
+}
+
+// The tags of a run's deviations, each with its whole text as a tooltip; the
+// legend under the table says each distinct one once.
+std::string DeviationCell(const RunSummary& run) {
+  std::string cell = "<td class=\"why\">";
+  for (size_t i = 0; i < run.deviations.size(); ++i) {
+    cell += (i ? "; " : "") + std::string("<span title=\"") + E(run.deviations[i]) + "\">" +
+            E(DeviationTag(run.deviations[i])) + "</span>";
+  }
+  return cell + "</td>";
+}
+
+// Every distinct deviation of the runs once, with how many runs depart that
+// way, grouped by the standard they depart from, which is said once:
+// "split 'test' in 2 runs (standard: both); 12 episodes in 1 run, 24 episodes
+// in 1 run (standard: 576, ...)". Groups and tags in order of first appearance.
+std::string DeviationLegend(const std::vector<RunSummary>& runs) {
+  struct Group {
+    std::string note;                                // "standard: both", "" for none
+    std::vector<std::pair<std::string, int>> tags;  // tag, runs
+  };
+  std::vector<Group> groups;
+  for (const RunSummary& run : runs) {
+    for (const std::string& d : run.deviations) {
+      const std::string tag = DeviationTag(d);
+      std::string note = d.substr(tag.size());
+      if (note.size() >= 3) note = note.substr(2, note.size() - 3);  // " (" ... ")"
+      auto group = std::find_if(groups.begin(), groups.end(),
+                                [&](const Group& g) { return g.note == note; });
+      if (group == groups.end()) group = groups.insert(groups.end(), Group{note, {}});
+      const auto it = std::find_if(group->tags.begin(), group->tags.end(),
+                                   [&](const auto& entry) { return entry.first == tag; });
+      if (it == group->tags.end()) {
+        group->tags.emplace_back(tag, 1);
+      } else {
+        ++it->second;
+      }
+    }
+  }
+  if (groups.empty()) return "";
+  std::string legend = "<p class=\"legend\">Departures: ";
+  for (size_t g = 0; g < groups.size(); ++g) {
+    legend += g ? "; " : "";
+    for (size_t t = 0; t < groups[g].tags.size(); ++t) {
+      const auto& [tag, n] = groups[g].tags[t];
+      legend += (t ? ", " : "") + E(tag) + " in " + std::to_string(n) + (n == 1 ? " run" : " runs");
+    }
+    if (!groups[g].note.empty()) legend += " (" + E(groups[g].note) + ")";
+  }
+  return legend + ".</p>\n";
+}
+
 std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
                       const std::map<const RunSummary*, std::string>& slugs,
                       const SiteOptions& options) {
@@ -182,11 +241,10 @@ std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
       << "<tbody>\n";
     for (const RunSummary& run : board.unranked) {
       b << "<tr class=\"unranked-run\">" << RunLink(run, slugs, "") << PolicyCell(run) << "<td>"
-        << VerificationBadge(run) << "</td><td class=\"why\">" << E(Join(run.deviations, "; "))
-        << "</td>" << SplitCells(run, true) << NumCell(std::to_string(run.errors()), run.errors())
+        << VerificationBadge(run) << "</td>" << DeviationCell(run) << SplitCells(run, true) << NumCell(std::to_string(run.errors()), run.errors())
         << "</tr>\n";
     }
-    b << "</tbody></table></div>\n</section>\n";
+    b << "</tbody></table></div>\n" << DeviationLegend(board.unranked) << "</section>\n";
   }
 
   if (!board.excluded.empty()) {

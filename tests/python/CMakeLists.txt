@@ -56,3 +56,7 @@ wiser_python_test(mini_language mini/language_test.py language_work 60)
 
 # The scene facts reader and the pooling functions (mini/camera.py, mini/pooling.py).
 wiser_python_test(mini_camera_pooling mini/camera_pooling_test.py camera_pooling_work 120)
+
+# Clamped actions counted and shown, the label from the metadata, what `report` prints, the
+# instruction in episodes.csv, the site's deviation tags (tests/python/clamp_report_test.py).
+wiser_python_test(python_clamp_report python/clamp_report_test.py clamp_report_work 600)

@@ -26,8 +26,9 @@ import time
 
 sys.dont_write_bytecode = True
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import test_support  # noqa: E402
 from test_support import (HERE, PYTHON, ROOT, Background, Checks, free_port, read_episodes,  # noqa
-                          run)
+                          run, tail)
 
 RUN_S = 300
 WISER_POLICY = os.path.join(ROOT, "policies", "python", "wiser_policy.py")
@@ -37,10 +38,6 @@ shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
 cache = os.path.join(work, "pictures")
 check = Checks()
-
-
-def tail(text, n=900):
-    return (text or "")[-n:].replace("\n", "\n     ")
 
 
 def read_json(path):
@@ -85,12 +82,7 @@ def table_row(stdout_or_stderr, split):
 
 def run_out(cmd, timeout_s=RUN_S):
     """(exit code or None, stdout, stderr)."""
-    try:
-        p = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                           errors="replace", timeout=timeout_s)
-        return p.returncode, p.stdout, p.stderr
-    except subprocess.TimeoutExpired as e:
-        return None, e.stdout or "", e.stderr or ""
+    return test_support.run_out(cmd, timeout_s)
 
 
 # ---- 1 and 2: errors are retried on resume; the exit code comes from the folder --------------------

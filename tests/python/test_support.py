@@ -139,6 +139,23 @@ def run(cmd, timeout_s):
         return None, stderr, time.monotonic() - start
 
 
+def run_out(cmd, timeout_s):
+    """(exit code or None on timeout, stdout, stderr): for checks on what a command prints."""
+    try:
+        p = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                           errors="replace", timeout=timeout_s)
+        return p.returncode, p.stdout, p.stderr
+    except subprocess.TimeoutExpired as e:
+        out, err = e.stdout or "", e.stderr or ""
+        return (None, out.decode(errors="replace") if isinstance(out, bytes) else out,
+                err.decode(errors="replace") if isinstance(err, bytes) else err)
+
+
+def tail(text, n=900):
+    """The last `n` characters of `text`, indented under a check's line."""
+    return (text or "")[-n:].replace("\n", "\n     ")
+
+
 def read_episodes(run_dir):
     """The records of RUN_DIR/episodes.jsonl in file order ([] if the file is missing)."""
     path = os.path.join(run_dir, "episodes.jsonl")
