@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "reports/failure_modes.h"
+#include "runs/counts.h"
 #include "reports/run_data.h"
 
 namespace wiser::reports {
@@ -61,8 +62,10 @@ struct Provenance {
   std::vector<std::string> details;
   // "expert (builtin; above_m=0.05, ...)"
   std::string Text() const;
-  // The name and what model it runs, for tables that must stay narrow:
-  // "socket (model=tiny-vla)", "gwm-mpc"; at most kShortTextChars characters.
+  // The name (the metadata's `policy` when it has one) and what model it
+  // runs, digests cut to 8 hex digits, for tables that must stay narrow:
+  // "tiny-vla (checkpoint=sha256:0123abcd)", "socket (model=tiny-vla)",
+  // "gwm-mpc"; at most kShortTextChars characters.
   std::string ShortText() const;
   // The metadata details that name a model (checkpoint=..., model=...), kept
   // apart for ShortText.
@@ -139,6 +142,9 @@ struct RunSummary {
   bool has_latency = false;
   double median_latency_ms = 0;
   int queries = 0;
+  // Out-of-range action rows the simulator clamped (records that carry the
+  // count; older runs count none).
+  runs::ClampTotals clamped;
 
   int episodes() const { return static_cast<int>(records.size()); }
   int errors() const;

@@ -24,10 +24,15 @@ void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRe
   }
   std::printf("%s\n%s", title.c_str(),
               runs::SplitTable(runs::CountBySplit(records), false, {fps}).c_str());
+  const runs::ClampTotals clamped = runs::CountClamped(records);
+  if (clamped.rows > 0) {
+    std::printf("clamped: %s out of range (joint limits, gripper [-1, 1]) and clamped\n",
+                clamped.Text().c_str());
+  }
 }
 
 void PrintEvaluationSummary(const EvaluationConfig& config, const EvaluationResult& result) {
-  PrintRunSummary("wiser " + config.command + "  " + config.label + "  (" +
+  PrintRunSummary("wiser " + config.command + "  " + result.label + "  (" +
                       std::to_string(result.records.size()) + " of " +
                       std::to_string(result.planned) + " planned episodes in " + config.run_dir +
                       ")",
