@@ -25,7 +25,8 @@ nlohmann::json ReplayVerdict::ToJson() const {
 }
 
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
-                        const std::string& picture_cache, int jobs) {
+                        const std::string& picture_cache, int jobs,
+                        std::vector<std::string> command) {
   const runs::RunFolder run = runs::ReadRunFolder(run_dir);
   ReplayVerdict verdict;
   verdict.run_dir = run_dir;
@@ -110,7 +111,8 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
   progress.Finish();
   std::sort(verdict.mismatches.begin(), verdict.mismatches.end());
   nlohmann::json out = verdict.ToJson();
-  out["context"] = BuildContext({"wiser", "replay", run_dir}).ToJson();
+  if (command.empty()) command = {"wiser", "replay", run_dir, "--jobs", std::to_string(jobs)};
+  out["context"] = BuildContext(command).ToJson();
   common::WriteFileAtomically(runs::ReplayPath(run_dir), runs::PrettyJson(out));
   return verdict;
 }

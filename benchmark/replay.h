@@ -29,7 +29,10 @@ struct ReplayVerdict {
 // was made with (config.physics_version; 1 for runs that predate the field),
 // and writes RUN/replay.json. Throws std::runtime_error if the folder is not
 // a readable run or names a physics version this build does not have.
+// `command` is the command line recorded in replay.json's context; empty:
+// `wiser replay RUN --jobs JOBS`.
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
-                        const std::string& picture_cache, int jobs);
+                        const std::string& picture_cache, int jobs,
+                        std::vector<std::string> command = {});
 
 }  // namespace wiser::benchmark

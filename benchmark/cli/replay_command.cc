@@ -39,7 +39,10 @@ int ReplayCommand(const std::vector<std::string>& args) {
   if (positionals.size() != 1) throw UsageError("give one run folder: wiser replay RUN");
   const std::string& run_dir = positionals[0];
   const tasks::Catalog catalog = tasks.Load();
-  const ReplayVerdict verdict = ReplayRun(catalog, run_dir, tasks.picture_cache, jobs);
+  // The command as given, so replay.json records every flag (--jobs too).
+  std::vector<std::string> command{"wiser", "replay"};
+  command.insert(command.end(), args.begin(), args.end());
+  const ReplayVerdict verdict = ReplayRun(catalog, run_dir, tasks.picture_cache, jobs, command);
   PrintReplayVerdict(verdict);
   return verdict.ok() ? 0 : 1;
 }

@@ -247,6 +247,10 @@ code, stderr, _ = run(replay_cmd(uninterrupted), BOUND_S)
 want = verdict(uninterrupted)
 check(code == 0 and isinstance(want, dict) and want.get("verified") == 3,
       "replay: the uninterrupted replay verifies 3 episodes", stderr[-800:])
+with open(os.path.join(uninterrupted, "replay.json")) as f:
+    recorded = json.load(f).get("context", {}).get("command_line")
+check(recorded == ["wiser", *replay_cmd(uninterrupted)[1:]],
+      "replay: replay.json records the command line as given, --jobs included", str(recorded))
 
 killed_run = os.path.join(work, "replay_killed")
 shutil.copytree(run_dir, killed_run)
