@@ -25,6 +25,7 @@
 #include "scenes/simulation.h"
 #include "tasks/catalog.h"
 #include "tasks/metrics.h"
+#include "tasks/pictures.h"
 
 namespace wiser::benchmark {
 
@@ -33,7 +34,7 @@ struct RunnerOptions {
   int episode_steps = scenes::kEpisodeSteps;
   int wrist_size = 128;  // wrist camera width = height (px)
   int physics_version = scenes::kLatestPhysicsVersion;
-  std::string picture_cache = "wiser-cache/pictures";
+  std::string picture_cache = tasks::DefaultPictureCache();
   std::string video_dir;   // if set: write split_category_index_epN.mp4 here
   std::string frames_dir;  // if set: write the first and last main-camera frames (JPEG)
   scenes::PointCloudOptions point_cloud;

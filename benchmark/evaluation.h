@@ -62,7 +62,7 @@ struct EvaluationConfig {
   bool allow_policy_change = false;  // resume with another policy identity (recorded)
   bool videos = false;
   bool frames = true;
-  std::string picture_cache = "wiser-cache/pictures";
+  std::string picture_cache = tasks::DefaultPictureCache();
   std::string run_dir;
   std::vector<std::string> command_line;
 };

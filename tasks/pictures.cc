@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -438,5 +439,15 @@ std::string CachedPicture(const PictureSource& source, const std::string& cache_
   common::CommitTemporaryFile(part, path.string());
   return path.string();
 }
+
+std::string UserCacheDir() {
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  if (xdg != nullptr && xdg[0] == '/') return std::string(xdg) + "/wiser";
+  const char* home = std::getenv("HOME");
+  if (home != nullptr && home[0] != '\0') return std::string(home) + "/.cache/wiser";
+  return "wiser-cache";
+}
+
+std::string DefaultPictureCache() { return UserCacheDir() + "/pictures"; }
 
 }  // namespace wiser::tasks

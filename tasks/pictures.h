@@ -36,4 +36,14 @@ scenes::ImageRgb8 RenderPicture(const PictureSource& source, int size_px = 256);
 // atomically if not already there.
 std::string CachedPicture(const PictureSource& source, const std::string& cache_dir);
 
+// wiser's per-user cache folder: $XDG_CACHE_HOME/wiser if XDG_CACHE_HOME is
+// set to an absolute path (the XDG base directory rule), else
+// $HOME/.cache/wiser, else (no HOME) wiser-cache in the working directory.
+// Pictures go to its pictures/ unless --picture-cache says otherwise: one
+// cache for every folder a user runs wiser from.
+std::string UserCacheDir();
+
+// UserCacheDir() + "/pictures": the default of --picture-cache.
+std::string DefaultPictureCache();
+
 }  // namespace wiser::tasks

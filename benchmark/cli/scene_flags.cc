@@ -30,7 +30,9 @@ int PhysicsVersionFlag(const std::vector<std::string>& args) {
 void SceneFlags::Register(FlagParser& flags, const std::vector<std::string>& args) {
   physics_version = PhysicsVersionFlag(args);
   physics = scenes::PhysicsOptions::ForVersion(physics_version);
-  flags.AddString("cards-dir", &cards_dir, "folder for the test-card scene's generated pictures");
+  flags.AddString("cards-dir", &cards_dir,
+                  "folder for the test-card scene's generated pictures (per user: "
+                  "$XDG_CACHE_HOME/wiser/cards, else ~/.cache/wiser/cards)");
   flags.AddInt("wrist-size", &wrist_size,
                "wrist camera width and height in pixels (224 reproduces the original code)", 16,
                2048);

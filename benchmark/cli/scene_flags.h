@@ -11,6 +11,7 @@
 
 #include "benchmark/cli/cli_flags.h"
 #include "scenes/world.h"
+#include "tasks/pictures.h"
 
 namespace wiser::benchmark {
 
@@ -20,7 +21,7 @@ namespace wiser::benchmark {
 int PhysicsVersionFlag(const std::vector<std::string>& args);
 
 struct SceneFlags {
-  std::string cards_dir = "wiser-cache/cards";
+  std::string cards_dir = tasks::UserCacheDir() + "/cards";
   int wrist_size = 128;
   int physics_version = scenes::kLatestPhysicsVersion;
   scenes::PhysicsOptions physics;

@@ -16,7 +16,9 @@ void TaskFlags::Register(FlagParser& flags, const std::string& default_split) {
   flags.AddString("categories", &categories, "comma-separated category names (empty: all)");
   flags.AddString("filter", &filter,
                   "regex searched in task ids split/category/index (empty: all)");
-  flags.AddString("picture-cache", &picture_cache, "folder for generated pictures");
+  flags.AddString("picture-cache", &picture_cache,
+                  "folder for generated pictures (default: $XDG_CACHE_HOME/wiser/pictures, else "
+                  "~/.cache/wiser/pictures)");
 }
 
 tasks::Catalog TaskFlags::Load() const {

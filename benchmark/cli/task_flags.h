@@ -7,6 +7,7 @@
 
 #include "benchmark/cli/cli_flags.h"
 #include "tasks/catalog.h"
+#include "tasks/pictures.h"
 #include "tasks/task_selection.h"
 
 namespace wiser::benchmark {
@@ -17,7 +18,7 @@ struct TaskFlags {
   std::string split = "both";
   std::string categories;  // comma-separated
   std::string filter;
-  std::string picture_cache = "wiser-cache/pictures";
+  std::string picture_cache = tasks::DefaultPictureCache();
 
   void Register(FlagParser& flags, const std::string& default_split = "both");
   // Loads the catalog or the asset pack. Throws UsageError for bad

@@ -121,6 +121,28 @@ for f in main.png wrist.png main_depth.png main_segmentation.png main_robot_only
     failures=$((failures + 1))
   fi
 done
+# The caches are per user, not per working directory: $XDG_CACHE_HOME/wiser, else ~/.cache/wiser.
+mkdir -p "$work/elsewhere"
+check "render's cards go to \$XDG_CACHE_HOME/wiser/cards by default" 0 "wrote main.png" \
+  bash -c "cd '$work/elsewhere' && XDG_CACHE_HOME='$work/xdg' HOME='$work/home' \
+    '$wiser' render --out '$work/render_xdg'"
+check "without XDG_CACHE_HOME, ~/.cache/wiser/cards" 0 "wrote main.png" \
+  bash -c "cd '$work/elsewhere' && env -u XDG_CACHE_HOME HOME='$work/home' \
+    '$wiser' render --out '$work/render_home'"
+for dir in "$work/xdg/wiser/cards" "$work/home/.cache/wiser/cards"; do
+  checks=$((checks + 1))
+  if [ -z "$(ls -A "$dir" 2>/dev/null)" ]; then
+    echo "FAIL no pictures in the per-user cache $dir"
+    failures=$((failures + 1))
+  fi
+done
+checks=$((checks + 1))
+if [ -e "$work/elsewhere/wiser-cache" ]; then
+  echo "FAIL render wrote a wiser-cache/ into its working directory"
+  failures=$((failures + 1))
+fi
+check "--picture-cache defaults to \$XDG_CACHE_HOME/wiser/pictures" 0 \
+  "default: $work/xdg/wiser/pictures" env XDG_CACHE_HOME="$work/xdg" "$wiser" eval --help
 check "facts needs --out" 2 "--out: give the JSON file to write" "$wiser" facts
 check "facts writes the file" 0 "wrote $work/facts.json" "$wiser" facts --out "$work/facts.json" \
   --cards-dir "$work/cards"
