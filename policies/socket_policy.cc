@@ -155,8 +155,16 @@ transport::Message SocketPolicy::Dial(Clock::time_point deadline) {
               std::to_string(options_.connect_timeout.count() / 1000) + " s: " + last_error);
     }
     if (options_.log) {
-      options_.log("cannot connect to " + url_ + " (" + last_error + "); retrying in " +
-                   std::to_string(backoff.count()) + " ms");
+      // The first line says how long the retries go on and how to change
+      // that: a wrong port otherwise costs the whole timeout in silence.
+      std::string line = "cannot connect to " + url_ + " (" + last_error + "); retrying in " +
+                         std::to_string(backoff.count()) + " ms";
+      if (attempts == 1) {
+        line += ", for up to " + std::to_string(options_.connect_timeout.count() / 1000) +
+                " s (--connect-timeout SECONDS changes that; check the port if the policy "
+                "server is already up)";
+      }
+      options_.log(line);
     }
     std::this_thread::sleep_for(backoff);
     backoff = std::min(backoff * 2, milliseconds(4000));

@@ -101,6 +101,10 @@ first = all_lines(run1)
 check(code == 1 and len(first) == 1 and first[0]["reason"] == "connect_failed",
       "1: with no server the first episode is connect_failed and the run stops, exit 1",
       f"exit {code}; {[(r['task_id'], r['reason']) for r in first]}; {tail(err)}")
+retries = [line for line in err.splitlines() if "retrying in" in line]
+check(retries and "for up to 1 s (--connect-timeout SECONDS changes that" in retries[0],
+      "1: the first retry message names --connect-timeout and how long the retries go on",
+      repr(retries[:2]))
 server = Background([PYTHON, "-B", os.path.join(HERE, "stateful_server.py"), "--port", str(port)],
                     "stateful server")
 if check(server.port() == port, "1: the server now listens on that port", server.stderr()):
