@@ -15,6 +15,7 @@
 #include "benchmark/progress.h"
 #include "benchmark/stop_rule.h"
 #include "benchmark/work_selection.h"
+#include "common/interrupts.h"
 #include "common/parallel_for.h"
 #include "common/revision.h"
 #include "common/text.h"
@@ -124,8 +125,9 @@ class Evaluation {
  public:
   Evaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
              const policies::PolicyFactory& factory, std::vector<EpisodeJob> plan,
-             runs::RunHeader header)
-      : catalog_(catalog),
+             runs::RunHeader header, common::Interrupts* interrupts)
+      : interrupts_(interrupts),
+        catalog_(catalog),
         config_(config),
         factory_(factory),
         plan_(std::move(plan)),
@@ -155,7 +157,13 @@ class Evaluation {
                     Progress& progress);
   void RunOne(int worker_index, size_t item, Progress& progress);
   void Count(const EpisodeJob& job, const runs::EpisodeRecord& record, Progress& progress);
+  void Interrupted(int signo);
 
+  common::Interrupts* const interrupts_;  // may be null
+  // Held for every write to the folder (a record, run.json), and by the
+  // interrupt handler until the process exits: no write is cut short and
+  // none starts after it. Taken after mutex_ where both are held.
+  std::mutex write_mutex_;
   const tasks::Catalog& catalog_;
   const EvaluationConfig& config_;
   const policies::PolicyFactory& factory_;
@@ -213,6 +221,7 @@ void Evaluation::GuardIdentity(const runs::RunHeader& stored, const policies::Po
   const runs::PolicyIdentity identity = IdentityOf(config_.policy, info);
   const IdentityVerdict verdict =
       CheckIdentity(stored.identity, identity, config_.allow_policy_change, config_.run_dir);
+  std::lock_guard<std::mutex> write(write_mutex_);
   if (verdict.kind == IdentityVerdict::Kind::kPin) {
     log_.UpdateHeader([&](runs::RunHeader& h) { h.identity = identity; });
   } else if (verdict.kind == IdentityVerdict::Kind::kChange) {
@@ -233,6 +242,7 @@ void Evaluation::GuardIdentity(const runs::RunHeader& stored, const policies::Po
 void Evaluation::WriteContext(const policies::PolicyInfo& info, int replan_steps,
                               const std::string& gl, Progress& progress) {
   const bool resumed = log_.resumed();
+  std::lock_guard<std::mutex> write(write_mutex_);
   log_.UpdateHeader([&](runs::RunHeader& h) {
     runs::RunContext& context = h.context;
     if (!context.replan_steps) {
@@ -270,8 +280,31 @@ void Evaluation::RunOne(int worker_index, size_t item, Progress& progress) {
     throw std::runtime_error(job.task->id.ToString() + " episode " + std::to_string(job.episode) +
                              ": " + e.what());
   }
-  log_.Append(record);
+  {
+    std::lock_guard<std::mutex> write(write_mutex_);
+    log_.Append(record);
+  }
   Count(job, record, progress);
+}
+
+// On the interrupt watcher's thread; the process exits when this returns.
+// Reads the counts from the folder: mutex_ may be held by a worker that waits
+// for write_mutex_.
+void Evaluation::Interrupted(int signo) {
+  std::lock_guard<std::mutex> write(write_mutex_);
+  std::string recorded;
+  try {
+    const runs::RunFolder run = runs::ReadRunFolder(config_.run_dir);
+    recorded = std::to_string(plan_.size() - CountMissing(plan_, run.records));
+  } catch (const std::exception& e) {
+    recorded = "(unknown: " + std::string(e.what()) + ")";
+  }
+  std::fprintf(stderr,
+               "\n%s: interrupted by %s: %s of %zu planned episodes are recorded in %s (the "
+               "episodes under way are not)\n%s: %s\n",
+               config_.command.c_str(), common::Interrupts::SignalName(signo), recorded.c_str(),
+               plan_.size(), config_.run_dir.c_str(), config_.command.c_str(),
+               ResumeHint(config_).c_str());
 }
 
 // Counts an appended record, reports an error, and applies the stop rule.
@@ -297,6 +330,17 @@ void Evaluation::Count(const EpisodeJob& job, const runs::EpisodeRecord& record,
 }
 
 EvaluationResult Evaluation::Run() {
+  // Cleared on every way out, before this object goes (SetHandler waits for a
+  // handler under way).
+  struct HandlerScope {
+    common::Interrupts* interrupts;
+    ~HandlerScope() {
+      if (interrupts != nullptr) interrupts->SetHandler(nullptr);
+    }
+  } scope{interrupts_};
+  if (interrupts_ != nullptr) {
+    interrupts_->SetHandler([this](int signo) { Interrupted(signo); });
+  }
   AnnouncePlan();
   Progress progress(config_.command, plan_.size(), plan_.size() - work_.todo.size());
   try {
@@ -396,7 +440,8 @@ runs::RunContext BuildContext(const std::vector<std::string>& command_line) {
 }
 
 EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
-                               const policies::PolicyFactory& factory) {
+                               const policies::PolicyFactory& factory,
+                               common::Interrupts* interrupts) {
   std::vector<EpisodeJob> plan = PlanEpisodes(catalog, config);
   if (plan.empty()) throw std::invalid_argument("no episode to run: the selection is empty");
   runs::RunHeader header;
@@ -404,8 +449,12 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
   header.operational = RunOperationalOf(config);
   header.context = BuildContext(config.command_line);
   header.context.planned_episodes = static_cast<int>(plan.size());
-  Evaluation evaluation(catalog, config, factory, std::move(plan), std::move(header));
+  Evaluation evaluation(catalog, config, factory, std::move(plan), std::move(header), interrupts);
   return evaluation.Run();
+}
+
+std::string ResumeHint(const EvaluationConfig& config) {
+  return "resume with: " + common::ShellQuoted(config.command_line);
 }
 
 }  // namespace wiser::benchmark

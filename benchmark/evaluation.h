@@ -21,7 +21,12 @@
 #include "policies/policy.h"
 #include "runs/run_header.h"
 #include "tasks/catalog.h"
+#include "tasks/pictures.h"
 #include "tasks/task_selection.h"
+
+namespace wiser::common {
+class Interrupts;
+}
 
 namespace wiser::benchmark {
 
@@ -94,8 +99,18 @@ std::vector<EpisodeJob> PlanEpisodes(const tasks::Catalog& catalog, const Evalua
 // Throws std::invalid_argument for an empty plan, std::runtime_error for
 // harness failures (unwritable folder, config mismatch on resume) and
 // PolicyChanged (the identity guard).
+//
+// With `interrupts` (not owned), a SIGINT or SIGTERM while it runs waits for
+// the write under way (a record, run.json), prints how many planned episodes
+// the folder holds (the episodes under way are not recorded) and the command
+// that resumes (config.command_line), and the process exits 130 or 143.
 EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationConfig& config,
-                               const policies::PolicyFactory& factory);
+                               const policies::PolicyFactory& factory,
+                               common::Interrupts* interrupts = nullptr);
+
+// The line that says how to resume the run of `config`: "resume with: wiser
+// eval ..." (its command line, quoted for a POSIX shell).
+std::string ResumeHint(const EvaluationConfig& config);
 
 // The context block of a run (versions, build, host, date).
 runs::RunContext BuildContext(const std::vector<std::string>& command_line);

@@ -4,6 +4,7 @@
 # library, Boost.Asio (header-only) and libcrypto, all private: the headers
 # include none of them.
 add_library(wiser_common file_io.cc text.cc numeric.cc digest.cc parallel_for.cc process_pool.cc
+            interrupts.cc
             ${CMAKE_CURRENT_BINARY_DIR}/revision.cc)
 
 # The revision stamp (common/revision.h): regenerated at every build, the file

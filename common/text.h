@@ -18,6 +18,11 @@ std::string Hex64(std::uint64_t value);
 // Lower-case hex of every byte: "00ff10".
 std::string HexBytes(const std::string& bytes);
 
+// The words as a POSIX shell reads them back: a word of only letters, digits
+// and `-_./=:,+@%` as it is, any other in single quotes ('it'\''s'); "" as ''.
+// ShellQuoted({"wiser", "eval", "--filter", "^a$"}) == "wiser eval --filter '^a$'".
+std::string ShellQuoted(const std::vector<std::string>& words);
+
 // printf's %g: "0.05", "1e-06", "20".
 std::string ShortNumber(double value);
 

@@ -1,5 +1,6 @@
 #include "policies/dial_in_server.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
@@ -45,6 +46,13 @@ std::string Dump(const nlohmann::json& j) {
 }
 
 }  // namespace
+
+std::string OtherPolicyMessage(const std::string& metadata, const std::string& run_metadata) {
+  return "metadata " + metadata +
+         " differs from that of the policy this run evaluates: " + run_metadata +
+         "; to evaluate this policy, start `wiser serve` again with a new --run-dir, or with "
+         "--allow-policy-change to take it into this run (recorded in run.json)";
+}
 
 std::string ReadToken(const std::string& token_file) {
   if (!token_file.empty()) {
@@ -135,10 +143,8 @@ std::optional<transport::Rejection> DialInServer::CheckMetadata(const transport:
   }
   std::lock_guard<std::mutex> lock(mutex_);
   if (run_metadata_ && Dump(*run_metadata_) != Dump(info.metadata)) {
-    return transport::Rejection{1008, "metadata " + Dump(info.metadata) +
-                                          " differs from that of the policy this run "
-                                          "evaluates: " +
-                                          Dump(*run_metadata_)};
+    return transport::Rejection{kCloseOtherPolicy, kOtherPolicyReason,
+                                OtherPolicyMessage(Dump(info.metadata), Dump(*run_metadata_))};
   }
   return std::nullopt;
 }
@@ -149,12 +155,24 @@ bool DialInServer::Adopt(const nlohmann::json& metadata, const std::string& peer
     std::lock_guard<std::mutex> lock(mutex_);
     if (!run_metadata_) run_metadata_ = metadata;
     // Compared as canonical text: a NaN in the metadata equals itself there.
-    if (Dump(*run_metadata_) == Dump(metadata)) return true;
-    refused = "metadata " + Dump(metadata) + " differs from that of the policy this run " +
-              "evaluates: " + Dump(*run_metadata_);
+    if (Dump(*run_metadata_) == Dump(metadata)) {
+      peak_ = std::max(peak_, ++live_);
+      return true;
+    }
+    refused = OtherPolicyMessage(Dump(metadata), Dump(*run_metadata_));
   }
-  Log("rejected", peer, refused, 1008);
+  Log("rejected", peer, refused, kCloseOtherPolicy);
   return false;
+}
+
+void DialInServer::Release() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  --live_;
+}
+
+bool DialInServer::PolicyWentAway() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return live_ < peak_;
 }
 
 void DialInServer::Log(const std::string& event, const std::string& peer, const std::string& detail,

@@ -8,7 +8,7 @@
 // busy) is closed with the fitting code and logged, never recorded as an
 // episode: the run goes on waiting for a valid policy. The metadata a resumed
 // run pinned, else that of the first policy a worker takes, is the run's; a later connection whose
-// metadata differs is refused (close 1008), so one run evaluates one policy.
+// metadata differs is refused (close kCloseOtherPolicy, 4008), so one run evaluates one policy.
 //
 // Log. Every connection's fate is one JSON line in `connections_log` (appended,
 // flushed per line; fields: time, event, peer, and where they apply
@@ -33,6 +33,18 @@
 #include "policies/transport/websocket.h"
 
 namespace wiser::policies {
+
+// The close code of a connection refused because its metadata differs from
+// that of the policy the run evaluates (the application range of RFC 6455).
+// Its close frame's reason is short (kOtherPolicyReason: reasons are cut at
+// 123 bytes); wiser_policy.py maps the code to the full message with the ways
+// out, and the server logs the metadata of both.
+constexpr std::uint16_t kCloseOtherPolicy = 4008;
+inline constexpr const char* kOtherPolicyReason =
+    "metadata differs from the policy this run evaluates";
+
+// The log line of such a refusal: both metadata maps and the ways out.
+std::string OtherPolicyMessage(const std::string& metadata, const std::string& run_metadata);
 
 struct DialInOptions {
   std::string host = "0.0.0.0";
@@ -80,6 +92,12 @@ class DialInServer {
   // fixes the run's metadata; later ones must match it. When they do not, the
   // connection from `peer` is logged as refused.
   bool Adopt(const nlohmann::json& metadata, const std::string& peer);
+  // The connection of a policy Adopt accepted has ended.
+  void Release();
+  // Whether fewer policies are under evaluation now than once were at the
+  // same time: a policy that was evaluated went away (it may dial in again,
+  // or its client gave up). A worker then waits only the reconnect timeout.
+  bool PolicyWentAway();
 
   // A line for the log: `event` ("connected", "closed", ...) of `peer`.
   void Log(const std::string& event, const std::string& peer, const std::string& detail,
@@ -91,9 +109,11 @@ class DialInServer {
   void OnEvent(const transport::ConnectionEvent& event);
 
   const DialInOptions options_;
-  std::mutex mutex_;  // guards log_, run_metadata_ and the log function
+  std::mutex mutex_;  // guards log_, run_metadata_, live_, peak_ and the log function
   std::FILE* log_ = nullptr;
   std::optional<nlohmann::json> run_metadata_;
+  int live_ = 0;  // policies adopted and not yet released
+  int peak_ = 0;  // the most there were at once
   // Last: destroyed first, so no transport callback outlives what it uses.
   std::unique_ptr<transport::WebSocketServer> server_;
 };

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "common/stopwatch.h"
+#include "common/text.h"
 #include "policies/openpi_messages.h"
 
 namespace wiser::policies {
@@ -55,15 +56,26 @@ SocketPolicy::~SocketPolicy() { Drop(1000, "evaluation finished"); }
 void SocketPolicy::Drop(std::uint16_t code, const std::string& reason) {
   if (socket_) {
     if (server_ != nullptr) server_->Log("closed", socket_->peer(), reason, code);
+    if (adopted_) server_->Release();
+    adopted_ = false;
     socket_->Close(code, reason);
     socket_.reset();
   }
 }
 
-transport::Message SocketPolicy::AcceptDialIn(Clock::time_point deadline) {
+transport::Message SocketPolicy::AcceptDialIn(Clock::time_point deadline, bool went_away) {
   const auto left =
       std::max(milliseconds(0), std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
   std::optional<transport::AcceptedConnection> c = slot_->Accept(left);
+  if (!c && went_away) {
+    throw PolicyError(
+        ErrorReason::kConnectFailed,
+        "the policy went away and none dialed in again on port " + std::to_string(server_->port()) +
+            " within the reconnect timeout of " +
+            common::ShortNumber(static_cast<double>(options_.reconnect_timeout.count()) / 1e3) +
+            " s: its client most likely gave up (wiser_policy.dial_in stops after "
+            "max_reconnects); start it again and resume the run");
+  }
   if (!c) {
     throw PolicyError(ErrorReason::kConnectFailed,
                       "no policy dialed in on port " + std::to_string(server_->port()) +
@@ -78,12 +90,26 @@ transport::Message SocketPolicy::AcceptDialIn(Clock::time_point deadline) {
 
 void SocketPolicy::EnsureConnected() {
   if (socket_) return;
-  const auto deadline = Clock::now() + options_.connect_timeout;
-  if (server_ != nullptr && options_.log) {
-    options_.log("waiting for a policy to dial in on port " + std::to_string(server_->port()));
+  auto deadline = Clock::now() + options_.connect_timeout;
+  bool went_away = false;
+  if (server_ != nullptr) {
+    went_away = options_.reconnect_timeout.count() > 0 &&
+                options_.reconnect_timeout < options_.connect_timeout && server_->PolicyWentAway();
+    const milliseconds wait = went_away ? options_.reconnect_timeout : options_.connect_timeout;
+    deadline = Clock::now() + wait;
+    if (options_.log) {
+      const std::string seconds = common::ShortNumber(static_cast<double>(wait.count()) / 1e3);
+      options_.log(went_away ? "the policy went away; waiting up to " + seconds +
+                                   " s (--reconnect-timeout) for it to dial in again on port " +
+                                   std::to_string(server_->port())
+                             : "waiting up to " + seconds +
+                                   " s (--connect-timeout) for a policy to dial in on port " +
+                                   std::to_string(server_->port()));
+    }
   }
   for (;;) {
-    const transport::Message first = server_ != nullptr ? AcceptDialIn(deadline) : Dial(deadline);
+    const transport::Message first =
+        server_ != nullptr ? AcceptDialIn(deadline, went_away) : Dial(deadline);
     if (first.text) {
       Drop(1002, "handshake failed");
       throw PolicyError(ErrorReason::kHandshakeInvalid,
@@ -106,10 +132,11 @@ void SocketPolicy::EnsureConnected() {
       // Another policy than the one this run evaluates (its metadata differs):
       // refused without an episode; wait for the right one.
       if (!server_->Adopt(info.metadata, socket_->peer())) {
-        socket_->Close(1008, "metadata differs from the policy this run evaluates");
+        socket_->Close(kCloseOtherPolicy, kOtherPolicyReason);
         socket_.reset();
         continue;
       }
+      adopted_ = true;
       server_->Log("connected", socket_->peer(), "evaluating");
     }
     if (info_) {

@@ -29,6 +29,11 @@ namespace wiser::policies {
 struct SocketOptions {
   std::chrono::milliseconds step_timeout{30000};     // per reply
   std::chrono::milliseconds connect_timeout{60000};  // all dial attempts / waiting for a client
+  // Dial-in: how long a worker waits once a policy that was evaluated went
+  // away (DialInServer::PolicyWentAway) before the run ends in
+  // connect_failed, so a run whose client gave up does not wait out
+  // connect_timeout. 0: connect_timeout.
+  std::chrono::milliseconds reconnect_timeout{0};
   std::size_t max_message_bytes = 64u << 20;
   // Progress and warnings (retries, reconnects); may be empty.
   std::function<void(const std::string&)> log;
@@ -57,7 +62,8 @@ class SocketPolicy : public Policy {
   void EnsureConnected();
   // Dial-in: the next connection a valid policy completed into this slot,
   // with its metadata frame; throws kConnectFailed when none came in time.
-  transport::Message AcceptDialIn(std::chrono::steady_clock::time_point deadline);
+  // `went_away`: the wait is the reconnect timeout (a policy went away).
+  transport::Message AcceptDialIn(std::chrono::steady_clock::time_point deadline, bool went_away);
   // Dial: connects (retrying with backoff until `deadline`) and reads the
   // policy server's metadata frame.
   transport::Message Dial(std::chrono::steady_clock::time_point deadline);
@@ -70,6 +76,7 @@ class SocketPolicy : public Policy {
   SocketOptions options_;
   std::unique_ptr<transport::WebSocket> socket_;
   std::optional<PolicyInfo> info_;  // from the first handshake
+  bool adopted_ = false;            // dial-in: socket_ holds a policy the server adopted
   double last_codec_ms_ = 0;
 };
 

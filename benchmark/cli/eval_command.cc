@@ -8,11 +8,14 @@
 #include "benchmark/cli/eval_flags.h"
 #include "benchmark/cli/run_tables.h"
 #include "benchmark/evaluation.h"
+#include "common/interrupts.h"
 #include "policies/socket_policy.h"
 
 namespace wiser::benchmark {
 
 int EvalCommand(const std::vector<std::string>& args) {
+  // First, before any thread starts (common/interrupts.h).
+  common::Interrupts interrupts("wiser eval");
   EvalFlags f;
   std::string policy;
   bool dry_run = false;
@@ -70,7 +73,7 @@ int EvalCommand(const std::vector<std::string>& args) {
     }
     return 0;
   }
-  const EvaluationResult result = RunEvaluation(catalog, c, factory);
+  const EvaluationResult result = RunEvaluation(catalog, c, factory, &interrupts);
   PrintEvaluationSummary(c, result);
   return result.ExitCode();
 }

@@ -38,6 +38,9 @@ void PrintEvaluationSummary(const EvaluationConfig& config, const EvaluationResu
                  config.retry_errors ? "running the same command again runs them again"
                                      : "kept (--retry-errors=false)");
   }
+  if (result.ExitCode() != 0) {
+    std::fprintf(stderr, "%s: %s\n", config.command.c_str(), ResumeHint(config).c_str());
+  }
 }
 
 }  // namespace wiser::benchmark

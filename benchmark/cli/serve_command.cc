@@ -13,6 +13,7 @@
 #include "benchmark/cli/eval_flags.h"
 #include "benchmark/cli/run_tables.h"
 #include "benchmark/evaluation.h"
+#include "common/interrupts.h"
 #include "policies/dial_in_server.h"
 #include "policies/socket_policy.h"
 #include "runs/run_folder.h"
@@ -33,9 +34,22 @@ std::optional<nlohmann::json> PinnedMetadata(const EvaluationConfig& c) {
   return run.header.identity->metadata;
 }
 
+// Removes the run folder `serve` created for a run that never started (the
+// listener was refused: no token, a port in use), if it holds nothing but an
+// empty connections log, so a refusal leaves no empty run behind.
+void RemoveUnstartedRun(const std::string& run_dir, const std::string& connections_log) {
+  std::error_code ec;
+  if (fs::exists(connections_log, ec) && fs::file_size(connections_log, ec) == 0) {
+    fs::remove(connections_log, ec);
+  }
+  if (fs::is_empty(run_dir, ec)) fs::remove(run_dir, ec);
+}
+
 }  // namespace
 
 int ServeCommand(const std::vector<std::string>& args) {
+  // First, before the listener's threads start (common/interrupts.h).
+  common::Interrupts interrupts("wiser serve");
   EvalFlags f;
   // Long enough for a policy to load a large checkpoint before it dials in.
   f.config.connect_timeout_s = 1800;
@@ -44,6 +58,7 @@ int ServeCommand(const std::vector<std::string>& args) {
   std::string token_file;
   bool no_token = false;
   double handshake_timeout_s = 10;
+  double reconnect_timeout_s = 0;
   FlagParser flags("serve",
                    "Listen for policies that dial in (clients on cluster nodes that cannot\n"
                    "open a port) and evaluate them: each connects with the token, sends its\n"
@@ -63,6 +78,11 @@ int ServeCommand(const std::vector<std::string>& args) {
   flags.AddDouble("handshake-timeout", &handshake_timeout_s,
                   "seconds a connection has from connecting to sending its metadata map", 0.1,
                   3600);
+  flags.AddDouble("reconnect-timeout", &reconnect_timeout_s,
+                  "seconds to wait for a policy that was evaluated and went away (its client "
+                  "gave up, or restarts) to dial in again before the run ends in connect_failed "
+                  "(running the same command resumes it); 0: the --handshake-timeout",
+                  0, 86400);
   f.Register(flags);
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
@@ -73,7 +93,12 @@ int ServeCommand(const std::vector<std::string>& args) {
   }
   const tasks::Catalog catalog = f.Finish(CommandLine("serve", args));
   EvaluationConfig& c = f.config;
-  const policies::SocketOptions options = f.Socket();
+  policies::SocketOptions options = f.Socket();
+  options.reconnect_timeout = std::chrono::milliseconds(static_cast<long long>(
+      (reconnect_timeout_s > 0 ? reconnect_timeout_s : handshake_timeout_s) * 1e3));
+  options.log = [](const std::string& line) {
+    std::fprintf(stderr, "\nwiser serve: %s\n", line.c_str());
+  };
   c.command = "serve";
   c.policy = "dial-in";
   policies::DialInOptions dial_in;
@@ -92,6 +117,7 @@ int ServeCommand(const std::vector<std::string>& args) {
       std::chrono::milliseconds(static_cast<long long>(handshake_timeout_s * 1e3));
   dial_in.max_message_bytes = options.max_message_bytes;
   dial_in.run_metadata = PinnedMetadata(c);
+  const bool run_dir_existed = fs::exists(c.run_dir);
   fs::create_directories(c.run_dir);
   dial_in.connections_log = runs::ConnectionsPath(c.run_dir);
   dial_in.log = [](const std::string& line) {
@@ -101,7 +127,11 @@ int ServeCommand(const std::vector<std::string>& args) {
   try {
     server = std::make_unique<policies::DialInServer>(dial_in);
   } catch (const std::invalid_argument& e) {
+    if (!run_dir_existed) RemoveUnstartedRun(c.run_dir, dial_in.connections_log);
     throw UsageError(e.what());  // main prefixes "wiser serve: "
+  } catch (...) {
+    if (!run_dir_existed) RemoveUnstartedRun(c.run_dir, dial_in.connections_log);
+    throw;
   }
   std::fprintf(stderr, "wiser serve: listening on ws://%s:%d\n", host.c_str(), server->port());
   std::fprintf(stderr, "wiser serve: %s; %d policy connection%s; connections log %s\n",
@@ -119,7 +149,7 @@ int ServeCommand(const std::vector<std::string>& args) {
   const policies::PolicyFactory factory = [listener, options] {
     return std::make_unique<policies::SocketPolicy>(listener, options);
   };
-  const EvaluationResult result = RunEvaluation(catalog, c, factory);
+  const EvaluationResult result = RunEvaluation(catalog, c, factory, &interrupts);
   PrintEvaluationSummary(c, result);
   return result.ExitCode();
 }

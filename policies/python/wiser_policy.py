@@ -533,6 +533,15 @@ async def _connect(url, timeout_s, max_size, token=None):
 # Close codes after which dialing in again cannot help: wiser refused this policy's metadata
 # (1008 policy violation, 1002 protocol error, 1003 unsupported data).
 _CLOSE_REFUSED = (1002, 1003, 1008)
+# wiser serve's code for a policy whose metadata differs from that of the policy the run evaluates
+# (policies/dial_in_server.h, kCloseOtherPolicy). A close frame's reason holds at most 123 bytes,
+# so wiser sends a short one and the full message is here.
+_CLOSE_OTHER_POLICY = 4008
+_OTHER_POLICY_MESSAGE = (
+    "this policy's metadata differs from that of the policy the run evaluates (the run folder "
+    "pinned the policy it started with; wiser serve's log shows both metadata maps). To evaluate "
+    "this policy, start `wiser serve` again with a new --run-dir, or with --allow-policy-change "
+    "to take it into this run")
 _CLOSE_TRY_AGAIN_LATER = 1013
 # Close codes with which wiser ends a connection whose episode it recorded as an error: 1011 (the
 # episode ended in error, e.g. non_finite_action), 1001 (no reply in time or the exchange failed:
@@ -571,7 +580,8 @@ def dial_in(policy, url="ws://127.0.0.1:8000", *, token=None, connect_timeout=60
     otherwise, or the policy raises (its traceback is sent as a text frame, then close 1011), dials
     in again; at most `max_reconnects` times in all, then raises ConnectionError naming the last
     reason. Raises AuthenticationError (a ConnectionError) if wiser refuses the token,
-    ConnectionError at once if it refuses the metadata (close 1008 or 1002, with wiser's reason),
+    ConnectionError at once if it refuses the metadata (close 1008 or 1002, with wiser's reason;
+    4008 when the run evaluates another policy, with the ways out),
     ConnectionError if a (re)connect does not succeed in time, and EvaluationError (a
     ConnectionError) when wiser ends the evaluation after episodes this policy served ended in
     error (the policy raised, or wiser closed with 1011 or 1001). So a script that lets the
@@ -622,6 +632,9 @@ async def _dial_in(policy, url, token, connect_timeout, max_reconnects, max_size
                         raise EvaluationError(url, errors) from None
                     log.info("%s closed the connection (1000): evaluation over", url)
                     return
+                if code == _CLOSE_OTHER_POLICY:
+                    raise ConnectionError(f"wiser_policy.dial_in: {url} refused this policy (close "
+                                          f"{code}): {_OTHER_POLICY_MESSAGE}") from None
                 if code in _CLOSE_REFUSED:
                     raise ConnectionError(f"wiser_policy.dial_in: {url} refused this policy (close "
                                           f"{code}): {reason}") from None

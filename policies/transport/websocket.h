@@ -55,6 +55,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace wiser::transport {
 
@@ -172,8 +173,11 @@ struct ConnectionEvent {
 
 // What a check of the first message decides when it refuses the connection.
 struct Rejection {
-  std::uint16_t close_code = 1008;  // RFC 6455: 1002 protocol error, 1008 policy violation
-  std::string reason;               // sent in the close frame (first 123 bytes) and logged
+  Rejection(std::uint16_t code, std::string why, std::string logged = "")
+      : close_code(code), reason(std::move(why)), detail(std::move(logged)) {}
+  std::uint16_t close_code;  // RFC 6455: 1002 protocol error, 1008 policy violation; 4000+ own
+  std::string reason;        // sent in the close frame (first 123 bytes)
+  std::string detail;        // logged instead of `reason` when not empty (any length)
 };
 
 struct ServerOptions {

@@ -645,7 +645,8 @@ void WebSocketServer::Impl::RunHandshake(std::unique_ptr<WebSocket::Impl> impl,
       rejection = Rejection{1011, std::string("cannot check the first message: ") + e.what()};
     }
     if (rejection) {
-      Event(kind, peer, rejection->reason, 0, rejection->close_code);
+      Event(kind, peer, rejection->detail.empty() ? rejection->reason : rejection->detail, 0,
+            rejection->close_code);
       impl->Close(rejection->close_code, rejection->reason, std::chrono::milliseconds(1000));
       finish();
       return;

@@ -43,6 +43,10 @@ set_tests_properties(python_metadata_rules PROPERTIES TIMEOUT 60 LABELS python
 
 wiser_python_test(python_serve_hostile python/serve_hostile_test.py serve_hostile_work 900)
 
+# SIGTERM / SIGINT during eval and serve (exit 143 / 130, what was recorded, the command that
+# resumes, which then finishes the run), and serve ending once its dial-in client gave up.
+wiser_python_test(python_interrupts python/interrupt_test.py interrupt_work 900)
+
 # The learned-policy path in miniature (policies/python/examples/chunk_policy, python3-torch):
 # demonstrations, one training step on two of them, the server, one episode over the socket.
 wiser_python_test(python_chunk_policy python/chunk_policy_test.py chunk_policy_work 600)

@@ -124,6 +124,19 @@ def http_get(port, path):
         connection.close()
 
 
+def dial_in_other_policy(url):
+    """wiser_policy.dial_in with a policy whose metadata differs from the run's: the text of the
+    ConnectionError it raises ("" if it returned)."""
+    sys.path.insert(0, EXAMPLES)
+    import wiser_policy
+    from openpi_style_server import HoldPolicy
+    try:
+        wiser_policy.dial_in(HoldPolicy(7), url, token=TOKEN, connect_timeout=10, max_reconnects=0)
+    except ConnectionError as error:
+        return str(error)
+    return ""
+
+
 async def gather_in_threads(*calls):
     loop = asyncio.get_running_loop()
     return await asyncio.gather(*(loop.run_in_executor(None, call) for call in calls))
@@ -161,11 +174,13 @@ async def hostile():
     connected = await loop.run_in_executor(
         None, lambda: wiser_serve.wait_for(r"wiser serve: \S+ connected", 120))
     during = await asyncio.gather(ws_client(url, TOKEN, send=HOLD_METADATA),
-                                  ws_client(url, TOKEN, send=msgpack.packb({"replan_steps": 7})))
+                                  ws_client(url, TOKEN, send=msgpack.packb({"replan_steps": 7})),
+                                  loop.run_in_executor(None, dial_in_other_policy, url))
     return client, connected, await idle_ws, await idle_tcp, await others, during
 
 
-client, connected, idle_ws, idle_tcp, others, (full, other_policy) = asyncio.run(hostile())
+client, connected, idle_ws, idle_tcp, others, (full, other_policy, other_dial_in) = \
+    asyncio.run(hostile())
 garbage_ws, wrong_token, no_token, (garbage_tcp, plain_get, health) = others
 check(connected is not None, "1: the valid policy connects", wiser_serve.stderr())
 check(idle_ws[0] == "close" and idle_ws[1] == 1008 and "no first message" in idle_ws[2],
@@ -184,8 +199,13 @@ check(plain_get == 426 and health == 200, "1: plain HTTP: GET / 426, GET /health
       f"{plain_get} {health}")
 check(full[:2] == ("close", 1013) and "taken" in full[2],
       "1: a second valid policy is told every slot is taken (1013)", repr(full))
-check(other_policy[:2] == ("close", 1008) and "differs" in other_policy[2],
-      "1: a policy with other metadata is refused (1008)", repr(other_policy))
+check(other_policy[:2] == ("close", 4008)
+      and other_policy[2] == "metadata differs from the policy this run evaluates",
+      "1: a policy with other metadata is refused (4008) with a reason that fits the close frame",
+      repr(other_policy))
+check("refused this policy (close 4008)" in other_dial_in and "--allow-policy-change" in other_dial_in
+      and "--run-dir" in other_dial_in,
+      "1: dial_in maps 4008 to the full message with the ways out", repr(other_dial_in))
 
 client_code = client.wait(RUN_S)
 check(client_code == 0, "1: the dial-in client exits 0 (wiser closed with 1000)",
@@ -210,6 +230,10 @@ check(timeouts and connects and min(connects) < min(timeouts),
       "1: the valid policy was evaluating before the idle clients timed out", f"{connects} {timeouts}")
 check("refused (unauthorized, HTTP 401)" in stderr and "refused (timeout" in stderr,
       "1: refusals are on stderr too", stderr[-1500:])
+refusal = [line for line in stderr.splitlines() if "close 4008" in line]
+check(refusal and '"replan_steps":7' in refusal[0] and '"replan_steps":20' in refusal[0]
+      and "--allow-policy-change" in refusal[0] and "--run-dir" in refusal[0],
+      "1: wiser serve's refusal names both metadata maps and the ways out", repr(refusal))
 leaks = [name for name in os.listdir(run_1) if os.path.isfile(os.path.join(run_1, name)) and
          TOKEN in open(os.path.join(run_1, name), errors="replace").read()]
 check(TOKEN not in stderr and not leaks, "1: the token is in no log or run file", repr(leaks))
@@ -220,8 +244,8 @@ code, stderr, _ = run([wiser, "serve", "--host", "0.0.0.0", "--port", "0", *TASK
                        os.path.join(work, "open")], 60)
 check(code == 2 and "refusing to listen on 0.0.0.0 without a token" in stderr
       and "--no-token" in stderr, "2: 0.0.0.0 without a token is refused (exit 2)", stderr[-600:])
-check(not os.path.exists(os.path.join(work, "open", "episodes.jsonl")),
-      "2: ... before any episode", "")
+check(not os.path.exists(os.path.join(work, "open")),
+      "2: ... and leaves no run folder behind", str(os.listdir(work)))
 code, stderr, _ = run([wiser, "serve", "--port", "0", "--no-token", "--connect-timeout", "0.5",
                        *TASK, "--run-dir", os.path.join(work, "no_token")], 120)
 check(code == 1 and "listening on ws://0.0.0.0:" in stderr and "connect_failed" in stderr,
