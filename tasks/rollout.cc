@@ -13,7 +13,7 @@ Rollout::Rollout(scenes::Simulation& sim, int cube_slot, int picture_slot)
 
 void Rollout::Run(const scenes::JointVector& start, int steps, ActionSource& source,
                   const std::vector<RolloutObserver*>& observers) {
-  sim_.Reset(start);
+  Reset(start);
   source.Begin(start, sim_);
   std::vector<std::vector<double>> pending;  // rows still to execute, the next one last
   for (int step = 0; step < steps; ++step) {
@@ -31,20 +31,32 @@ void Rollout::Run(const scenes::JointVector& start, int steps, ActionSource& sou
     }
     const std::vector<double> action = std::move(pending.back());
     pending.pop_back();
-    const common::Stopwatch physics_time;
+    const StepMetrics* step_metrics = nullptr;
     try {
-      sim_.Step(action);
+      step_metrics = &Step(action);
     } catch (const std::exception& e) {
       source.OnStepFailed(step, e);
       throw;
     }
-    metrics_.Add(MetricInputFrom(sim_));
-    physics_s_ += physics_time.seconds();
-    const StepMetrics& step_metrics = metrics_.result().per_step.back();
     for (RolloutObserver* observer : observers) {
-      observer->AfterStep(step, action, sim_, step_metrics);
+      observer->AfterStep(step, action, sim_, *step_metrics);
     }
   }
+}
+
+void Rollout::Reset(const scenes::JointVector& start) {
+  if (reset_) throw std::logic_error("rollout: Reset() called twice; use one Rollout per episode");
+  sim_.Reset(start);
+  reset_ = true;
+}
+
+const StepMetrics& Rollout::Step(const std::vector<double>& action) {
+  if (!reset_) throw std::logic_error("rollout: Step() before Reset()");
+  const common::Stopwatch physics_time;
+  sim_.Step(action);
+  metrics_.Add(MetricInputFrom(sim_));
+  physics_s_ += physics_time.seconds();
+  return metrics_.result().per_step.back();
 }
 
 std::vector<std::vector<double>> FixedActions::Next(int step, int, const scenes::Simulation&) {

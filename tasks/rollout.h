@@ -16,6 +16,12 @@
 // A Rollout borrows the simulator (which must outlive it) and owns the
 // metrics of the episode it runs; if Run() throws, metrics() holds the steps
 // taken before the failure. One Rollout per thread; it is not thread-safe.
+//
+// Run() is the closed loop. Where the caller owns the loop (the Python
+// environment steps on the user's call), Reset() and Step() are its two
+// halves: Run() is Reset(), then per step the observers, the source and
+// Step(); a caller that calls Reset() and Step() with the same actions gets
+// the same states and metrics bitwise.
 #pragma once
 
 #include <exception>
@@ -70,6 +76,17 @@ class Rollout {
   void Run(const scenes::JointVector& start, int steps, ActionSource& source,
            const std::vector<RolloutObserver*>& observers = {});
 
+  // The loop's halves, for a caller that owns the loop. Reset() resets the
+  // simulator to `start` (call once, before the first Step()). Step()
+  // applies one action to the physics and updates the metrics, returning the
+  // step's metrics; throws what the physics throws (std::invalid_argument for
+  // a bad action, with the state unchanged; std::runtime_error if the
+  // integrator fails) and std::logic_error before Reset().
+  void Reset(const scenes::JointVector& start);
+  const StepMetrics& Step(const std::vector<double>& action);
+  // Control steps taken since Reset().
+  int steps() const { return static_cast<int>(metrics_.result().per_step.size()); }
+
   // The metrics of the steps taken so far.
   const EpisodeMetrics& metrics() const { return metrics_.result(); }
   // Wall time spent in the physics and the metric updates (s).
@@ -79,6 +96,7 @@ class Rollout {
   scenes::Simulation& sim_;
   EpisodeMetricsAccumulator metrics_;
   double physics_s_ = 0;
+  bool reset_ = false;
 };
 
 // A source of a fixed list of actions (a recorded episode), handed out all

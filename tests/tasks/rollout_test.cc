@@ -83,6 +83,34 @@ TEST(Rollout, MatchesTheHandWrittenLoopBitwise) {
   }
 }
 
+// Reset() and Step() are Run()'s halves: the same actions give the same
+// states and metrics; Step() before Reset() and a second Reset() are refused.
+TEST(Rollout, StepwiseMatchesRunBitwise) {
+  const auto world = testing::DefaultTestWorld();
+  scenes::Simulation sim(world);
+  const Actions plan = ExpertPlan(world, sim);
+  FixedActions fixed(plan);
+  Rollout closed(sim, 1, 2);
+  closed.Run(scenes::JointVector(scenes::kResetJoints), scenes::kEpisodeSteps, fixed);
+  const std::string expected_state = sim.StateBytes();
+  const EpisodeMetrics expected = closed.metrics();
+
+  Rollout open(sim, 1, 2);
+  EXPECT_THROW(open.Step(plan[0]), std::logic_error);
+  open.Reset(scenes::JointVector(scenes::kResetJoints));
+  EXPECT_THROW(open.Reset(scenes::JointVector(scenes::kResetJoints)), std::logic_error);
+  for (const auto& action : plan) {
+    const StepMetrics& m = open.Step(action);
+    EXPECT_EQ(&m, &open.metrics().per_step.back());
+  }
+  EXPECT_EQ(open.steps(), scenes::kEpisodeSteps);
+  EXPECT_EQ(sim.StateBytes(), expected_state);
+  EXPECT_EQ(open.metrics().success, expected.success);
+  EXPECT_EQ(open.metrics().grasp, expected.grasp);
+  EXPECT_EQ(open.metrics().cube_to_goal_m, expected.cube_to_goal_m);
+  EXPECT_EQ(open.metrics().first_grasp_step, expected.first_grasp_step);
+}
+
 // Observers see the state before the step (and whether the source is asked),
 // the source is asked only when its rows are used up, then the step's
 // AfterStep follows.
