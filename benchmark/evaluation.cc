@@ -59,6 +59,7 @@ runs::RunConfig RunConfigOf(const tasks::Catalog& catalog, const EvaluationConfi
   r.wrist_camera = {c.wrist_size, c.wrist_size};
   r.physics_version = c.physics_version;
   r.shard = c.shard.ToString();
+  r.adapter_flags = c.adapter_flags.ToJson();
   return r;
 }
 
@@ -79,7 +80,7 @@ runs::RunOperational RunOperationalOf(const EvaluationConfig& c) {
 }
 
 nlohmann::json PolicyInfoJson(const policies::PolicyInfo& info) {
-  return {{"name", info.name},
+  nlohmann::json j = {{"name", info.name},
           {"protocol", info.protocol},
           {"endpoint", info.endpoint},
           {"metadata", info.metadata},
@@ -89,6 +90,12 @@ nlohmann::json PolicyInfoJson(const policies::PolicyInfo& info) {
           {"episode_events", info.episode_events},
           {"parameters", info.parameters},
           {"weights", info.weights}};
+  // Written only when the policy reads other conventions than wiser's.
+  if (!info.adapter.IsIdentity()) {
+    j["adapter"] = info.adapter.ToJson();
+    j["adapter"]["description"] = info.adapter.Describe();
+  }
+  return j;
 }
 
 // The label of a run without --label: the `policy` its metadata declares,

@@ -56,6 +56,8 @@ struct EvaluationConfig {
   int wrist_size = 128;
   int physics_version = scenes::kLatestPhysicsVersion;
   Shard shard;
+  // Socket policies: the adapter flags (over the metadata's choice).
+  policies::AdapterChoice adapter_flags;
   // Operational: how, not what.
   int jobs = 1;
   double step_timeout_s = 30;

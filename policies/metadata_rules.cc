@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/text.h"
+#include "policies/adapters.h"
 #include "policies/transport/value_json.h"
 #include "scenes/layout.h"
 
@@ -30,6 +31,9 @@ const std::vector<MetadataRule>& MetadataRules() {
        0,
        {"first_image", "depth", "segmentation", "point_cloud", "tcp_pose", "wrist_image"},
        nlohmann::json::array()},
+      {"wiser/adapter", MetadataRule::Type::kName, 0, 0, AdapterPresetNames(), "wiser"},
+      {"wiser/image_size", MetadataRule::Type::kInt, 0, kMaxAdapterImageSize, {}, nullptr},
+      {"wiser/gripper", MetadataRule::Type::kName, 0, 0, GripperConventionNames(), nullptr},
   };
   return rules;
 }
@@ -68,6 +72,12 @@ std::optional<std::string> MetadataRule::Problem(const Value& value) const {
         }
       }
       return std::nullopt;
+    case Type::kName:
+      if (value.type() != Value::Type::kStr ||
+          std::find(names.begin(), names.end(), value.as_str()) == names.end()) {
+        return key + " must be one of " + common::Join(names) + ", got " + CompactJson(value);
+      }
+      return std::nullopt;
   }
   return std::nullopt;
 }
@@ -87,6 +97,10 @@ nlohmann::json MetadataRulesJson() {
         break;
       case MetadataRule::Type::kNames:
         j["type"] = "names";
+        j["names"] = r.names;
+        break;
+      case MetadataRule::Type::kName:
+        j["type"] = "name";
         j["names"] = r.names;
         break;
     }

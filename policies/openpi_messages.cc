@@ -37,7 +37,7 @@ std::string ShapeText(const std::vector<std::int64_t>& shape) {
 
 }  // namespace
 
-PolicyInfo ParseMetadata(const Value& metadata) {
+PolicyInfo ParseMetadata(const Value& metadata, const AdapterChoice& adapter_flags) {
   if (metadata.type() != Value::Type::kMap) {
     throw PolicyError(ErrorReason::kHandshakeInvalid,
                       "handshake: metadata must be a msgpack map, got " + metadata.TypeName());
@@ -57,6 +57,15 @@ PolicyInfo ParseMetadata(const Value& metadata) {
     info.observations.wrist_image = v->as_bool();
   }
   if (const Value* v = metadata.Find("wiser/episode_events")) info.episode_events = v->as_bool();
+  AdapterChoice chosen;
+  if (const Value* v = metadata.Find("wiser/adapter")) chosen.preset = v->as_str();
+  if (const Value* v = metadata.Find("wiser/image_size")) {
+    chosen.image_size = static_cast<int>(v->as_int());
+  }
+  if (const Value* v = metadata.Find("wiser/gripper")) {
+    chosen.gripper = ParseGripperConvention(v->as_str(), "wiser/gripper");
+  }
+  info.adapter = ResolveAdapter(chosen, adapter_flags);
   if (const Value* v = metadata.Find("wiser/observations")) {
     ObservationRequest& r = info.observations;
     for (const Value& name : v->as_array()) {
@@ -74,13 +83,58 @@ PolicyInfo ParseMetadata(const Value& metadata) {
 
 Value EncodeObservation(const Observation& o, const PolicyInfo& info) {
   Value m = Value::Map({});
-  m.Set("observation/image", ImageValue(o.main_rgb));
+  const Adapter& adapter = info.adapter;
+  const auto image = [&](const scenes::ImageRgb8& rgb) {
+    return ImageValue(adapter.image_size > 0 ? ResizeWithPad(rgb, adapter.image_size) : rgb);
+  };
   const ObservationRequest& r = info.observations;
-  if (r.wrist_image) m.Set("observation/wrist_image", ImageValue(o.wrist_rgb));
-  std::array<float, scenes::kNumJoints> state{};
-  for (int i = 0; i < scenes::kNumJoints; ++i) state[i] = static_cast<float>(o.joint_positions[i]);
-  m.Set("observation/state", Array("<f4", {scenes::kNumJoints}, state.data(), state.size()));
-  if (r.first_image) m.Set("observation/first_image", ImageValue(o.first_rgb));
+  switch (adapter.keys) {
+    case ObservationKeys::kWiser: {
+      m.Set("observation/image", image(o.main_rgb));
+      if (r.wrist_image) m.Set("observation/wrist_image", image(o.wrist_rgb));
+      std::array<float, scenes::kNumJoints> state{};
+      for (int i = 0; i < scenes::kNumJoints; ++i) {
+        state[i] = static_cast<float>(o.joint_positions[i]);
+      }
+      m.Set("observation/state", Array("<f4", {scenes::kNumJoints}, state.data(), state.size()));
+      break;
+    }
+    case ObservationKeys::kDroid: {
+      // openpi's pi0_droid inputs: one exterior camera, the wrist camera, 7
+      // joint positions and the gripper as a closed fraction.
+      m.Set("observation/exterior_image_1_left", image(o.main_rgb));
+      if (r.wrist_image) m.Set("observation/wrist_image_left", image(o.wrist_rgb));
+      std::array<float, scenes::kNumArmJoints> joints{};
+      for (int i = 0; i < scenes::kNumArmJoints; ++i) {
+        joints[i] = static_cast<float>(o.joint_positions[i]);
+      }
+      m.Set("observation/joint_position",
+            Array("<f4", {scenes::kNumArmJoints}, joints.data(), joints.size()));
+      const std::array<float, 1> gripper{static_cast<float>(
+          DroidGripperPosition(o.joint_positions[scenes::kNumArmJoints]))};
+      m.Set("observation/gripper_position", Array("<f4", {1}, gripper.data(), gripper.size()));
+      break;
+    }
+    case ObservationKeys::kLibero: {
+      // openpi's pi0_libero inputs: the agent-view and wrist images and an
+      // 8-number state: TCP position in the robot base frame (m), its
+      // orientation as an axis-angle vector (rad), and the two finger
+      // positions with robosuite's signs (left +, right -).
+      m.Set("observation/image", image(o.main_rgb));
+      if (r.wrist_image) m.Set("observation/wrist_image", image(o.wrist_rgb));
+      const Eigen::Vector3d p = o.X_WTcp.translation() - scenes::kRobotBase;
+      const Eigen::AngleAxisd aa(o.X_WTcp.linear());
+      const Eigen::Vector3d rotation = aa.axis() * aa.angle();
+      const std::array<float, 8> state{
+          float(p.x()),        float(p.y()),        float(p.z()),
+          float(rotation.x()), float(rotation.y()), float(rotation.z()),
+          float(o.joint_positions[scenes::kNumArmJoints]),
+          float(-o.joint_positions[scenes::kNumArmJoints + 1])};
+      m.Set("observation/state", Array("<f4", {8}, state.data(), state.size()));
+      break;
+    }
+  }
+  if (r.first_image) m.Set("observation/first_image", image(o.first_rgb));
   if (r.depth) {
     m.Set("observation/depth", Array("<f4", {o.main_depth.height, o.main_depth.width},
                                      o.main_depth.data.data(), o.main_depth.data.size()));
@@ -121,7 +175,7 @@ Value EncodeResetEvent(const EpisodeContext& c) {
   return m;
 }
 
-ActionChunk DecodeActionReply(const Value& reply) {
+ActionChunk DecodeActionReply(const Value& reply, const Adapter& adapter) {
   if (reply.type() != Value::Type::kMap) {
     throw PolicyError(ErrorReason::kMissingActions,
                       "reply: expected a map with 'actions', got " + reply.TypeName());
@@ -178,6 +232,9 @@ ActionChunk DecodeActionReply(const Value& reply) {
         chunk.actions[r][c] = v;
       }
     }
+  }
+  if (adapter.gripper != GripperConvention::kOpenPositive) {
+    for (auto& row : chunk.actions) row.back() = GripperToWiser(row.back(), adapter.gripper);
   }
   for (const char* key : {"policy_timing", "server_timing"}) {
     if (const Value* t = reply.Find(key)) chunk.timing[key] = transport::ValueToJson(*t);

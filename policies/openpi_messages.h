@@ -18,9 +18,12 @@ inline constexpr const char* kOpenpiProtocol = "openpi-websocket/1";
 // metadata_rules.h; other keys are kept in `metadata` and otherwise ignored.
 // Throws PolicyError(kHandshakeInvalid) "handshake: metadata <the rule's
 // problem>" naming the key, the value and what is valid.
-PolicyInfo ParseMetadata(const transport::Value& metadata);
+// `wiser/adapter`, `wiser/image_size` and `wiser/gripper` choose the adapter
+// (adapters.h), field by field under `adapter_flags`.
+PolicyInfo ParseMetadata(const transport::Value& metadata, const AdapterChoice& adapter_flags = {});
 
-// The observation map for one query (see docs/policies.md).
+// The observation map for one query (see docs/policies.md), in the keys,
+// image size and state layout of info.adapter.
 transport::Value EncodeObservation(const Observation& observation, const PolicyInfo& info);
 
 // The RoboArena-style episode-start message.
@@ -31,6 +34,7 @@ transport::Value EncodeResetEvent(const EpisodeContext& context);
 // kMissingActions, kBadDtype, kBadShape or kEmptyChunk naming what was
 // expected and what arrived. NaN/Inf are checked by the runner on the rows it
 // executes (kNonFiniteAction).
-ActionChunk DecodeActionReply(const transport::Value& reply);
+// `adapter`: the reply's gripper column is converted to wiser's sign.
+ActionChunk DecodeActionReply(const transport::Value& reply, const Adapter& adapter = {});
 
 }  // namespace wiser::policies

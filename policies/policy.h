@@ -20,6 +20,7 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "policies/adapters.h"
 #include "scenes/image.h"
 #include "scenes/point_cloud/point_cloud.h"
 #include "scenes/simulation.h"
@@ -101,6 +102,9 @@ struct PolicyInfo {
   std::optional<int> replan_steps;                     // declared by the policy, if it did
   ObservationRequest observations;
   bool episode_events = false;
+  // The observation keys, image size and gripper sign the policy reads and
+  // writes (socket policies; resolved from its metadata and the flags).
+  Adapter adapter;
   // Built-in policies: their parameters, for provenance.
   nlohmann::json parameters = nlohmann::json::object();
   // Learned weights the policy loaded: file name -> common::FileSha256Digest.

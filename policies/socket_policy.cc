@@ -118,7 +118,7 @@ void SocketPolicy::EnsureConnected() {
     }
     PolicyInfo info;
     try {
-      info = ParseMetadata(transport::Unpack(first.payload));
+      info = ParseMetadata(transport::Unpack(first.payload), options_.adapter_flags);
     } catch (const transport::DecodeError& e) {
       Drop(1002, "handshake failed");
       throw PolicyError(ErrorReason::kHandshakeInvalid,
@@ -263,7 +263,7 @@ ActionChunk SocketPolicy::Infer(const Observation& observation) {
   const common::Stopwatch t1;
   ActionChunk chunk;
   try {
-    chunk = DecodeActionReply(reply);
+    chunk = DecodeActionReply(reply, info_->adapter);
   } catch (const PolicyError&) {
     Drop(1003, "bad reply");
     throw;

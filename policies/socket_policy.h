@@ -35,6 +35,9 @@ struct SocketOptions {
   // connect_timeout. 0: connect_timeout.
   std::chrono::milliseconds reconnect_timeout{0};
   std::size_t max_message_bytes = 64u << 20;
+  // The --adapter, --image-size and --gripper flags: over the metadata's
+  // choice, field by field (adapters.h).
+  AdapterChoice adapter_flags;
   // Progress and warnings (retries, reconnects); may be empty.
   std::function<void(const std::string&)> log;
 };

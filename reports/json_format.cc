@@ -48,6 +48,7 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
   j["provenance"] = {{"policy", run.provenance.policy},     {"name", run.provenance.name},
                      {"protocol", run.provenance.protocol}, {"endpoint", run.provenance.endpoint},
                      {"details", run.provenance.details},   {"text", run.provenance.Text()}};
+  if (!run.provenance.adapter.empty()) j["provenance"]["adapter"] = run.provenance.adapter;
   if (!run.provenance.compares_with.empty()) {
     j["provenance"]["compares_with"] = run.provenance.compares_with;
   }

@@ -54,6 +54,9 @@ Provenance MakeProvenance(const RunData& run) {
   p.name = text("name");
   p.protocol = text("protocol");
   p.endpoint = text("endpoint");
+  if (policy.contains("adapter") && policy["adapter"].is_object()) {
+    p.adapter = policy["adapter"].value("description", "");
+  }
   if (policy.contains("parameters") && policy["parameters"].is_object()) {
     for (const auto& [key, value] : policy["parameters"].items()) {
       if (key == "privileged") {
@@ -307,6 +310,7 @@ std::string Provenance::Text() const {
   if (!protocol.empty()) inner = protocol;
   for (const auto& d : details) inner += (inner.empty() ? "" : ", ") + d;
   if (!inner.empty()) text += " (" + inner + ")";
+  if (!adapter.empty()) text += "; adapter: " + adapter;
   return text;
 }
 

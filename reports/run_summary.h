@@ -78,6 +78,10 @@ struct Provenance {
   // mini backend): "wiser-mini (weights sha256:0123abcd...; zero-shot on the
   // catalog: colours_in_scene_of_4=1.00, ...)"; empty otherwise.
   std::string scorer;
+  // The conventions the policy was adapted with (context.policy.adapter's
+  // description: "droid keys, 224x224 padded, gripper 0 open / 1 closed");
+  // empty for wiser's own.
+  std::string adapter;
 };
 
 // One cell of the per-task grid: the episodes of one task.

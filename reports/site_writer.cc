@@ -140,8 +140,13 @@ std::string RunLink(const RunSummary& run, const std::map<const RunSummary*, std
 // The short form (name and model), the whole provenance in the tooltip and
 // on the run's page: a table row stays one screen wide.
 std::string PolicyCell(const RunSummary& run) {
+  std::string adapter;
+  if (!run.provenance.adapter.empty()) {
+    adapter = " <span class=\"badge\" title=\"adapter: " + E(run.provenance.adapter) +
+              "\">adapter</span>";
+  }
   return "<td class=\"policy\" title=\"" + E(run.provenance.Text()) + "\">" +
-         E(run.provenance.ShortText()) + "</td>";
+         E(run.provenance.ShortText()) + adapter + "</td>";
 }
 
 // A deviation's tag: its text up to the note on what the standard is

@@ -31,6 +31,7 @@ nlohmann::json RunConfig::ToJson() const {
                       {"cameras", {{"main", main_camera}, {"wrist", wrist_camera}}},
                       {"physics_version", physics_version},
                       {"shard", shard}};
+  if (!adapter_flags.empty()) j["adapter_flags"] = adapter_flags;
   AddRest(extra, &j);
   return j;
 }
@@ -59,8 +60,10 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json, const std::string& whe
   // Runs made before the physics version was recorded used version 1.
   c.physics_version = f.Optional<int>("physics_version", 1);
   c.shard = f.Optional<std::string>("shard", "0/1");
+  c.adapter_flags = f.Optional<nlohmann::json>("adapter_flags", nlohmann::json::object());
   c.extra = f.Rest({"policy", "label", "catalog_version", "selection", "rounds", "seed",
-                    "replan_steps_flag", "episode_steps", "cameras", "physics_version", "shard"});
+                    "replan_steps_flag", "episode_steps", "cameras", "physics_version", "shard",
+                    "adapter_flags"});
   return c;
 }
 

@@ -54,6 +54,9 @@ struct RunConfig {
   // with it. Runs made before it was recorded: 1.
   int physics_version = 1;
   std::string shard = "0/1";
+  // The --adapter, --image-size and --gripper flags given
+  // (policies::AdapterChoice::ToJson; written only when some were).
+  nlohmann::json adapter_flags = nlohmann::json::object();
   nlohmann::json extra = nlohmann::json::object();
 
   nlohmann::json ToJson() const;

@@ -68,6 +68,10 @@ endif()
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/benchmark/cli_test.sh
          $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/cli_work ${WISER_CLI_TEST_PEER})
 
+add_executable(policies_test policies/adapters_test.cc)
+target_link_libraries(policies_test PRIVATE wiser_policies GTest::gtest_main GTest::gmock)
+gtest_discover_tests(policies_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
 add_subdirectory(policies/transport)
 add_subdirectory(policies/scoring)
 add_subdirectory(scenes/point_cloud)

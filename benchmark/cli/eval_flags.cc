@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <string>
 
 namespace wiser::benchmark {
 
@@ -49,6 +50,19 @@ void EvalFlags::Register(FlagParser& flags) {
                 "resume even if the policy's identity (metadata, or a built-in policy's "
                 "parameters and weights) differs from the run's; the change is recorded in "
                 "run.json");
+  flags.AddChoice("adapter", &adapter,
+                  "socket policies: the observation keys, image size and gripper sign the policy "
+                  "was trained with (docs/policies.md#adapters); over its wiser/adapter metadata",
+                  policies::AdapterPresetNames());
+  flags.AddString("image-size", &image_size,
+                  "socket policies: send RGB images resized with padding to N x N, N in [0, " +
+                      std::to_string(policies::kMaxAdapterImageSize) +
+                      "] (0: as rendered; default: the adapter's)");
+  flags.AddChoice("gripper", &gripper,
+                  "socket policies: the sign of the policy's gripper column (default: the "
+                  "adapter's): open_positive (+1 open, wiser), close_positive (+1 closed, "
+                  "LIBERO), closed_fraction (0 open .. 1 closed, DROID)",
+                  policies::GripperConventionNames());
   flags.AddBool("videos", &config.videos, "write the main-camera MP4 of every episode");
   flags.AddBool("frames", &config.frames,
                 "write the first and last main-camera frame of every episode (JPEG)");
@@ -68,6 +82,24 @@ tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line) {
   config.filter_text = tasks.filter;
   config.picture_cache = tasks.picture_cache;
   config.command_line = command_line;
+  if (!adapter.empty()) config.adapter_flags.preset = adapter;
+  if (!image_size.empty()) {
+    size_t used = 0;
+    int n = -1;
+    try {
+      n = std::stoi(image_size, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != image_size.size() || n < 0 || n > policies::kMaxAdapterImageSize) {
+      throw UsageError("--image-size: '" + image_size + "' is invalid; valid: an integer in [0, " +
+                       std::to_string(policies::kMaxAdapterImageSize) + "]");
+    }
+    config.adapter_flags.image_size = n;
+  }
+  if (!gripper.empty()) {
+    config.adapter_flags.gripper = policies::ParseGripperConvention(gripper, "--gripper");
+  }
   tasks::Catalog catalog = tasks.Load();
   tasks.SelectOrExplain(catalog);
   return catalog;
@@ -79,6 +111,7 @@ policies::SocketOptions EvalFlags::Socket() const {
   o.connect_timeout =
       std::chrono::milliseconds(static_cast<long long>(config.connect_timeout_s * 1e3));
   o.max_message_bytes = static_cast<std::size_t>(config.max_message_mb) << 20;
+  o.adapter_flags = config.adapter_flags;
   o.log = [](const std::string& line) { std::fprintf(stderr, "\neval: %s\n", line.c_str()); };
   return o;
 }

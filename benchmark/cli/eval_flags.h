@@ -18,6 +18,8 @@ struct EvalFlags {
   EvaluationConfig config;
   std::string shard;
   int seed = 0;
+  // The adapter flags; "": not given.
+  std::string adapter, image_size, gripper;
 
   void Register(FlagParser& flags);
   // Completes the config after parsing; returns the catalog. Throws

@@ -66,17 +66,38 @@ EPISODE_STEPS = 120
 # The reset ("retract") configuration: 7 arm joints (rad), 2 fingers (m).
 RESET_STATE = (0.0, np.pi / 8, 0.0, -5 * np.pi / 8, 0.0, 3 * np.pi / 4, np.pi / 4, 0.04, 0.04)
 OPTIONAL_OBSERVATIONS = ("first_image", "depth", "segmentation", "point_cloud", "tcp_pose")
+# Input/output adapters (docs/policies.md#adapters): the observation keys, square image size and
+# gripper sign of the policy families wiser can feed unmodified. Each preset sets all three; the
+# metadata keys wiser/image_size and wiser/gripper (or wiser's flags) override one field.
+ADAPTER_PRESETS = {
+    "wiser": {"keys": "wiser", "image_size": 0, "gripper": "open_positive"},
+    "droid": {"keys": "droid", "image_size": 224, "gripper": "closed_fraction"},
+    "libero": {"keys": "libero", "image_size": 224, "gripper": "close_positive"},
+}
+GRIPPER_CONVENTIONS = ("open_positive", "close_positive", "closed_fraction")
+MAX_ADAPTER_IMAGE_SIZE = 1024
+# The valid range of each action entry (pd_joint_pos): the Panda's URDF limits of the 7 arm joints
+# (rad), then the gripper in wiser's sign; wiser clamps entries outside them (a test compares this
+# table with wiser's own).
+ACTION_RANGES = (
+    (-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698),
+    (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973), (-1.0, 1.0),
+)
 
 # The metadata keys wiser reads and what it accepts, in the order it checks them: the same table as
 # wiser's handshake (policies/metadata_rules.cc; a test compares the two and their verdicts). "type":
-# "int" (an integer in [min, max]), "bool", or "names" (a list of names from "names"). A key that is
-# absent takes its default; keys not listed are ignored.
+# "int" (an integer in [min, max]), "bool", "names" (a list of names from "names") or "name" (one of
+# them). A key that is absent takes its default (None: the adapter's); keys not listed are ignored.
 METADATA_RULES = (
     {"key": "replan_steps", "type": "int", "min": 1, "max": EPISODE_STEPS, "default": 20},
     {"key": "needs_wrist_camera", "type": "bool", "default": True},
     {"key": "wiser/episode_events", "type": "bool", "default": False},
     {"key": "wiser/observations", "type": "names", "default": [],
      "names": list(OPTIONAL_OBSERVATIONS) + ["wrist_image"]},
+    {"key": "wiser/adapter", "type": "name", "default": "wiser", "names": list(ADAPTER_PRESETS)},
+    {"key": "wiser/image_size", "type": "int", "min": 0, "max": MAX_ADAPTER_IMAGE_SIZE,
+     "default": None},
+    {"key": "wiser/gripper", "type": "name", "default": None, "names": list(GRIPPER_CONVENTIONS)},
 )
 
 _CLOSE_NORMAL = 1000
@@ -239,7 +260,31 @@ def _rule_problem(rule, value):
             if not isinstance(name, str) or name not in rule["names"]:
                 return (f"{key}: unknown name {_json_text(name)}; valid: "
                         + ", ".join(rule["names"]))
+    elif rule["type"] == "name":
+        if not isinstance(value, str) or value not in rule["names"]:
+            return f"{key} must be one of {', '.join(rule['names'])}, got {_json_text(value)}"
     return None
+
+
+def adapter_of(metadata=None) -> dict:
+    """The adapter wiser applies for `metadata` (without wiser's --adapter, --image-size and
+    --gripper flags, which override it): {"keys", "image_size", "gripper"}."""
+    metadata = metadata or {}
+    adapter = dict(ADAPTER_PRESETS[metadata.get("wiser/adapter", "wiser")])
+    if "wiser/image_size" in metadata:
+        adapter["image_size"] = int(metadata["wiser/image_size"])
+    if "wiser/gripper" in metadata:
+        adapter["gripper"] = metadata["wiser/gripper"]
+    return adapter
+
+
+def gripper_to_wiser(value, convention):
+    """A gripper value in `convention` as wiser's (+1 open, -1 closed), as wiser converts it."""
+    if convention == "close_positive":
+        return -value
+    if convention == "closed_fraction":
+        return 1.0 - 2.0 * value
+    return value
 
 
 def metadata_problem(metadata):
@@ -757,25 +802,38 @@ class PolicyClient:
 
 def example_observation(metadata=None, *, step=0, prompt="Pick up the cube with the cat and put it "
                         "on the picture of a dog.", rng=None) -> dict:
-    """A synthetic observation with every key, shape and dtype wiser would send for `metadata`.
+    """A synthetic observation with every key, shape and dtype wiser would send for `metadata`
+    (in its adapter's keys and image size, `adapter_of(metadata)`).
 
     Images are random (from `rng`, a numpy Generator; default seed 0); the state is the reset
     configuration (arm retracted, fingers open). Handy for trying a policy offline:
     `policy.infer(example_observation(policy.metadata))`.
     """
     metadata = metadata or {}
+    adapter = adapter_of(metadata)
     rng = rng if rng is not None else np.random.default_rng(0)
-    image = rng.integers(0, 256, MAIN_IMAGE_SHAPE, dtype=np.uint8)
-    obs = {
-        "observation/image": image,
-        "observation/state": np.array(RESET_STATE, dtype=np.float32),
-        "prompt": prompt,
-        "wiser/task_id": "test/animal/4",
-        "wiser/episode": 0,
-        "wiser/step": int(step),
-    }
+    size = adapter["image_size"]
+    main_shape = (size, size, 3) if size else MAIN_IMAGE_SHAPE
+    wrist_shape = (size, size, 3) if size else WRIST_IMAGE_SHAPE
+    image = rng.integers(0, 256, main_shape, dtype=np.uint8)
+    keys = {"wiser": ("observation/image", "observation/wrist_image"),
+            "libero": ("observation/image", "observation/wrist_image"),
+            "droid": ("observation/exterior_image_1_left", "observation/wrist_image_left")}
+    main_key, wrist_key = keys[adapter["keys"]]
+    obs = {main_key: image}
+    if adapter["keys"] == "droid":
+        obs["observation/joint_position"] = np.array(RESET_STATE[:7], dtype=np.float32)
+        obs["observation/gripper_position"] = np.zeros(1, dtype=np.float32)  # open
+    elif adapter["keys"] == "libero":
+        # TCP position in the robot base frame, axis-angle orientation, the two finger positions.
+        obs["observation/state"] = np.array([0.3, 0.0, 0.48, 3.1416, 0.0, 0.0, 0.04, -0.04],
+                                            dtype=np.float32)
+    else:
+        obs["observation/state"] = np.array(RESET_STATE, dtype=np.float32)
+    obs.update({"prompt": prompt, "wiser/task_id": "test/animal/4", "wiser/episode": 0,
+                "wiser/step": int(step)})
     if metadata.get("needs_wrist_camera", True):
-        obs["observation/wrist_image"] = rng.integers(0, 256, WRIST_IMAGE_SHAPE, dtype=np.uint8)
+        obs[wrist_key] = rng.integers(0, 256, wrist_shape, dtype=np.uint8)
     wanted = metadata.get("wiser/observations", [])
     h, w = MAIN_IMAGE_SHAPE[:2]
     if "first_image" in wanted:
@@ -819,6 +877,24 @@ def check_reply(reply) -> np.ndarray:
         row = int(np.argwhere(~np.isfinite(actions))[0][0])
         raise ReplyError("non_finite_action", f"row {row} holds NaN or Inf")
     return actions
+
+
+def out_of_range(actions, metadata=None) -> list:
+    """What wiser would clamp in `actions` (an (H, 8) chunk in the policy's own gripper convention,
+    `adapter_of(metadata)`): one line per action entry outside its valid range, naming the entry,
+    how many rows and the range. Empty if every entry is in range."""
+    actions = np.asarray(actions, dtype=np.float64).copy()
+    actions[:, -1] = gripper_to_wiser(actions[:, -1], adapter_of(metadata)["gripper"])
+    lines = []
+    for column, (low, high) in enumerate(ACTION_RANGES):
+        values = actions[:, column]
+        rows = int(np.count_nonzero((values < low) | (values > high)))
+        if rows:
+            name = "gripper (in wiser's sign)" if column == ACTION_SIZE - 1 else f"joint {column + 1}"
+            lines.append(f"{name}: {rows} of {len(values)} rows outside [{low:g}, {high:g}] "
+                         f"(up to {values[np.argmax(np.abs(values - (low + high) / 2))]:.4g}); "
+                         "wiser clamps them and counts them in the run's summary")
+    return lines
 
 
 def _check_main(argv=None) -> int:
@@ -873,6 +949,8 @@ def _check_main(argv=None) -> int:
     except (ConnectionError, ProtocolError, ValueError, OSError) as error:
         return failed(step, f"{type(error).__name__}: {error}")
     print(f"actions: shape {actions.shape}, dtype {actions.dtype}; first row {actions[0].tolist()}")
+    for line in out_of_range(actions, client.metadata):
+        print(f"WARNING: {line}", file=sys.stderr)
     for key in ("policy_timing", "server_timing"):
         if key in reply:
             print(f"{key}: {reply[key]!r}")

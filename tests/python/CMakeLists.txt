@@ -64,3 +64,6 @@ wiser_python_test(mini_camera_pooling mini/camera_pooling_test.py camera_pooling
 # Clamped actions counted and shown, the label from the metadata, what `report` prints, the
 # instruction in episodes.csv, the site's deviation tags (tests/python/clamp_report_test.py).
 wiser_python_test(python_clamp_report python/clamp_report_test.py clamp_report_work 600)
+# Input/output adapters: DROID and LIBERO keys, square images, gripper signs, the --adapter flags,
+# check's out-of-range warning (tests/python/adapter_test.py).
+wiser_python_test(python_adapters python/adapter_test.py adapters_work 600)

@@ -30,6 +30,30 @@ python_rules = json.loads(json.dumps(list(wiser_policy.METADATA_RULES)))
 check(rules == python_rules, "the C++ and Python rule tables are equal, in the same order",
       f"C++ {rules}\n     Python {python_rules}")
 
+ranges = json.loads(subprocess.run([tool, "--action-ranges"], capture_output=True, text=True,
+                                   check=True).stdout)
+check(ranges == [list(r) for r in wiser_policy.ACTION_RANGES],
+      "wiser_policy.ACTION_RANGES equals wiser's action entry ranges",
+      f"C++ {ranges}\n     Python {wiser_policy.ACTION_RANGES}")
+# check's warning: what wiser would clamp, in the policy's gripper convention.
+inside = np.array([[0.0, 0.3, 0.0, -2.0, 0.0, 2.0, 0.7, 1.0]] * 3)
+check(wiser_policy.out_of_range(inside) == [], "no warning for an in-range chunk",
+      wiser_policy.out_of_range(inside))
+outside = inside.copy()
+outside[1, 0] = 10.0
+outside[2, 7] = 5.0
+lines = wiser_policy.out_of_range(outside)
+check(len(lines) == 2 and lines[0].startswith("joint 1: 1 of 3 rows outside [-2.8973, 2.8973]")
+      and lines[1].startswith("gripper (in wiser's sign): 1 of 3 rows outside [-1, 1]"),
+      "joint 1 at +10 rad and gripper 5.0 are named", lines)
+fraction = inside.copy()
+fraction[:, 7] = [0.0, 0.5, 1.0]  # DROID's closed fraction: all in range
+check(wiser_policy.out_of_range(fraction, {"wiser/adapter": "droid"}) == [],
+      "a closed fraction in [0, 1] is in range for the droid adapter")
+check(wiser_policy.adapter_of({"wiser/adapter": "libero", "wiser/image_size": 256}) ==
+      {"keys": "libero", "image_size": 256, "gripper": "close_positive"},
+      "a metadata field overrides its preset's")
+
 CASES = [
     {}, {"replan_steps": 20}, {"replan_steps": 1}, {"replan_steps": 120}, {"replan_steps": 0},
     {"replan_steps": 121}, {"replan_steps": 200}, {"replan_steps": -5}, {"replan_steps": 20.0},
@@ -44,6 +68,9 @@ CASES = [
     {"needs_wrist_camera": "no", "wiser/episode_events": 2},
     {"policy": "anything", "model": {"nested": [1, 2.5]}, "bytes": b"\0\1"},  # unknown keys: ignored
     {"replan_steps": np.int64(30)},
+    {"wiser/adapter": "droid"}, {"wiser/adapter": "libero", "wiser/image_size": 256},
+    {"wiser/adapter": "DROID"}, {"wiser/adapter": ["droid"]}, {"wiser/image_size": 2000},
+    {"wiser/gripper": "closed_fraction"}, {"wiser/gripper": "inverted"}, {"wiser/image_size": 0},
 ]
 files = []
 for i, case in enumerate(CASES):

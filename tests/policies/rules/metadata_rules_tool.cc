@@ -2,6 +2,9 @@
 // verdicts, from the C++ side.
 //
 //   metadata_rules_tool --rules          prints MetadataRulesJson()
+//   metadata_rules_tool --action-ranges  prints [[lower, upper], ...] of the 8
+//       action entries (scenes::ActionEntryRange), which `wiser_policy.py
+//       check` warns against
 //   metadata_rules_tool FILE.msgpack...  prints one JSON line per file:
 //       {"file": ..., "ok": true} or {"file": ..., "ok": false, "error": ...}
 //     where error is what ParseMetadata throws, less its "handshake: metadata "
@@ -17,10 +20,22 @@
 #include "policies/metadata_rules.h"
 #include "policies/openpi_messages.h"
 #include "policies/transport/msgpack_value.h"
+#include "scenes/simulation.h"
+#include "tests/support/test_world.h"
 
 int main(int argc, char** argv) {
   if (argc == 2 && std::string(argv[1]) == "--rules") {
     std::cout << wiser::policies::MetadataRulesJson().dump() << "\n";
+    return 0;
+  }
+  if (argc == 2 && std::string(argv[1]) == "--action-ranges") {
+    nlohmann::json ranges = nlohmann::json::array();
+    const auto world = wiser::testing::DefaultTestWorld();
+    for (int c = 0; c < wiser::scenes::kActionSize; ++c) {
+      const auto range = wiser::scenes::ActionEntryRange(*world, c);
+      ranges.push_back({range[0], range[1]});
+    }
+    std::cout << ranges.dump() << "\n";
     return 0;
   }
   for (int i = 1; i < argc; ++i) {
