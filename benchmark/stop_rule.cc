@@ -22,7 +22,12 @@ std::optional<std::string> StopRule::Observe(runs::Outcome outcome, const std::s
                                       [&](const std::string& r) { return r == reason; });
   if (!stops_run && !fails_fast && !stop_on_error_) return std::nullopt;
   stopped_ = true;
-  if (stops_run) return reason + " (the policy cannot be reached or refused the protocol)";
+  if (stops_run) {
+    return reason + (reason == "connect_failed"
+                         ? " (the policy cannot be reached)"
+                         : " (wiser refused the policy's handshake: its metadata; the detail is "
+                           "above)");
+  }
   if (fails_fast) {
     const std::string policy_fault =
         policies::IsProtocolError(reason)

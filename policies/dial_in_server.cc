@@ -160,6 +160,8 @@ bool DialInServer::Adopt(const nlohmann::json& metadata, const std::string& peer
       return true;
     }
     refused = OtherPolicyMessage(Dump(metadata), Dump(*run_metadata_));
+    ++refusals_[std::string(kOtherPolicyReason) + " (close " + std::to_string(kCloseOtherPolicy) +
+                ")"];
   }
   Log("rejected", peer, refused, kCloseOtherPolicy);
   return false;
@@ -168,6 +170,15 @@ bool DialInServer::Adopt(const nlohmann::json& metadata, const std::string& peer
 void DialInServer::Release() {
   std::lock_guard<std::mutex> lock(mutex_);
   --live_;
+}
+
+std::string DialInServer::Refusals() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::string text;
+  for (const auto& [why, count] : refusals_) {
+    text += (text.empty() ? "" : ", ") + std::to_string(count) + " for " + why;
+  }
+  return text;
 }
 
 bool DialInServer::PolicyWentAway() {
@@ -195,10 +206,13 @@ void DialInServer::OnEvent(const ConnectionEvent& event) {
   std::string human;
   if (event.kind != ConnectionEvent::Kind::kHealth &&
       event.kind != ConnectionEvent::Kind::kAccepted) {
-    human = event.peer + " refused (" + kind;
-    if (event.http_status != 0) human += ", HTTP " + std::to_string(event.http_status);
-    if (event.close_code != 0) human += ", close " + std::to_string(event.close_code);
-    human += "): " + event.detail;
+    std::string code;
+    if (event.http_status != 0) code += "HTTP " + std::to_string(event.http_status);
+    if (event.close_code != 0) code += (code.empty() ? "" : ", ") + ("close " + std::to_string(event.close_code));
+    human = event.peer + " refused (" + kind + (code.empty() ? "" : ", " + code) +
+            "): " + event.detail;
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++refusals_[code.empty() ? kind : kind + " (" + code + ")"];
   }
   Write(line, human);
 }

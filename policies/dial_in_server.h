@@ -23,6 +23,7 @@
 #include <chrono>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -98,6 +99,10 @@ class DialInServer {
   // same time: a policy that was evaluated went away (it may dial in again,
   // or its client gave up). A worker then waits only the reconnect timeout.
   bool PolicyWentAway();
+  // The connections refused so far, by why: "2 for metadata differs from the
+  // policy this run evaluates (close 4008), 1 for unauthorized (HTTP 401)";
+  // "" if none was.
+  std::string Refusals();
 
   // A line for the log: `event` ("connected", "closed", ...) of `peer`.
   void Log(const std::string& event, const std::string& peer, const std::string& detail,
@@ -114,6 +119,7 @@ class DialInServer {
   std::optional<nlohmann::json> run_metadata_;
   int live_ = 0;  // policies adopted and not yet released
   int peak_ = 0;  // the most there were at once
+  std::map<std::string, int> refusals_;  // why -> how many
   // Last: destroyed first, so no transport callback outlives what it uses.
   std::unique_ptr<transport::WebSocketServer> server_;
 };

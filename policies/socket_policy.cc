@@ -77,12 +77,17 @@ transport::Message SocketPolicy::AcceptDialIn(Clock::time_point deadline, bool w
             "max_reconnects); start it again and resume the run");
   }
   if (!c) {
+    const std::string timeout = " within the connect timeout of " +
+                                std::to_string(options_.connect_timeout.count() / 1000) + " s";
+    const std::string refused = server_->Refusals();
     throw PolicyError(ErrorReason::kConnectFailed,
-                      "no policy dialed in on port " + std::to_string(server_->port()) +
-                          (server_->requires_token() ? " with the right token" : "") +
-                          " within the connect timeout of " +
-                          std::to_string(options_.connect_timeout.count() / 1000) +
-                          " s (refused connections are in the connections log)");
+                      refused.empty()
+                          ? "no policy dialed in on port " + std::to_string(server_->port()) +
+                                (server_->requires_token() ? " with the right token" : "") +
+                                timeout + " (refused connections are in the connections log)"
+                          : "no policy was taken on port " + std::to_string(server_->port()) +
+                                timeout + "; connections refused: " + refused +
+                                " (the connections log has each)");
   }
   socket_ = std::move(c->socket);
   return std::move(*c->first);

@@ -1,6 +1,7 @@
 #include "reports/leaderboard.h"
 
 #include <algorithm>
+#include <map>
 #include <stdexcept>
 
 #include "reports/assets.h"
@@ -63,6 +64,14 @@ std::vector<const RunSummary*> Leaderboard::AllReadable() const {
 }
 
 Leaderboard BuildLeaderboard(std::vector<RunSummary> runs) {
+  // Runs that share a label are told apart by their folder's name.
+  std::map<std::string, int> uses;
+  for (const auto& run : runs) ++uses[run.label];
+  for (auto& run : runs) {
+    if (uses[run.label] > 1 && !run.name.empty() && run.name != run.label) {
+      run.label += " (" + run.name + ")";
+    }
+  }
   Leaderboard board;
   std::vector<RunSummary> standard;
   for (auto& run : runs) {

@@ -38,7 +38,8 @@ struct Leaderboard {
   std::vector<const RunSummary*> AllReadable() const;
 };
 
-// Sorts `runs` into the three tables. Ranking is by the test success rate,
+// Sorts `runs` into the three tables; runs that share a label get their
+// folder's name after it ("my-policy (run-a)"). Ranking is by the test success rate,
 // then the train success rate (both as exact fractions), then label and
 // folder name for a stable order among ties.
 Leaderboard BuildLeaderboard(std::vector<RunSummary> runs);

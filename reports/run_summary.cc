@@ -90,7 +90,15 @@ Provenance MakeProvenance(const RunData& run) {
   return p;
 }
 
-std::string ShortRevision(const std::string& revision) { return revision.substr(0, 12); }
+// The first 12 hex digits, keeping the "-dirty" mark of a build from a
+// modified tree.
+std::string ShortRevision(const std::string& revision) {
+  const std::string dirty = "-dirty";
+  const bool modified = revision.size() > dirty.size() &&
+                        revision.compare(revision.size() - dirty.size(), dirty.size(), dirty) == 0;
+  const std::string hex = modified ? revision.substr(0, revision.size() - dirty.size()) : revision;
+  return hex.substr(0, 12) + (modified ? dirty : "");
+}
 
 void AssessVerification(const RunData& run, const ReportOptions& options, RunSummary* s) {
   if (!run.replay) {
@@ -163,9 +171,21 @@ void AssessProtocol(const RunData& run, const ReportOptions& options, RunSummary
     s->exclusions.push_back(
         "incomplete: run.json has no context.planned_episodes (the run never started)");
   } else if (s->episodes() < run.planned_episodes) {
+    // The command that made it resumes it (run.json records it).
+    std::vector<std::string> command;
+    const nlohmann::json& line = run.context().contains("command_line")
+                                     ? run.context()["command_line"]
+                                     : nlohmann::json::array();
+    if (line.is_array()) {
+      for (const auto& word : line) {
+        if (word.is_string()) command.push_back(word.get<std::string>());
+      }
+    }
     s->exclusions.push_back("incomplete: " + std::to_string(s->episodes()) + " of " +
                             std::to_string(run.planned_episodes) +
-                            " planned episodes recorded; resume it (the same command) first");
+                            " planned episodes recorded; resume it first" +
+                            (command.empty() ? std::string(" (the command that made it)")
+                                             : ": " + common::ShellQuoted(command)));
   } else if (s->episodes() > run.planned_episodes) {
     s->warnings.push_back(std::to_string(s->episodes()) + " episodes recorded but " +
                           std::to_string(run.planned_episodes) + " planned");

@@ -167,13 +167,13 @@ RunWriter::RunWriter(const std::string& dir, RunHeader header)
     existing_ = ReadRunFolder(dir);
     resumed_ = true;
     const auto diffs =
-        JsonDifferences(header_.config.ToJson(), existing_.header.config.ToJson(), "config");
+        JsonDifferences(existing_.header.config.ToJson(), header_.config.ToJson(), "config");
     if (!diffs.empty()) {
       std::string text;
       for (const auto& d : diffs) text += "\n  " + d;
       throw std::runtime_error("run folder '" + dir +
-                               "' holds a run with a different config (this command vs the "
-                               "folder):" +
+                               "' holds a run with a different config (the folder vs this "
+                               "command):" +
                                text + "\nuse another --run-dir, or the same flags to resume");
     }
     // Cut a torn tail so the next append starts on a fresh line.

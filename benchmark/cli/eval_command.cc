@@ -40,7 +40,7 @@ int EvalCommand(const std::vector<std::string>& args) {
   if (policy.empty()) {
     throw UsageError("--policy is required: a built-in policy or ws://HOST:PORT");
   }
-  const tasks::Catalog catalog = f.Finish(CommandLine("eval", args));
+  const tasks::Catalog catalog = f.Finish(CommandLine("eval", args), !dry_run);
   EvaluationConfig& c = f.config;
   policies::PolicyFactory factory;
   if (policies::FindBuiltinPolicy(policy) != nullptr) {

@@ -68,8 +68,9 @@ void EvalFlags::Register(FlagParser& flags) {
                 "write the first and last main-camera frame of every episode (JPEG)");
 }
 
-tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line) {
-  if (config.run_dir.empty()) throw UsageError("--run-dir is required");
+tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line,
+                                 bool need_run_dir) {
+  if (need_run_dir && config.run_dir.empty()) throw UsageError("--run-dir is required");
   try {
     config.shard = shard.empty() ? ShardFromEnvironment() : ParseShard(shard);
   } catch (const std::invalid_argument& e) {

@@ -23,9 +23,9 @@ struct EvalFlags {
 
   void Register(FlagParser& flags);
   // Completes the config after parsing; returns the catalog. Throws
-  // UsageError for a missing --run-dir, a bad shard or an unusable
-  // selection.
-  tasks::Catalog Finish(const std::vector<std::string>& command_line);
+  // UsageError for a missing --run-dir (when `need_run_dir`: not for a dry
+  // run), a bad shard or an unusable selection.
+  tasks::Catalog Finish(const std::vector<std::string>& command_line, bool need_run_dir = true);
   // The socket options of --step-timeout, --connect-timeout and
   // --max-message-mb.
   policies::SocketOptions Socket() const;

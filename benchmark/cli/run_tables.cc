@@ -32,7 +32,9 @@ void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRe
 }
 
 void PrintEvaluationSummary(const EvaluationConfig& config, const EvaluationResult& result) {
-  PrintRunSummary("wiser " + config.command + "  " + result.label + "  (" +
+  const std::string label =
+      result.label.empty() ? config.policy + " (no policy connected)" : result.label;
+  PrintRunSummary("wiser " + config.command + "  " + label + "  (" +
                       std::to_string(result.records.size()) + " of " +
                       std::to_string(result.planned) + " planned episodes in " + config.run_dir +
                       ")",

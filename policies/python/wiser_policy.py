@@ -370,7 +370,7 @@ def _checked(factory):
     return make
 
 
-def _instances(policy):
+def _instances(policy, entry="serve"):
     """A callable making the policy instance of one connection, from any of the three forms:
 
     - a class (e.g. a BasePolicy subclass): instantiated without arguments once per connection;
@@ -380,7 +380,8 @@ def _instances(policy):
     A class is tested first: it has `infer` too (unbound), and taking it for an instance would send
     its class attributes as metadata and call `infer` without `self`. Checks now what can be checked
     (a class or factory must be callable without arguments, an instance must be copyable), so that a
-    bad value fails at start, not at the first connection. Raises TypeError naming the value.
+    bad value fails at start, not at the first connection. Raises TypeError naming the value;
+    `entry` ("serve" or "dial_in") is the function its hint shows.
     """
     if isinstance(policy, type):
         if not callable(getattr(policy, "infer", None)):
@@ -390,7 +391,7 @@ def _instances(policy):
         if problem:
             raise TypeError(f"wiser_policy: the policy class {policy.__qualname__} is instantiated "
                             f"once per connection without arguments, but {problem}; pass a "
-                            f"factory instead, e.g. serve(lambda: {policy.__qualname__}(...))")
+                            f"factory instead, e.g. {entry}(lambda: {policy.__qualname__}(...))")
         return _checked(policy)
     if callable(getattr(policy, "infer", None)):
         try:
@@ -398,7 +399,8 @@ def _instances(policy):
         except Exception as error:
             raise TypeError(
                 f"wiser_policy: cannot copy {type(policy).__name__} for each connection ({error}); "
-                "pass a factory instead, e.g. serve(lambda: MyPolicy(shared_model))") from error
+                f"pass a factory instead, e.g. {entry}(lambda: {type(policy).__qualname__}(...))"
+            ) from error
         return lambda: copy.deepcopy(policy)
     if callable(policy):
         problem = _factory_problem(policy)
@@ -638,8 +640,24 @@ def dial_in(policy, url="ws://127.0.0.1:8000", *, token=None, connect_timeout=60
     asyncio.run(_dial_in(policy, url, token, connect_timeout, max_reconnects, max_message_bytes))
 
 
+def _check_from_wiser_serve(url, frame):
+    """Raises ConnectionError unless `frame` (the first one after the metadata) is what wiser serve
+    sends first: an observation or a reset event, both of which carry wiser/task_id. A policy server
+    (openpi style) sends its own metadata map instead, and two policies would answer each other."""
+    try:
+        message = unpackb(frame) if isinstance(frame, bytes) else None
+    except Exception:  # noqa: BLE001 - whatever it is, it is not wiser's
+        message = None
+    if isinstance(message, dict) and "wiser/task_id" in message:
+        return
+    raise ConnectionError(
+        f"wiser_policy.dial_in: {url} is not a wiser serve: its first message is not an observation "
+        "(a policy server sends its metadata map first). dial_in connects to `wiser serve --port "
+        "PORT`; to evaluate a policy server, run `wiser eval --policy ws://HOST:PORT` against it")
+
+
 async def _dial_in(policy, url, token, connect_timeout, max_reconnects, max_size):
-    make_policy = _instances(policy)
+    make_policy = _instances(policy, "dial_in")
     executor = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="wiser-policy")
     loop = asyncio.get_running_loop()
     reconnects = 0
@@ -659,8 +677,12 @@ async def _dial_in(policy, url, token, connect_timeout, max_reconnects, max_size
             wait_s = 0.0
             try:
                 await ws.send(metadata)
+                first = True
                 while True:
                     frame = await ws.recv()
+                    if first:
+                        _check_from_wiser_serve(url, frame)
+                        first = False
                     reply = await _in_worker(executor, ws,
                                              f"policy error, closing the connection to {url}",
                                              _respond, policy, frame)
@@ -805,8 +827,9 @@ def example_observation(metadata=None, *, step=0, prompt="Pick up the cube with 
     """A synthetic observation with every key, shape and dtype wiser would send for `metadata`
     (in its adapter's keys and image size, `adapter_of(metadata)`).
 
-    Images are random (from `rng`, a numpy Generator; default seed 0); the state is the reset
-    configuration (arm retracted, fingers open). Handy for trying a policy offline:
+    Images are random (from `rng`, a numpy Generator; default seed 0); the state is that of the reset
+    configuration (arm retracted, fingers open): its joints, or for the libero keys its TCP pose and
+    fingers (as wiser sends at step 0). Handy for trying a policy offline:
     `policy.infer(example_observation(policy.metadata))`.
     """
     metadata = metadata or {}
@@ -826,7 +849,7 @@ def example_observation(metadata=None, *, step=0, prompt="Pick up the cube with 
         obs["observation/gripper_position"] = np.zeros(1, dtype=np.float32)  # open
     elif adapter["keys"] == "libero":
         # TCP position in the robot base frame, axis-angle orientation, the two finger positions.
-        obs["observation/state"] = np.array([0.3, 0.0, 0.48, 3.1416, 0.0, 0.0, 0.04, -0.04],
+        obs["observation/state"] = np.array([0.615, 0.0, 0.17, np.pi, 0.0, 0.0, 0.04, -0.04],
                                             dtype=np.float32)
     else:
         obs["observation/state"] = np.array(RESET_STATE, dtype=np.float32)
@@ -910,7 +933,18 @@ def _check_main(argv=None) -> int:
                        help="seconds to wait for each reply (default 60)")
     check.add_argument("--connect-timeout", type=float, default=10.0,
                        help="seconds to keep retrying the connection (default 10)")
+    check.add_argument("--adapter", choices=list(ADAPTER_PRESETS),
+                       help="as wiser eval's --adapter: the keys, image size and gripper sign to "
+                            "check with, over the metadata's wiser/adapter")
+    check.add_argument("--image-size", type=int, help="as wiser eval's --image-size")
+    check.add_argument("--gripper", choices=GRIPPER_CONVENTIONS, help="as wiser eval's --gripper")
     args = parser.parse_args(argv)
+    if args.image_size is not None and not 0 <= args.image_size <= MAX_ADAPTER_IMAGE_SIZE:
+        parser.error(f"--image-size: {args.image_size} is invalid; valid: an integer in "
+                     f"[0, {MAX_ADAPTER_IMAGE_SIZE}]")
+    flags = {key: value for key, value in (("wiser/adapter", args.adapter),
+                                           ("wiser/image_size", args.image_size),
+                                           ("wiser/gripper", args.gripper)) if value is not None}
 
     def failed(what, detail):
         print(f"FAILED: {what}: {detail}", file=sys.stderr)
@@ -931,7 +965,11 @@ def _check_main(argv=None) -> int:
                 client.reset({"prompt": "check", "wiser/task_id": "test/animal/4", "wiser/episode": 0})
                 print("reset: ok")
             step = "infer"
-            reply = client.infer(example_observation(client.metadata))
+            # The flags win over the metadata field by field, as wiser's do.
+            adapted = {**client.metadata, **flags}
+            if flags:
+                print(f"adapter: {adapter_of(adapted)}")
+            reply = client.infer(example_observation(adapted))
             step = "reply"
             actions = check_reply(reply)
     except asyncio.TimeoutError:
@@ -949,7 +987,7 @@ def _check_main(argv=None) -> int:
     except (ConnectionError, ProtocolError, ValueError, OSError) as error:
         return failed(step, f"{type(error).__name__}: {error}")
     print(f"actions: shape {actions.shape}, dtype {actions.dtype}; first row {actions[0].tolist()}")
-    for line in out_of_range(actions, client.metadata):
+    for line in out_of_range(actions, adapted):
         print(f"WARNING: {line}", file=sys.stderr)
     for key in ("policy_timing", "server_timing"):
         if key in reply:

@@ -463,7 +463,11 @@ std::unique_ptr<WebSocket> WebSocket::Dial(const std::string& url,
                            "dial " + url + ": server " + impl->peer + " answered HTTP " +
                                std::to_string(response->result_int()) + " " +
                                std::string(response->reason().data(), response->reason().size()) +
-                               " instead of a WebSocket upgrade");
+                               " instead of a WebSocket upgrade" +
+                               (response->result_int() == 401
+                                    ? " (a wiser serve asks for a token: it is not a policy "
+                                      "server; a policy reaches it with wiser_policy.dial_in)"
+                                    : ""));
     }
     if (op->ec) {
       throw TransportError(Kind::kHandshake, "dial " + url + ": WebSocket handshake with " +

@@ -75,7 +75,9 @@ TEST(CheckReplanSteps, TheRecordedIntervalMustStay) {
   EXPECT_THAT([] { CheckReplanSteps(10, 20, "runs/x"); },
               ThrowsMessage<std::runtime_error>(
                   StrEq("the run in runs/x used replan_steps 10, the policy now gives 20; use "
-                        "another --run-dir or --replan-steps 10")));
+                        "another --run-dir, or have the policy declare replan_steps 10 again (the "
+                        "run follows the policy's declaration, which a --replan-steps flag on "
+                        "resume cannot replace: it is part of the run's config)")));
 }
 
 TEST(ListedDifferences, OneIndentedLineEach) {

@@ -160,7 +160,7 @@ class RunFolderTest(unittest.TestCase):
                 common(WORK), check=False)
         self.assertEqual(p.returncode, 1)
         self.assertIn("different config", p.stderr)
-        self.assertIn("config.rounds: 2 vs 1", p.stderr)
+        self.assertIn("config.rounds: 1 vs 2", p.stderr)
 
     def test_replay_verifies_and_catches_a_tampered_action(self):
         p = run(["replay", self.full, "--picture-cache", os.path.join(WORK, "pictures")])
@@ -215,7 +215,7 @@ class RunFolderTest(unittest.TestCase):
         p = run(["eval", "--policy", "expert", "--run-dir", self.full, "--physics-version", "1"] +
                 common(WORK), check=False)
         self.assertEqual(p.returncode, 1)
-        self.assertIn("config.physics_version: 1 vs 2", p.stderr)
+        self.assertIn("config.physics_version: 2 vs 1", p.stderr)
         # A folder from before physics versions were recorded is version 1.
         d = os.path.join(WORK, "old-v1")
         args = ["eval", "--policy", "expert", "--run-dir", d, "--physics-version", "1", "--split",

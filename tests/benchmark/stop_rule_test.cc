@@ -24,7 +24,10 @@ TEST(StopRule, AnUnreachablePolicyStopsAtOnce) {
     StopRule rule(0, false);
     EXPECT_EQ(rule.Observe(Outcome::kSuccess, ""), std::nullopt);
     EXPECT_EQ(rule.Observe(Outcome::kError, reason),
-              reason + " (the policy cannot be reached or refused the protocol)");
+              reason + (reason == "connect_failed"
+                            ? " (the policy cannot be reached)"
+                            : " (wiser refused the policy's handshake: its metadata; the detail "
+                              "is above)"));
     EXPECT_TRUE(rule.stopped());
   }
 }

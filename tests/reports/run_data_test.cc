@@ -126,12 +126,14 @@ TEST(SummarizeTest, IncompleteAndOtherCatalogAreExclusions) {
   const std::string dir = FreshDir("partial");
   nlohmann::json header = Header("partial", 10);
   header["config"]["catalog_version"] = "wiser-catalog-0";
+  header["context"]["command_line"] = {"wiser", "eval", "--filter", "^test/animal/0$"};
   WriteRun(dir, header, {Record("test", "animal", 0, "success")});
   const RunSummary s = Summarize(LoadRun(dir), Options());
   EXPECT_FALSE(s.comparable());
   ASSERT_EQ(s.exclusions.size(), 2u);
   EXPECT_EQ(s.exclusions[0],
-            "incomplete: 1 of 10 planned episodes recorded; resume it (the same command) first");
+            "incomplete: 1 of 10 planned episodes recorded; resume it first: wiser eval --filter "
+            "'^test/animal/0$'");
   EXPECT_EQ(s.exclusions[1],
             "other catalog: the run used catalog version 'wiser-catalog-0', this catalog is "
             "'wiser-catalog-1'");

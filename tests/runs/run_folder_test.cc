@@ -275,7 +275,7 @@ TEST(RunWriterTest, ResumeCutsATornTailKeepsTheContextAndRefusesAnotherConfig) {
     FAIL() << "another config was accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_THAT(e.what(), HasSubstr("holds a run with a different config"));
-    EXPECT_THAT(e.what(), HasSubstr("config.rounds: 2 vs 1"));
+    EXPECT_THAT(e.what(), HasSubstr("config.rounds: 1 vs 2"));
   }
 }
 
