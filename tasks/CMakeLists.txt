@@ -9,6 +9,7 @@ pkg_check_modules(HARFBUZZ REQUIRED IMPORTED_TARGET GLOBAL harfbuzz)
 add_library(wiser_tasks
   asset_pack.cc
   catalog.cc
+  control_modes.cc
   demo_file.cc
   expert.cc
   grasp_check.cc

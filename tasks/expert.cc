@@ -70,13 +70,56 @@ std::vector<std::vector<double>> ExpertActions::Next(int step, int, const scenes
   return plan_;
 }
 
+ExpertInMode::ExpertInMode(std::shared_ptr<const scenes::World> world, int cube_slot,
+                           int picture_slot, ControlMode mode, const ExpertOptions& options)
+    : planned_(world, cube_slot, picture_slot, options), controller_(world, mode) {}
+
+void ExpertInMode::Begin(const scenes::JointVector& start, const scenes::Simulation& sim) {
+  planned_.Begin(start, sim);
+  handed_out_.clear();
+  begun_ = true;
+}
+
+std::vector<std::vector<double>> ExpertInMode::Next(int step, int, const scenes::Simulation& sim) {
+  const std::vector<std::vector<double>>& plan = planned_.plan();
+  if (!begun_ || step < 0 || step >= static_cast<int>(plan.size())) {
+    throw std::logic_error("expert: mode actions asked at step " + std::to_string(step) +
+                           (begun_ ? " beyond the plan's " + std::to_string(plan.size()) + " steps"
+                                   : " before Begin()"));
+  }
+  std::vector<double> row = controller_.ActionTowards(plan[static_cast<size_t>(step)], sim);
+  handed_out_.push_back(row);
+  return {std::move(row)};
+}
+
+namespace {
+
+// Counts the steps whose IK failed.
+class IkFailureCounter : public RolloutObserver {
+ public:
+  void AfterControlStep(int, const std::vector<double>&, const ConvertedAction& executed,
+                        const scenes::Simulation&, const StepMetrics&) override {
+    failures += executed.ik_failed ? 1 : 0;
+  }
+  int failures = 0;
+};
+
+}  // namespace
+
 ExpertEpisode RunExpertEpisode(scenes::Simulation& sim, std::shared_ptr<const scenes::World> world,
                                int cube_slot, int picture_slot, const scenes::JointVector& start,
-                               const ExpertOptions& options) {
-  ExpertActions expert(std::move(world), cube_slot, picture_slot, options);
-  Rollout rollout(sim, cube_slot, picture_slot);
-  rollout.Run(start, options.episode_steps, expert);
-  return {expert.plan(), rollout.metrics()};
+                               const ExpertOptions& options, ControlMode mode) {
+  if (mode == ControlMode::kPdJointPos) {
+    ExpertActions expert(std::move(world), cube_slot, picture_slot, options);
+    Rollout rollout(sim, cube_slot, picture_slot);
+    rollout.Run(start, options.episode_steps, expert);
+    return {expert.plan(), rollout.metrics()};
+  }
+  ExpertInMode expert(std::move(world), cube_slot, picture_slot, mode, options);
+  Rollout rollout(sim, cube_slot, picture_slot, mode);
+  IkFailureCounter counter;
+  rollout.Run(start, options.episode_steps, expert, {&counter});
+  return {expert.handed_out(), rollout.metrics(), counter.failures};
 }
 
 }  // namespace wiser::tasks

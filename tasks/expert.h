@@ -67,15 +67,43 @@ class ExpertActions : public ActionSource {
   bool planned_ = false, handed_out_ = false;
 };
 
+// The expert as a scripted controller in another control mode: Begin()
+// plans as ExpertActions does; Next() hands out one row per step, the mode's
+// action that aims, from the state the step starts in, at the plan's joint
+// target for that step (ActionController::ActionTowards: in
+// pd_ee_delta_pose, the TCP pose of the planned target minus the current TCP
+// pose, normalised and clipped). Run it for options.episode_steps steps in a
+// Rollout of the same mode. Begin() throws what PlanExpert throws; Next()
+// throws std::logic_error before Begin().
+class ExpertInMode : public ActionSource {
+ public:
+  ExpertInMode(std::shared_ptr<const scenes::World> world, int cube_slot, int picture_slot,
+               ControlMode mode, const ExpertOptions& options = {});
+  void Begin(const scenes::JointVector& start, const scenes::Simulation& sim) override;
+  std::vector<std::vector<double>> Next(int step, int max_rows,
+                                        const scenes::Simulation& sim) override;
+  // The rows handed out since Begin(), in the mode.
+  const std::vector<std::vector<double>>& handed_out() const { return handed_out_; }
+
+ private:
+  ExpertActions planned_;
+  ActionController controller_;
+  std::vector<std::vector<double>> handed_out_;
+  bool begun_ = false;
+};
+
 struct ExpertEpisode {
-  std::vector<std::vector<double>> actions;
+  std::vector<std::vector<double>> actions;  // in the episode's control mode
   EpisodeMetrics metrics;
+  int ik_failures = 0;  // steps whose IK did not converge (end-effector modes)
 };
 
 // Resets `sim` to `start`, plans the expert for the task and runs it (a
-// Rollout with ExpertActions), computing the metrics at every step.
+// Rollout with ExpertActions; in another control mode, ExpertInMode through
+// a Rollout of that mode), computing the metrics at every step.
 ExpertEpisode RunExpertEpisode(scenes::Simulation& sim, std::shared_ptr<const scenes::World> world,
                                int cube_slot, int picture_slot, const scenes::JointVector& start,
-                               const ExpertOptions& options = {});
+                               const ExpertOptions& options = {},
+                               ControlMode mode = ControlMode::kPdJointPos);
 
 }  // namespace wiser::tasks

@@ -8,8 +8,20 @@
 
 namespace wiser::tasks {
 
-Rollout::Rollout(scenes::Simulation& sim, int cube_slot, int picture_slot)
-    : sim_(sim), metrics_(cube_slot, picture_slot) {}
+namespace {
+
+// The simulator's world as the shared pointer the controller takes, owning
+// nothing: the simulator holds the world and outlives the rollout.
+std::shared_ptr<const scenes::World> BorrowedWorld(const scenes::Simulation& sim) {
+  return std::shared_ptr<const scenes::World>(std::shared_ptr<const scenes::World>(), &sim.world());
+}
+
+}  // namespace
+
+Rollout::Rollout(scenes::Simulation& sim, int cube_slot, int picture_slot, ControlMode mode)
+    : sim_(sim), controller_(BorrowedWorld(sim), mode), metrics_(cube_slot, picture_slot) {}
+
+Rollout::~Rollout() = default;
 
 void Rollout::Run(const scenes::JointVector& start, int steps, ActionSource& source,
                   const std::vector<RolloutObserver*>& observers) {
@@ -39,7 +51,7 @@ void Rollout::Run(const scenes::JointVector& start, int steps, ActionSource& sou
       throw;
     }
     for (RolloutObserver* observer : observers) {
-      observer->AfterStep(step, action, sim_, *step_metrics);
+      observer->AfterControlStep(step, action, executed_, sim_, *step_metrics);
     }
   }
 }
@@ -53,7 +65,17 @@ void Rollout::Reset(const scenes::JointVector& start) {
 const StepMetrics& Rollout::Step(const std::vector<double>& action) {
   if (!reset_) throw std::logic_error("rollout: Step() before Reset()");
   const common::Stopwatch physics_time;
-  sim_.Step(action);
+  if (controller_.mode() == ControlMode::kPdJointPos) {
+    // As before control modes: the action goes to the physics as it is.
+    sim_.Step(action);
+    executed_.joint_action = action;
+    executed_.clipped = scenes::ClampedActionEntries(sim_.world(), action);
+    executed_.ik_failed = false;
+  } else {
+    ConvertedAction converted = controller_.Convert(action, sim_);
+    sim_.Step(converted.joint_action);
+    executed_ = std::move(converted);
+  }
   metrics_.Add(MetricInputFrom(sim_));
   physics_s_ += physics_time.seconds();
   return metrics_.result().per_step.back();

@@ -22,13 +22,22 @@
 // halves: Run() is Reset(), then per step the observers, the source and
 // Step(); a caller that calls Reset() and Step() with the same actions gets
 // the same states and metrics bitwise.
+//
+// Actions are in the rollout's control mode (tasks/control_modes.h): in
+// pd_joint_pos, the default, they go to the physics as they are (the states
+// of every run made before control modes, bitwise); in another mode each one
+// is converted, against the state it is applied to, to the 8-number
+// pd_joint_pos action the physics executes, which the observers see beside
+// the mode's action.
 #pragma once
 
 #include <exception>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "scenes/simulation.h"
+#include "tasks/control_modes.h"
 #include "tasks/metrics.h"
 
 namespace wiser::tasks {
@@ -62,12 +71,25 @@ class RolloutObserver {
   // `metrics` is the newest entry of the episode's per-step metrics.
   virtual void AfterStep(int step, const std::vector<double>& action, const scenes::Simulation& sim,
                          const StepMetrics& metrics) {}
+  // The same moment with the control mode's view: `mode_action` as the
+  // source gave it, `executed` its conversion (the joint action, the input
+  // entries clipped, whether IK failed). The rollout calls this one; by
+  // default it calls AfterStep with the executed joint action, so observers
+  // that need only that override AfterStep.
+  virtual void AfterControlStep(int step, const std::vector<double>& mode_action,
+                                const ConvertedAction& executed, const scenes::Simulation& sim,
+                                const StepMetrics& metrics) {
+    AfterStep(step, executed.joint_action, sim, metrics);
+  }
 };
 
 class Rollout {
  public:
-  // Metrics for moving the cube in `cube_slot` onto picture `picture_slot`.
-  Rollout(scenes::Simulation& sim, int cube_slot, int picture_slot);
+  // Metrics for moving the cube in `cube_slot` onto picture `picture_slot`;
+  // actions in `mode`.
+  Rollout(scenes::Simulation& sim, int cube_slot, int picture_slot,
+          ControlMode mode = ControlMode::kPdJointPos);
+  ~Rollout();
 
   // Resets the simulator to `start` and runs `steps` control steps as the
   // header describes. Throws std::logic_error if the source returns no rows
@@ -79,11 +101,16 @@ class Rollout {
   // The loop's halves, for a caller that owns the loop. Reset() resets the
   // simulator to `start` (call once, before the first Step()). Step()
   // applies one action to the physics and updates the metrics, returning the
-  // step's metrics; throws what the physics throws (std::invalid_argument for
-  // a bad action, with the state unchanged; std::runtime_error if the
-  // integrator fails) and std::logic_error before Reset().
+  // step's metrics; `action` is in the rollout's control mode. Throws what
+  // the conversion and the physics throw (std::invalid_argument for a bad
+  // action, with the state unchanged; std::runtime_error if the integrator
+  // fails) and std::logic_error before Reset().
   void Reset(const scenes::JointVector& start);
   const StepMetrics& Step(const std::vector<double>& action);
+  // The conversion of the last Step()'s action: the joint action executed,
+  // the clipped input entries, IK failure.
+  const ConvertedAction& last_executed() const { return executed_; }
+  ControlMode control_mode() const { return controller_.mode(); }
   // Control steps taken since Reset().
   int steps() const { return static_cast<int>(metrics_.result().per_step.size()); }
 
@@ -94,6 +121,8 @@ class Rollout {
 
  private:
   scenes::Simulation& sim_;
+  ActionController controller_;
+  ConvertedAction executed_;
   EpisodeMetricsAccumulator metrics_;
   double physics_s_ = 0;
   bool reset_ = false;

@@ -41,6 +41,7 @@ gtest_discover_tests(scenes_internal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOU
 add_executable(tasks_test
   tasks/asset_pack_test.cc
   tasks/catalog_test.cc
+  tasks/control_modes_test.cc
   tasks/demo_file_test.cc
   tasks/pictures_test.cc
   tasks/grasp_check_test.cc
