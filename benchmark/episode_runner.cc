@@ -124,16 +124,20 @@ class PolicyActions : public tasks::ActionSource, public tasks::RolloutObserver 
                                 "step " + std::to_string(step) + ": " + error.what());
   }
 
-  void AfterStep(int, const std::vector<double>& action, const scenes::Simulation&,
-                 const tasks::StepMetrics&) override {
+  void AfterControlStep(int, const std::vector<double>& mode_action,
+                        const tasks::ConvertedAction& executed, const scenes::Simulation&,
+                        const tasks::StepMetrics&) override {
     std::array<double, runs::kRecordActionSize> row{};
-    std::copy(action.begin(), action.end(), row.begin());
+    std::copy(executed.joint_action.begin(), executed.joint_action.end(), row.begin());
     record_.actions.push_back(row);
-    const std::vector<int> clamped = scenes::ClampedActionEntries(world_, action);
-    if (!clamped.empty()) {
+    if (options_.control_mode != tasks::ControlMode::kPdJointPos) {
+      record_.mode_actions.push_back(mode_action);
+      record_.ik_failures = record_.ik_failures.value_or(0) + (executed.ik_failed ? 1 : 0);
+    }
+    if (!executed.clipped.empty()) {
       if (!record_.clamped) record_.clamped = runs::ClampCounts{};
       ++record_.clamped->rows;
-      for (const int c : clamped) ++record_.clamped->entries[static_cast<size_t>(c)];
+      for (const int c : executed.clipped) ++record_.clamped->entries[static_cast<size_t>(c)];
     }
   }
 
@@ -203,8 +207,17 @@ std::vector<std::vector<double>> PolicyActions::Next(int step, int max_rows,
   q.latency_ms = chunk.latency_ms;
   if (!chunk.timing.empty()) q.timing = chunk.timing;
   record_.queries.push_back(std::move(q));
+  const size_t width = static_cast<size_t>(tasks::ActionSize(options_.control_mode));
   for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < scenes::kActionSize; ++c) {
+    if (chunk.actions[r].size() != width) {
+      throw PolicyError(ErrorReason::kBadShape,
+                        "action row " + std::to_string(r) + " (step " + std::to_string(step + r) +
+                            ") has " + std::to_string(chunk.actions[r].size()) +
+                            " numbers; control mode " +
+                            tasks::ControlModeName(options_.control_mode) + " takes " +
+                            std::to_string(width));
+    }
+    for (size_t c = 0; c < width; ++c) {
       if (!std::isfinite(chunk.actions[r][c])) {
         throw PolicyError(ErrorReason::kNonFiniteAction,
                           "action row " + std::to_string(r) + " (step " + std::to_string(step + r) +
@@ -312,14 +325,19 @@ std::string EpisodeRunner::ClampText(const runs::ClampCounts& clamped, int rows)
   std::string text = std::to_string(clamped.rows) + " of " + std::to_string(rows) +
                      " action rows were out of range and clamped:";
   const char* separator = " ";
-  for (int c = 0; c < scenes::kActionSize; ++c) {
+  const tasks::ControlMode mode = impl_->options.control_mode;
+  const auto mode_bounds = tasks::ActionBounds(mode, *impl_->world);
+  for (int c = 0; c < tasks::ActionSize(mode); ++c) {
     const int n = clamped.entries[static_cast<size_t>(c)];
     if (n == 0) continue;
-    const std::array<double, 2> range = scenes::ActionEntryRange(*impl_->world, c);
+    const std::array<double, 2> range = mode_bounds[static_cast<size_t>(c)];
     char bounds[64];
     std::snprintf(bounds, sizeof bounds, "[%.5g, %.5g]", range[0], range[1]);
     text += separator;
-    if (c == scenes::kNumArmJoints) {
+    if (mode != tasks::ControlMode::kPdJointPos) {
+      text += std::string(tasks::ControlModeName(mode)) + " entry " +
+              tasks::ActionEntryName(mode, *impl_->world, c) + " (valid " + bounds + ")";
+    } else if (c == scenes::kNumArmJoints) {
       text += std::string("gripper (valid ") + bounds + ")";
     } else {
       text += "joint " + std::to_string(c + 1) + " (" +
@@ -363,7 +381,7 @@ runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies:
 
   runs::EpisodeRecord record = EpisodeRecordHeader(job);
   PolicyActions actions(policy, info, context, world, *impl_->renderer, opt, video.get(), &record);
-  tasks::Rollout rollout(sim, task.id.cube_slot(), task.id.picture_slot());
+  tasks::Rollout rollout(sim, task.id.cube_slot(), task.id.picture_slot(), opt.control_mode);
   bool errored = false;
   try {
     rollout.Run(start, opt.episode_steps, actions, {&actions});
@@ -398,8 +416,41 @@ runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies:
   return record;
 }
 
+namespace {
+
+std::string ExactNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.17g", v);
+  return text;
+}
+
+// Compares the joint actions a replay executes with the recorded ones.
+class JointActionCheck : public tasks::RolloutObserver {
+ public:
+  explicit JointActionCheck(const runs::EpisodeRecord& record) : record_(record) {}
+  void AfterStep(int step, const std::vector<double>& action, const scenes::Simulation&,
+                 const tasks::StepMetrics&) override {
+    if (!mismatch.empty() || step >= static_cast<int>(record_.actions.size())) return;
+    const auto& recorded = record_.actions[static_cast<size_t>(step)];
+    for (size_t c = 0; c < recorded.size(); ++c) {
+      if (c >= action.size() || action[c] != recorded[c]) {
+        mismatch = "actions: step " + std::to_string(step) + " entry " + std::to_string(c) + ": " +
+                   (c < action.size() ? ExactNumber(action[c]) : "none") +
+                   " (replayed) vs " + ExactNumber(recorded[c]) + " (recorded)";
+        return;
+      }
+    }
+  }
+  std::string mismatch;
+
+ private:
+  const runs::EpisodeRecord& record_;
+};
+
+}  // namespace
+
 ReplayedEpisode ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
-                             const runs::EpisodeRecord& record) {
+                             const runs::EpisodeRecord& record, tasks::ControlMode mode) {
   static_assert(scenes::kActionSize == runs::kRecordActionSize &&
                 scenes::kNumJoints == runs::kRecordJoints);
   if (!record.start_joints) {
@@ -409,11 +460,22 @@ ReplayedEpisode ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
   std::copy(record.start_joints->begin(), record.start_joints->end(), start.begin());
   std::vector<std::vector<double>> actions;
   actions.reserve(record.actions.size());
-  for (const auto& a : record.actions) actions.emplace_back(a.begin(), a.end());
+  if (mode == tasks::ControlMode::kPdJointPos) {
+    for (const auto& a : record.actions) actions.emplace_back(a.begin(), a.end());
+  } else {
+    if (record.mode_actions.size() != record.actions.size()) {
+      throw std::runtime_error("episode " + task.id.ToString() + ": the run's control mode is " +
+                               tasks::ControlModeName(mode) + " but the record holds " +
+                               std::to_string(record.mode_actions.size()) + " mode_actions for " +
+                               std::to_string(record.actions.size()) + " actions");
+    }
+    actions = record.mode_actions;
+  }
   tasks::FixedActions recorded(std::move(actions));
-  tasks::Rollout rollout(sim, task.id.cube_slot(), task.id.picture_slot());
-  rollout.Run(start, static_cast<int>(record.actions.size()), recorded);
-  return {RecordMetricsOf(rollout.metrics(), sim), common::Hex64(sim.StateHash())};
+  tasks::Rollout rollout(sim, task.id.cube_slot(), task.id.picture_slot(), mode);
+  JointActionCheck check(record);
+  rollout.Run(start, static_cast<int>(record.actions.size()), recorded, {&check});
+  return {RecordMetricsOf(rollout.metrics(), sim), common::Hex64(sim.StateHash()), check.mismatch};
 }
 
 }  // namespace wiser::benchmark

@@ -24,6 +24,7 @@
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/catalog.h"
+#include "tasks/control_modes.h"
 #include "tasks/metrics.h"
 #include "tasks/pictures.h"
 
@@ -31,6 +32,10 @@ namespace wiser::benchmark {
 
 struct RunnerOptions {
   int replan_steps = 20;  // resolved (flag, else policy, else 20)
+  // The policy's action space, resolved (flag, else policy, else
+  // pd_joint_pos): its rows are converted to joint actions each step; the
+  // record keeps both (runs/episode_record.h).
+  tasks::ControlMode control_mode = tasks::ControlMode::kPdJointPos;
   int episode_steps = scenes::kEpisodeSteps;
   int wrist_size = 128;  // wrist camera width = height (px)
   int physics_version = scenes::kLatestPhysicsVersion;
@@ -73,7 +78,9 @@ class EpisodeRunner {
 
   // What was clamped, for a warning: "3 of 120 action rows were out of range
   // and clamped: joint 1 (panda_joint1, valid [-2.8973, 2.8973] rad) in 3
-  // rows, gripper (valid [-1, 1]) in 1 row". Precondition: Run was called.
+  // rows, gripper (valid [-1, 1]) in 1 row"; in another control mode it
+  // names the mode's entries ("pd_ee_delta_pose entry dx (valid [-1, 1])").
+  // Precondition: Run was called.
   std::string ClampText(const runs::ClampCounts& clamped, int rows) const;
 
  private:
@@ -97,12 +104,20 @@ runs::RecordMetrics RecordMetricsOf(const tasks::EpisodeMetrics& metrics,
 struct ReplayedEpisode {
   runs::RecordMetrics metrics;
   std::string final_state_hash;
+  // Another control mode: where the joint actions converted again differ
+  // from the recorded `actions` ("step 12 entry 3: 0.1 (replayed) vs 0.2
+  // (recorded)"); "" when they agree bitwise.
+  std::string action_mismatch;
 };
 // Re-simulates `record` (its start joints and actions) in `sim` (a simulator
 // of the record's scene) and returns the metrics and state hash the runner
-// would have recorded. Throws std::runtime_error if the record has no start
-// joints.
+// would have recorded. In a control mode other than pd_joint_pos it
+// re-simulates the policy's own rows (`mode_actions`), converting them again,
+// and compares the joint actions with the recorded ones. Throws
+// std::runtime_error if the record has no start joints, or has no (or too
+// few) mode_actions in such a mode.
 ReplayedEpisode ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
-                             const runs::EpisodeRecord& record);
+                             const runs::EpisodeRecord& record,
+                             tasks::ControlMode mode = tasks::ControlMode::kPdJointPos);
 
 }  // namespace wiser::benchmark

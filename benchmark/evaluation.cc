@@ -24,6 +24,7 @@
 #include "runs/json_fields.h"
 #include "runs/run_folder.h"
 #include "scenes/point_cloud/point_cloud.h"
+#include "tasks/control_modes.h"
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
@@ -54,6 +55,7 @@ runs::RunConfig RunConfigOf(const tasks::Catalog& catalog, const EvaluationConfi
   r.rounds = c.rounds;
   r.seed = c.seed;
   r.replan_steps_flag = c.replan_steps;
+  r.control_mode_flag = c.control_mode;
   r.episode_steps = scenes::kEpisodeSteps;
   r.main_camera = {scenes::kMainCameraWidth, scenes::kMainCameraHeight};
   r.wrist_camera = {c.wrist_size, c.wrist_size};
@@ -168,6 +170,7 @@ class Evaluation {
   void StartPolicy(Worker& w, const EpisodeJob& job, Progress& progress);
   void GuardIdentity(const runs::RunHeader& stored, const policies::PolicyInfo& info,
                      Progress& progress);
+  tasks::ControlMode ResolveControlMode(policies::PolicyInfo* info) const;
   void WriteContext(const policies::PolicyInfo& info, int replan_steps, const std::string& gl,
                     Progress& progress);
   void RunOne(int worker_index, size_t item, Progress& progress);
@@ -216,6 +219,7 @@ void Evaluation::StartPolicy(Worker& w, const EpisodeJob& job, Progress& progres
   options.replan_steps = config_.replan_steps > 0 ? config_.replan_steps
                          : w.info.replan_steps    ? *w.info.replan_steps
                                                   : 20;
+  options.control_mode = ResolveControlMode(&w.info);
   options.wrist_size = config_.wrist_size;
   options.physics_version = config_.physics_version;
   options.picture_cache = config_.picture_cache;
@@ -226,8 +230,31 @@ void Evaluation::StartPolicy(Worker& w, const EpisodeJob& job, Progress& progres
   std::lock_guard<std::mutex> lock(mutex_);
   const runs::RunHeader stored = log_.header();
   CheckReplanSteps(stored.context.replan_steps, options.replan_steps, config_.run_dir);
+  if (stored.context.replan_steps) {  // a session started the run: its control mode stays
+    CheckControlMode(stored.ControlMode(), tasks::ControlModeName(options.control_mode),
+                     config_.run_dir);
+  }
   GuardIdentity(stored, w.info, progress);
   if (!context_written_) WriteContext(w.info, options.replan_steps, gl, progress);
+}
+
+// The control mode of the policy's rows: what it declared (socket policies
+// have checked it against --control-mode and applied the flag where it
+// declared none), else the flag, else pd_joint_pos. Built-in policies act in
+// pd_joint_pos unless they declare otherwise. Sets info->control_mode to
+// the result; throws std::runtime_error when the flag contradicts the policy.
+tasks::ControlMode Evaluation::ResolveControlMode(policies::PolicyInfo* info) const {
+  if (!info->control_mode && info->protocol == "builtin") info->control_mode = "pd_joint_pos";
+  if (!config_.control_mode.empty() && info->control_mode &&
+      *info->control_mode != config_.control_mode) {
+    throw std::runtime_error("--control-mode " + config_.control_mode + ": the policy " +
+                             info->name + " acts in " + *info->control_mode +
+                             "; drop the flag or give --control-mode " + *info->control_mode);
+  }
+  if (!info->control_mode) {
+    info->control_mode = config_.control_mode.empty() ? "pd_joint_pos" : config_.control_mode;
+  }
+  return tasks::ParseControlMode(*info->control_mode);
 }
 
 // Every connection (and reconnection) must be the policy the run was
@@ -264,6 +291,7 @@ void Evaluation::WriteContext(const policies::PolicyInfo& info, int replan_steps
     if (h.config.label.empty()) h.config.label = DefaultRunLabel(config_.policy, info.metadata);
     if (!context.replan_steps) {
       context.replan_steps = replan_steps;
+      context.control_mode = info.control_mode.value_or("pd_joint_pos");
       context.policy = PolicyInfoJson(info);
       context.gl_renderer = gl;
       context.protocol = info.protocol;
@@ -386,6 +414,7 @@ EvaluationResult Evaluation::Run() {
   result_.folder_errors = run.errors();
   result_.records = std::move(run.records);
   result_.label = run.header.config.label;
+  result_.control_mode = run.header.ControlMode();
   return result_;
 }
 }  // namespace

@@ -53,6 +53,10 @@ struct EvaluationConfig {
   int rounds = 1;
   std::uint64_t seed = 0;
   int replan_steps = 0;  // 0: the policy's declaration, else 20
+  // --control-mode (canonical name): the mode of a policy that declares
+  // none; "" = the policy's declaration, else pd_joint_pos. A policy that
+  // declares another mode stops the run.
+  std::string control_mode;
   int wrist_size = 128;
   int physics_version = scenes::kLatestPhysicsVersion;
   Shard shard;
@@ -83,6 +87,7 @@ struct EvaluationResult {
   // The run's label: config.label, else the folder's, else the default set at
   // the first connection (DefaultRunLabel); "" if no policy ever connected.
   std::string label;
+  std::string control_mode = "pd_joint_pos";  // the run's (context.control_mode)
   // The folder as it stands at the end.
   int folder_errors = 0;   // planned episodes whose latest attempt is an error
   int folder_missing = 0;  // planned episodes without a record

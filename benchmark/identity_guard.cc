@@ -50,4 +50,12 @@ void CheckReplanSteps(const std::optional<int>& recorded, int now, const std::st
                            "; use another --run-dir or --replan-steps " + used);
 }
 
+void CheckControlMode(const std::string& recorded, const std::string& now,
+                      const std::string& run_dir) {
+  if (recorded == now) return;
+  throw std::runtime_error("the run in " + run_dir + " acts in control mode " + recorded +
+                           ", the policy now in " + now + "; use another --run-dir (or " +
+                           "--control-mode " + recorded + " for a policy that declares none)");
+}
+
 }  // namespace wiser::benchmark

@@ -54,6 +54,11 @@ IdentityVerdict CheckIdentity(const std::optional<runs::PolicyIdentity>& pinned,
 // recorded (none before the first session's first connection). Throws
 // std::runtime_error naming both and the flags that resolve it.
 void CheckReplanSteps(const std::optional<int>& recorded, int now, const std::string& run_dir);
+// A resumed run keeps its control mode (runs' context.control_mode, by name):
+// throws std::runtime_error "the run in RUN acts in pd_joint_pos, the policy
+// now in pd_ee_delta_pose; use another --run-dir" when `now` differs.
+void CheckControlMode(const std::string& recorded, const std::string& now,
+                      const std::string& run_dir);
 
 // The differences as messages list them: each on its own line, indented.
 std::string ListedDifferences(const std::vector<std::string>& differences);

@@ -21,7 +21,8 @@ nlohmann::json ReplayVerdict::ToJson() const {
   return {{"schema_version", 1},          {"verdict", ok() ? "verified" : "mismatch"},
           {"episodes", episodes},         {"verified", verified},
           {"unverifiable", unverifiable}, {"mismatches", mismatches},
-          {"problems", problems},         {"physics_version", physics_version}};
+          {"problems", problems},         {"physics_version", physics_version},
+          {"control_mode", control_mode}};
 }
 
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
@@ -46,6 +47,13 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
                              std::to_string(scenes::kLatestPhysicsVersion));
   }
   verdict.physics_version = physics_version;
+  tasks::ControlMode mode = tasks::ControlMode::kPdJointPos;
+  try {
+    mode = tasks::ParseControlMode(run.header.ControlMode());
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("run '" + run_dir + "': context.control_mode: " + e.what());
+  }
+  verdict.control_mode = tasks::ControlModeName(mode);
   verdict.episodes = static_cast<int>(run.records.size());
   // Group records by scene so each worker builds a world once per scene.
   std::map<std::pair<std::string, std::string>, std::vector<const runs::EpisodeRecord*>> by_scene;
@@ -77,10 +85,12 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
             world = tasks::BuildWorld(scene, options);
             sim = std::make_unique<scenes::Simulation>(world);
           }
-          const ReplayedEpisode replayed = ReplayRecord(*sim, task, *record);
+          const ReplayedEpisode replayed = ReplayRecord(*sim, task, *record, mode);
+          if (!replayed.action_mismatch.empty()) mismatch = replayed.action_mismatch;
           if (replayed.final_state_hash != record->final_state_hash) {
-            mismatch = "final_state_hash " + replayed.final_state_hash + " (replayed) vs " +
-                       runs::CanonicalJson(record->final_state_hash) + " (recorded)";
+            mismatch += std::string(mismatch.empty() ? "" : "; ") + "final_state_hash " +
+                        replayed.final_state_hash + " (replayed) vs " +
+                        runs::CanonicalJson(record->final_state_hash) + " (recorded)";
           }
           for (const auto& d : runs::JsonDifferences(replayed.metrics.ToJson(),
                                                      record->metrics.ToJson(), "metrics")) {

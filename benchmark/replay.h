@@ -19,6 +19,7 @@ struct ReplayVerdict {
   int verified = 0;
   int unverifiable = 0;     // records with nothing to simulate (the policy never started)
   int physics_version = 0;  // the version the run was made with, and replayed with
+  std::string control_mode = "pd_joint_pos";  // the run's, whose rows replay converts again
   std::vector<std::string> mismatches;  // "test/animal/4#0: final_state_hash a vs b"
   std::vector<std::string> problems;    // run-level: catalog version, torn lines
   bool ok() const { return mismatches.empty() && problems.empty() && episodes > 0; }
@@ -26,7 +27,9 @@ struct ReplayVerdict {
 };
 
 // Replays `run_dir` with `jobs` threads, with the physics version the run
-// was made with (config.physics_version; 1 for runs that predate the field),
+// was made with (config.physics_version; 1 for runs that predate the field)
+// and in its control mode (context.control_mode: the policy's own rows are
+// converted again and the joint actions compared with the recorded ones),
 // and writes RUN/replay.json. Throws std::runtime_error if the folder is not
 // a readable run or names a physics version this build does not have.
 // `command` is the command line recorded in replay.json's context; empty:

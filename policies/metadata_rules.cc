@@ -5,6 +5,7 @@
 #include "common/text.h"
 #include "policies/transport/value_json.h"
 #include "scenes/layout.h"
+#include "tasks/control_modes.h"
 
 namespace wiser::policies {
 namespace {
@@ -15,6 +16,16 @@ using transport::ValueToJson;
 // `value` as one line of JSON, for the problem messages ("got [1, 2]").
 std::string CompactJson(const Value& value) {
   return ValueToJson(value).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// What `control_mode` accepts: every mode's name, and robosuite's OSC_POSE.
+std::vector<std::string> ControlModeRuleNames() {
+  std::vector<std::string> names;
+  for (const tasks::ControlMode m : tasks::AllControlModes()) {
+    names.push_back(tasks::ControlModeName(m));
+  }
+  names.push_back("OSC_POSE");
+  return names;
 }
 
 }  // namespace
@@ -30,6 +41,7 @@ const std::vector<MetadataRule>& MetadataRules() {
        0,
        {"first_image", "depth", "segmentation", "point_cloud", "tcp_pose", "wrist_image"},
        nlohmann::json::array()},
+      {"control_mode", MetadataRule::Type::kName, 0, 0, ControlModeRuleNames(), "pd_joint_pos"},
   };
   return rules;
 }
@@ -68,6 +80,12 @@ std::optional<std::string> MetadataRule::Problem(const Value& value) const {
         }
       }
       return std::nullopt;
+    case Type::kName:
+      if (value.type() != Value::Type::kStr ||
+          std::find(names.begin(), names.end(), value.as_str()) == names.end()) {
+        return key + " " + CompactJson(value) + " is not valid; valid: " + common::Join(names);
+      }
+      return std::nullopt;
   }
   return std::nullopt;
 }
@@ -87,6 +105,10 @@ nlohmann::json MetadataRulesJson() {
         break;
       case MetadataRule::Type::kNames:
         j["type"] = "names";
+        j["names"] = r.names;
+        break;
+      case MetadataRule::Type::kName:
+        j["type"] = "name";
         j["names"] = r.names;
         break;
     }

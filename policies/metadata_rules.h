@@ -17,11 +17,11 @@
 namespace wiser::policies {
 
 struct MetadataRule {
-  enum class Type { kInt, kBool, kNames };
+  enum class Type { kInt, kBool, kNames, kName };
   std::string key;
   Type type = Type::kBool;
   int min = 0, max = 0;            // kInt: the valid range, inclusive
-  std::vector<std::string> names;  // kNames: the valid names
+  std::vector<std::string> names;  // kNames, kName: the valid names
   nlohmann::json default_value;    // what an absent key means
 
   // Why `value` breaks the rule ("replan_steps must be an integer in [1, 120],
@@ -33,7 +33,8 @@ struct MetadataRule {
 const std::vector<MetadataRule>& MetadataRules();
 
 // The table as wiser_policy.METADATA_RULES writes it: [{"key", "type": "int" |
-// "bool" | "names", "min", "max", "names", "default"}, ...].
+// "bool" | "names" (a list of names) | "name" (one name), "min", "max",
+// "names", "default"}, ...].
 nlohmann::json MetadataRulesJson();
 
 // The first problem of `metadata` (a map) in rule order, or nullopt.

@@ -7,6 +7,7 @@
 #include "policies/transport/ndarray.h"
 #include "policies/transport/value_json.h"
 #include "scenes/layout.h"
+#include "tasks/control_modes.h"
 
 namespace wiser::policies {
 namespace {
@@ -57,6 +58,9 @@ PolicyInfo ParseMetadata(const Value& metadata) {
     info.observations.wrist_image = v->as_bool();
   }
   if (const Value* v = metadata.Find("wiser/episode_events")) info.episode_events = v->as_bool();
+  if (const Value* v = metadata.Find("control_mode")) {
+    info.control_mode = tasks::ControlModeName(tasks::ParseControlMode(v->as_str()));
+  }
   if (const Value* v = metadata.Find("wiser/observations")) {
     ObservationRequest& r = info.observations;
     for (const Value& name : v->as_array()) {
@@ -121,7 +125,7 @@ Value EncodeResetEvent(const EpisodeContext& c) {
   return m;
 }
 
-ActionChunk DecodeActionReply(const Value& reply) {
+ActionChunk DecodeActionReply(const Value& reply, int width) {
   if (reply.type() != Value::Type::kMap) {
     throw PolicyError(ErrorReason::kMissingActions,
                       "reply: expected a map with 'actions', got " + reply.TypeName());
@@ -140,8 +144,8 @@ ActionChunk DecodeActionReply(const Value& reply) {
   }
   if (!transport::IsNdArray(*actions)) {
     throw PolicyError(ErrorReason::kBadDtype,
-                      "reply: 'actions' must be a numpy array (float32 or float64, shape (H, 8)), "
-                      "got msgpack " +
+                      "reply: 'actions' must be a numpy array (float32 or float64, shape (H, " +
+                          std::to_string(width) + ")), got msgpack " +
                           actions->TypeName());
   }
   NdArray a;
@@ -154,9 +158,14 @@ ActionChunk DecodeActionReply(const Value& reply) {
     throw PolicyError(ErrorReason::kBadDtype, "reply: 'actions' has dtype " + a.dtype +
                                                   "; expected <f4 or <f8 (float32/64)");
   }
-  if (a.shape.size() != 2 || a.shape[1] != scenes::kActionSize) {
-    throw PolicyError(ErrorReason::kBadShape,
-                      "reply: 'actions' expected (H, 8), got " + ShapeText(a.shape));
+  if (a.shape.size() != 2 || a.shape[1] != width) {
+    throw PolicyError(ErrorReason::kBadShape, "reply: 'actions' expected (H, " +
+                                                  std::to_string(width) + "), got " +
+                                                  ShapeText(a.shape) +
+                                                  (width == scenes::kActionSize
+                                                       ? ""
+                                                       : " (the policy's control mode takes " +
+                                                             std::to_string(width) + " numbers)"));
   }
   if (a.shape[0] == 0) {
     throw PolicyError(ErrorReason::kEmptyChunk, "reply: 'actions' has H = 0 rows; expected H >= 1");
@@ -164,10 +173,10 @@ ActionChunk DecodeActionReply(const Value& reply) {
   ActionChunk chunk;
   const bool f4 = a.dtype.back() == '4';
   const size_t rows = static_cast<size_t>(a.shape[0]);
-  chunk.actions.assign(rows, std::vector<double>(scenes::kActionSize));
+  chunk.actions.assign(rows, std::vector<double>(static_cast<size_t>(width)));
   for (size_t r = 0; r < rows; ++r) {
-    for (int c = 0; c < scenes::kActionSize; ++c) {
-      const size_t i = r * scenes::kActionSize + c;
+    for (int c = 0; c < width; ++c) {
+      const size_t i = r * static_cast<size_t>(width) + c;
       if (f4) {
         float v;
         std::memcpy(&v, a.data.data() + i * 4, 4);

@@ -14,7 +14,8 @@ namespace wiser::policies {
 inline constexpr const char* kOpenpiProtocol = "openpi-websocket/1";
 
 // Reads a handshake metadata map: `replan_steps`, `needs_wrist_camera`,
-// `wiser/observations`, `wiser/episode_events`, validated by the rules of
+// `wiser/observations`, `wiser/episode_events`, `control_mode` (its
+// canonical name in PolicyInfo::control_mode), validated by the rules of
 // metadata_rules.h; other keys are kept in `metadata` and otherwise ignored.
 // Throws PolicyError(kHandshakeInvalid) "handshake: metadata <the rule's
 // problem>" naming the key, the value and what is valid.
@@ -26,11 +27,12 @@ transport::Value EncodeObservation(const Observation& observation, const PolicyI
 // The RoboArena-style episode-start message.
 transport::Value EncodeResetEvent(const EpisodeContext& context);
 
-// Validates a reply map and returns its action chunk; `timing` gets the
-// reply's `policy_timing` / `server_timing` maps. Throws PolicyError with
-// kMissingActions, kBadDtype, kBadShape or kEmptyChunk naming what was
-// expected and what arrived. NaN/Inf are checked by the runner on the rows it
-// executes (kNonFiniteAction).
-ActionChunk DecodeActionReply(const transport::Value& reply);
+// Validates a reply map and returns its action chunk of rows `width` wide
+// (tasks::ActionSize of the policy's control mode; 8 in pd_joint_pos);
+// `timing` gets the reply's `policy_timing` / `server_timing` maps. Throws
+// PolicyError with kMissingActions, kBadDtype, kBadShape or kEmptyChunk
+// naming what was expected and what arrived. NaN/Inf are checked by the
+// runner on the rows it executes (kNonFiniteAction).
+ActionChunk DecodeActionReply(const transport::Value& reply, int width = scenes::kActionSize);
 
 }  // namespace wiser::policies

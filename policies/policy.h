@@ -99,6 +99,10 @@ struct PolicyInfo {
   std::string endpoint;  // ws://host:port, or "" for built-in policies
   nlohmann::json metadata = nlohmann::json::object();  // as received (arrays summarised)
   std::optional<int> replan_steps;                     // declared by the policy, if it did
+  // The control mode of its action rows (tasks/control_modes.h), by its
+  // canonical name: declared by the policy (metadata `control_mode`), or the
+  // --control-mode of a policy that declares none; unset: pd_joint_pos.
+  std::optional<std::string> control_mode;
   ObservationRequest observations;
   bool episode_events = false;
   // Built-in policies: their parameters, for provenance.

@@ -6,6 +6,7 @@
 #include "common/stopwatch.h"
 #include "common/text.h"
 #include "policies/openpi_messages.h"
+#include "tasks/control_modes.h"
 
 namespace wiser::policies {
 namespace {
@@ -126,6 +127,17 @@ void SocketPolicy::EnsureConnected() {
     } catch (const PolicyError&) {
       Drop(1002, "handshake failed");
       throw;
+    }
+    if (!options_.control_mode.empty()) {
+      if (info.control_mode && *info.control_mode != options_.control_mode) {
+        Drop(1002, "handshake failed");
+        throw PolicyError(ErrorReason::kHandshakeInvalid,
+                          "handshake: metadata control_mode \"" + *info.control_mode +
+                              "\" disagrees with --control-mode " + options_.control_mode +
+                              "; drop the flag (the policy's declaration is used) or give " +
+                              *info.control_mode);
+      }
+      info.control_mode = options_.control_mode;
     }
     info.endpoint = server_ ? "dial-in:" + socket_->peer() : url_;
     if (server_ != nullptr) {
@@ -263,7 +275,8 @@ ActionChunk SocketPolicy::Infer(const Observation& observation) {
   const common::Stopwatch t1;
   ActionChunk chunk;
   try {
-    chunk = DecodeActionReply(reply);
+    chunk = DecodeActionReply(
+        reply, tasks::ActionSize(tasks::ParseControlMode(info_->control_mode.value_or("pd_joint_pos"))));
   } catch (const PolicyError&) {
     Drop(1003, "bad reply");
     throw;

@@ -34,6 +34,10 @@ struct SocketOptions {
   // connect_failed, so a run whose client gave up does not wait out
   // connect_timeout. 0: connect_timeout.
   std::chrono::milliseconds reconnect_timeout{0};
+  // --control-mode: the control mode of a policy whose metadata declares
+  // none (canonical name; "" = pd_joint_pos). A policy that declares another
+  // is refused at the handshake (handshake_invalid).
+  std::string control_mode;
   std::size_t max_message_bytes = 64u << 20;
   // Progress and warnings (retries, reconnects); may be empty.
   std::function<void(const std::string&)> log;

@@ -51,6 +51,7 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
   if (!run.provenance.compares_with.empty()) {
     j["provenance"]["compares_with"] = run.provenance.compares_with;
   }
+  j["control_mode"] = run.provenance.control_mode;
   j["verification"] = {{"status", VerificationName(run.verification)},
                        {"text", run.verification_text}};
   j["standard_protocol"] = run.standard();

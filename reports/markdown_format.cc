@@ -82,6 +82,7 @@ std::vector<std::string> SplitTitles(bool with_n) {
 void MdStatus(const RunSummary& run, std::ostringstream& out) {
   out << "- Policy: " << Md(run.provenance.Text())
       << (run.provenance.privileged ? " — **privileged** (sees simulator state)" : "") << "\n";
+  out << "- Control mode: " << Md(run.provenance.control_mode) << "\n";
   out << "- Verification: " << Md(run.verification_text) << "\n";
   if (run.standard()) {
     out << "- Protocol: standard (every task of both splits once)\n";
@@ -92,7 +93,7 @@ void MdStatus(const RunSummary& run, std::ostringstream& out) {
     out << "- **Not comparable**: " << Md(Join(run.exclusions, "; ")) << "\n";
   }
   if (run.clamped.rows > 0) {
-    out << "- Clamped actions: " << Md(run.clamped.Text())
+    out << "- Clamped actions: " << Md(run.clamped.Text(run.ActionWidth()))
         << " out of range (joint limits, gripper [-1, 1]) and clamped by the simulator\n";
   }
   if (run.earlier_attempts > 0) {

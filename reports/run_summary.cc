@@ -45,6 +45,7 @@ std::string ScorerText(const nlohmann::json& backend) {
 Provenance MakeProvenance(const RunData& run) {
   Provenance p;
   p.policy = run.config().value("policy", "");
+  p.control_mode = run.header.ControlMode();
   const nlohmann::json& context = run.context();
   if (!context.contains("policy") || !context["policy"].is_object()) return p;
   const nlohmann::json& policy = context["policy"];
@@ -293,12 +294,13 @@ std::string Provenance::ShortText() const {
     }
   }
   if (!rest.empty()) text += " (" + common::Join(rest) + ")";
-  if (text.size() > kShortTextChars) {
-    size_t cut = kShortTextChars - 3;
+  const std::string mode = control_mode == "pd_joint_pos" ? "" : " [" + control_mode + "]";
+  if (text.size() + mode.size() > kShortTextChars) {
+    size_t cut = kShortTextChars - 3 - mode.size();
     while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;  // UTF-8
     text = text.substr(0, cut) + "...";
   }
-  return text;
+  return text + mode;
 }
 
 std::string Provenance::Text() const {
@@ -307,7 +309,15 @@ std::string Provenance::Text() const {
   if (!protocol.empty()) inner = protocol;
   for (const auto& d : details) inner += (inner.empty() ? "" : ", ") + d;
   if (!inner.empty()) text += " (" + inner + ")";
+  if (control_mode != "pd_joint_pos") text += " [" + control_mode + "]";
   return text;
+}
+
+int RunSummary::ActionWidth() const {
+  for (const auto& r : records) {
+    if (!r.mode_actions.empty()) return static_cast<int>(r.mode_actions[0].size());
+  }
+  return runs::kRecordActionSize;
 }
 
 int RunSummary::errors() const {

@@ -56,6 +56,10 @@ struct Provenance {
   std::string name;      // context.policy.name
   std::string protocol;  // context.policy.protocol
   std::string endpoint;
+  // The policy's action space (run.json context.control_mode; runs made
+  // before control modes: pd_joint_pos). Text() and ShortText() end with it
+  // in brackets where it is another: "tiny-vla [pd_ee_delta_pose]".
+  std::string control_mode = "pd_joint_pos";
   bool privileged = false;  // context.policy.parameters.privileged == true
   // Scalar parameters (except privileged) and the backend/model-like keys of
   // the policy's metadata, as "key=value" in key order.
@@ -148,6 +152,9 @@ struct RunSummary {
 
   int episodes() const { return static_cast<int>(records.size()); }
   int errors() const;
+  // The width of the policy's action rows (mode_actions of the records; 8
+  // where it acted in pd_joint_pos), for the clamped entries' names.
+  int ActionWidth() const;
   // The split's counts, or empty counts if the run has none there.
   const Counts& Split(const std::string& split) const;
   // split -> category -> index -> episodes

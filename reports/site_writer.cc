@@ -501,13 +501,14 @@ std::string RunBody(const RunSummary& run, const std::string& page_dir,
   fact("GL renderer", run.context.value("gl_renderer", ""));
   if (run.context.contains("replan_steps"))
     fact("Replan steps", run.context["replan_steps"].dump());
+  fact("Control mode", run.provenance.control_mode);
   fact("Policy identity", run.identity_digest);
   if (run.identity_changes > 0) {
     fact("Policy changes", std::to_string(run.identity_changes) +
                                " accepted with --allow-policy-change (run.json identity_changes)");
   }
   if (run.clamped.rows > 0) {
-    fact("Clamped actions", run.clamped.Text() +
+    fact("Clamped actions", run.clamped.Text(run.ActionWidth()) +
                                 " out of range (joint limits, gripper [-1, 1]) and clamped by the "
                                 "simulator (episodes.jsonl: clamped)");
   }

@@ -1,5 +1,6 @@
 #include "runs/counts.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace wiser::runs {
@@ -92,13 +93,15 @@ ClampTotals CountClamped(const std::vector<EpisodeRecord>& records) {
   return t;
 }
 
-std::string ClampTotals::Text() const {
+std::string ClampTotals::Text(int width) const {
   if (rows == 0) return "";
   std::string parts;
-  for (int c = 0; c < kRecordActionSize; ++c) {
+  width = std::clamp(width, 1, kRecordActionSize);
+  const std::string entry = width == kRecordActionSize ? "joint " : "entry ";
+  for (int c = 0; c < width; ++c) {
     if (entries[c] == 0) continue;
     parts += (parts.empty() ? "" : ", ") +
-             (c == kRecordActionSize - 1 ? std::string("gripper") : "joint " + std::to_string(c + 1)) +
+             (c == width - 1 ? std::string("gripper") : entry + std::to_string(c + 1)) +
              " in " + std::to_string(entries[c]);
   }
   return std::to_string(episodes) + (episodes == 1 ? " episode, " : " episodes, ") +

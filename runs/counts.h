@@ -69,8 +69,9 @@ struct ClampTotals {
   int rows = 0;
   std::array<int, kRecordActionSize> entries{};
   // "2 episodes, 37 action rows (joint 1 in 37, gripper in 5)"; "" when no
-  // row was clamped.
-  std::string Text() const;
+  // row was clamped. Rows `width` wide (a control mode's, whose entries were
+  // clipped) other than 8 name their entries "entry 1" ... and "gripper".
+  std::string Text(int width = kRecordActionSize) const;
 };
 ClampTotals CountClamped(const std::vector<EpisodeRecord>& records);
 

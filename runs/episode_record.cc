@@ -26,6 +26,8 @@ const std::set<std::string> kRecordKeys = {"task_id",
                                            "replan_steps",
                                            "start_joints",
                                            "actions",
+                                           "mode_actions",
+                                           "ik_failures",
                                            "clamped",
                                            "metrics",
                                            "final_state_hash",
@@ -151,6 +153,8 @@ nlohmann::json EpisodeRecord::ToJson() const {
                       {"detail", detail},
                       {"actions", actions},
                       {"metrics", metrics.ToJson()}};
+  if (!mode_actions.empty()) j["mode_actions"] = mode_actions;
+  if (ik_failures) j["ik_failures"] = *ik_failures;
   if (replan_steps) j["replan_steps"] = *replan_steps;
   if (start_joints) j["start_joints"] = *start_joints;
   if (!final_state_hash.empty()) j["final_state_hash"] = final_state_hash;
@@ -246,6 +250,31 @@ EpisodeRecord EpisodeRecord::FromJson(const nlohmann::json& json, const std::str
       r.actions.push_back(row);
     }
   }
+  if (f.Has("mode_actions")) {
+    const nlohmann::json& rows = f.Raw("mode_actions");
+    if (!rows.is_array() || rows.size() != r.actions.size()) {
+      f.Fail("'mode_actions' must be a list of one row per action (" +
+             std::to_string(r.actions.size()) + ")");
+    }
+    for (size_t i = 0; i < rows.size(); ++i) {
+      const nlohmann::json& a = rows[i];
+      const size_t width = rows[0].is_array() ? rows[0].size() : 0;
+      if (!a.is_array() || a.size() != width || width == 0 || width > kRecordActionSize) {
+        f.Fail("mode action " + std::to_string(i) + " must hold as many numbers as row 0 (1.." +
+               std::to_string(kRecordActionSize) + ")");
+      }
+      std::vector<double> row(width);
+      for (size_t c = 0; c < width; ++c) {
+        if (!a[c].is_number()) {
+          f.Fail("mode action " + std::to_string(i) + " column " + std::to_string(c) +
+                 " is not a number: " + CanonicalJson(a[c]));
+        }
+        row[c] = a[c].get<double>();
+      }
+      r.mode_actions.push_back(std::move(row));
+    }
+  }
+  r.ik_failures = f.Maybe<int>("ik_failures");
   r.final_state_hash = f.Optional<std::string>("final_state_hash", "");
   if (f.Has("queries")) {
     const nlohmann::json& queries = f.Raw("queries");

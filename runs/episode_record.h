@@ -66,8 +66,10 @@ struct QueryRecord {
 
 // The executed action rows that were out of range and clamped into it
 // (scenes::ClampedActionEntries): arm targets beyond the joint limits, a
-// gripper value outside [-1, 1]. Recorded since the field was added, and only
-// for episodes where at least one row was clamped.
+// gripper value outside [-1, 1]. In another control mode, the entries of the
+// policy's own rows that the mode clipped (tasks::ConvertedAction::clipped;
+// entries beyond the mode's width stay 0). Recorded since the field was
+// added, and only for episodes where at least one row was clamped.
 struct ClampCounts {
   int rows = 0;                                 // rows with at least one entry clamped
   std::array<int, kRecordActionSize> entries{};  // rows in which entry c was clamped
@@ -106,7 +108,17 @@ struct EpisodeRecord {
   // What happened; absent (empty) in records of episodes that never started.
   std::optional<int> replan_steps;
   std::optional<std::vector<double>> start_joints;             // kRecordJoints numbers
-  std::vector<std::array<double, kRecordActionSize>> actions;  // one per executed step
+  // The pd_joint_pos actions executed, one per step, whatever the run's
+  // control mode (so every reader works on any run).
+  std::vector<std::array<double, kRecordActionSize>> actions;
+  // In a control mode other than pd_joint_pos (run.json config
+  // control_mode): the policy's own rows in its mode, one per executed step,
+  // which `actions` are the conversions of; replay converts them again.
+  // Empty (and absent from the JSON) in pd_joint_pos.
+  std::vector<std::vector<double>> mode_actions;
+  // Steps whose IK did not converge, so that the arm kept its targets
+  // (end-effector modes); absent in other modes.
+  std::optional<int> ik_failures;
   RecordMetrics metrics;
   std::string final_state_hash;  // 16 hex digits; "" when absent
   std::vector<QueryRecord> queries;
@@ -128,7 +140,8 @@ struct EpisodeRecord {
   // ("run 'x': episodes.jsonl line 3"). Throws std::runtime_error naming the
   // missing or mistyped field, an invalid split, index or outcome, a task id
   // that disagrees with split/category/index, an outcome that contradicts
-  // metrics.success, or actions / start joints of the wrong length.
+  // metrics.success, actions / start joints of the wrong length, or
+  // mode_actions whose rows differ in width or number from the actions.
   static EpisodeRecord FromJson(const nlohmann::json& json, const std::string& where);
 };
 

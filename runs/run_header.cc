@@ -31,6 +31,9 @@ nlohmann::json RunConfig::ToJson() const {
                       {"cameras", {{"main", main_camera}, {"wrist", wrist_camera}}},
                       {"physics_version", physics_version},
                       {"shard", shard}};
+  // Written when given, so the headers of runs made before the flag read back
+  // as they were.
+  if (!control_mode_flag.empty()) j["control_mode_flag"] = control_mode_flag;
   AddRest(extra, &j);
   return j;
 }
@@ -50,6 +53,7 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json, const std::string& whe
   c.rounds = f.Optional<int>("rounds", 1);
   c.seed = f.Optional<std::uint64_t>("seed", 0);
   c.replan_steps_flag = f.Optional<int>("replan_steps_flag", 0);
+  c.control_mode_flag = f.Optional<std::string>("control_mode_flag", "");
   c.episode_steps = f.Optional<int>("episode_steps", 120);
   if (f.Has("cameras")) {
     const FieldReader cameras = f.Object("cameras");
@@ -60,7 +64,8 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json, const std::string& whe
   c.physics_version = f.Optional<int>("physics_version", 1);
   c.shard = f.Optional<std::string>("shard", "0/1");
   c.extra = f.Rest({"policy", "label", "catalog_version", "selection", "rounds", "seed",
-                    "replan_steps_flag", "episode_steps", "cameras", "physics_version", "shard"});
+                    "replan_steps_flag", "control_mode_flag", "episode_steps", "cameras",
+                    "physics_version", "shard"});
   return c;
 }
 
@@ -110,6 +115,7 @@ nlohmann::json RunContext::ToJson() const {
                       {"command_line", command_line}};
   if (planned_episodes >= 0) j["planned_episodes"] = planned_episodes;
   if (replan_steps) j["replan_steps"] = *replan_steps;
+  if (control_mode) j["control_mode"] = *control_mode;
   if (!policy.is_null()) j["policy"] = policy;
   if (!gl_renderer.empty()) j["gl_renderer"] = gl_renderer;
   if (!protocol.empty()) j["protocol"] = protocol;
@@ -135,6 +141,7 @@ RunContext RunContext::FromJson(const nlohmann::json& json, const std::string& w
   c.command_line = f.Optional<std::vector<std::string>>("command_line", {});
   c.planned_episodes = f.Optional<int>("planned_episodes", -1);
   c.replan_steps = f.Maybe<int>("replan_steps");
+  c.control_mode = f.Maybe<std::string>("control_mode");
   if (f.Has("policy")) c.policy = f.Raw("policy");
   c.gl_renderer = f.Optional<std::string>("gl_renderer", "");
   c.protocol = f.Optional<std::string>("protocol", "");
@@ -143,8 +150,8 @@ RunContext RunContext::FromJson(const nlohmann::json& json, const std::string& w
   c.upgraded_from_schema_version = f.Optional<int>("upgraded_from_schema_version", 0);
   c.extra =
       f.Rest({"wiser_version", "git_revision", "build_type", "compiler", "libraries", "date",
-              "host", "command_line", "planned_episodes", "replan_steps", "policy", "gl_renderer",
-              "protocol", "resumed_at", "merged_from", "upgraded_from_schema_version"});
+              "host", "command_line", "planned_episodes", "replan_steps", "control_mode", "policy",
+              "gl_renderer", "protocol", "resumed_at", "merged_from", "upgraded_from_schema_version"});
   return c;
 }
 
@@ -195,6 +202,10 @@ IdentityChange IdentityChange::FromJson(const nlohmann::json& json, const std::s
   c.differences = f.Optional<std::vector<std::string>>("differences", {});
   c.episodes_before = f.Optional<int>("episodes_before", 0);
   return c;
+}
+
+std::string RunHeader::ControlMode() const {
+  return context.control_mode ? *context.control_mode : "pd_joint_pos";
 }
 
 nlohmann::json RunHeader::ToJson() const {

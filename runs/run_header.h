@@ -47,6 +47,7 @@ struct RunConfig {
   int rounds = 1;
   std::uint64_t seed = 0;
   int replan_steps_flag = 0;  // --replan-steps; 0 = the policy's declaration
+  std::string control_mode_flag;  // --control-mode; "" (not written) = the policy's declaration
   int episode_steps = 120;
   std::array<int, 2> main_camera{448, 224};  // width, height
   std::array<int, 2> wrist_camera{128, 128};
@@ -89,6 +90,11 @@ struct RunContext {
   std::vector<std::string> command_line;
   int planned_episodes = -1;        // -1: the run never started planning
   std::optional<int> replan_steps;  // resolved by the first session
+  // The control mode of the policy's actions (tasks/control_modes.h),
+  // resolved by the first session: --control-mode, else the policy's
+  // `control_mode` metadata, else pd_joint_pos. Absent in runs made before
+  // control modes (pd_joint_pos).
+  std::optional<std::string> control_mode;
   nlohmann::json policy;            // the policy's declaration (null before it started)
   std::string gl_renderer;
   std::string protocol;
@@ -138,6 +144,9 @@ struct RunHeader {
   std::optional<PolicyIdentity> identity;
   std::vector<IdentityChange> identity_changes;
   nlohmann::json extra = nlohmann::json::object();
+
+  // context.control_mode, or "pd_joint_pos" where it is absent.
+  std::string ControlMode() const;
 
   nlohmann::json ToJson() const;
   // Throws std::runtime_error naming `where` and the field, or the

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cstdio>
 
+#include "tasks/control_modes.h"
+
 namespace wiser::benchmark {
 
 void EvalFlags::Register(FlagParser& flags) {
@@ -17,6 +19,12 @@ void EvalFlags::Register(FlagParser& flags) {
                "actions executed per chunk before the next query (0: the policy's "
                "replan_steps metadata, else 20)",
                0, scenes::kEpisodeSteps);
+  flags.AddString("control-mode", &config.control_mode,
+                  "the action space of a policy whose metadata declares no control_mode: " +
+                      tasks::ControlModeNames() +
+                      " (docs/policies.md#control-modes); default: the policy's control_mode "
+                      "metadata, else pd_joint_pos. A policy that declares another mode is "
+                      "refused");
   flags.AddInt("wrist-size", &config.wrist_size, "wrist camera width and height in pixels", 16,
                1024);
   flags.AddInt("physics-version", &config.physics_version,
@@ -61,6 +69,13 @@ tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--shard: ") + e.what());
   }
+  if (!config.control_mode.empty()) {
+    try {
+      config.control_mode = tasks::ControlModeName(tasks::ParseControlMode(config.control_mode));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--control-mode: ") + e.what());
+    }
+  }
   config.seed = static_cast<std::uint64_t>(seed);
   config.selection = tasks.Selection();
   config.split_text = tasks.split;
@@ -79,6 +94,7 @@ policies::SocketOptions EvalFlags::Socket() const {
   o.connect_timeout =
       std::chrono::milliseconds(static_cast<long long>(config.connect_timeout_s * 1e3));
   o.max_message_bytes = static_cast<std::size_t>(config.max_message_mb) << 20;
+  o.control_mode = config.control_mode;
   o.log = [](const std::string& line) { std::fprintf(stderr, "\neval: %s\n", line.c_str()); };
   return o;
 }

@@ -38,6 +38,7 @@ struct Job {
 struct Outcome {
   tasks::EpisodeMetrics metrics;  // without per_step
   runs::RecordMetrics record;     // RecordMetricsOf, at the episode's end
+  int ik_failures = 0;
   std::string error;
 };
 
@@ -59,6 +60,16 @@ int ExpertCommand(const std::vector<std::string>& args) {
                   {"reset", "demo"});
   flags.AddInt("jobs", &jobs, "worker threads, each with its own simulator", 1, 64);
   flags.AddInt("seed", &seed, "seed of the demonstration start noise", 0, 1 << 30);
+  std::string control_mode_name = "pd_joint_pos";
+  std::vector<std::string> mode_names;
+  for (const tasks::ControlMode m : tasks::AllControlModes()) {
+    mode_names.push_back(tasks::ControlModeName(m));
+  }
+  flags.AddChoice("control-mode", &control_mode_name,
+                  "the expert's action space: pd_joint_pos (its plan as it is) or, as a scripted "
+                  "controller, each step's action in the mode aiming at the plan's next joint "
+                  "target (docs/policies.md#control-modes)",
+                  mode_names);
   int physics_version = scenes::kLatestPhysicsVersion;
   flags.AddInt("physics-version", &physics_version, "physics version to simulate with",
                scenes::kOldestPhysicsVersion, scenes::kLatestPhysicsVersion);
@@ -66,6 +77,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
     std::cout << flags.Help();
     return 0;
   }
+  const tasks::ControlMode control_mode = tasks::ParseControlMode(control_mode_name);
   const tasks::Catalog catalog = task_flags.Load();
   const std::vector<const tasks::Task*> selected = task_flags.SelectOrExplain(catalog);
 
@@ -116,9 +128,11 @@ int ExpertCommand(const std::vector<std::string>& args) {
         try {
           const scenes::JointVector q =
               tasks::DemoStart(job.task->id, job.episode, static_cast<std::uint64_t>(seed));
-          outcomes[i].metrics = tasks::RunExpertEpisode(*sim, world, job.task->id.cube_slot(),
-                                                        job.task->id.picture_slot(), q)
-                                    .metrics;
+          tasks::ExpertEpisode episode =
+              tasks::RunExpertEpisode(*sim, world, job.task->id.cube_slot(),
+                                      job.task->id.picture_slot(), q, {}, control_mode);
+          outcomes[i].metrics = std::move(episode.metrics);
+          outcomes[i].ik_failures = episode.ik_failures;
           outcomes[i].record = RecordMetricsOf(outcomes[i].metrics, *sim);
           outcomes[i].metrics.per_step.clear();
         } catch (const std::exception& e) {
@@ -135,8 +149,10 @@ int ExpertCommand(const std::vector<std::string>& args) {
 
   std::map<std::string, runs::Counts> totals;
   int failures = 0;
+  long long ik_failures = 0;
   for (size_t i = 0; i < work.size(); ++i) {
     const Outcome& o = outcomes[i];
+    ik_failures += o.ik_failures;
     const runs::Outcome outcome = OutcomeOf(o.metrics, !o.error.empty());
     totals[tasks::SplitName(work[i].task->id.split)].Add(outcome, o.record);
     if (outcome == runs::Outcome::kError) {
@@ -150,10 +166,16 @@ int ExpertCommand(const std::vector<std::string>& args) {
                   o.metrics.reach, o.metrics.cube_to_goal_m, o.metrics.held_cube_end);
     }
   }
+  std::string mode_text;
+  if (control_mode != tasks::ControlMode::kPdJointPos) {
+    mode_text = std::string(", control mode ") + tasks::ControlModeName(control_mode) + ", " +
+                std::to_string(ik_failures) + " IK failures";
+  }
   std::printf(
-      "wiser expert  (catalog %s, physics v%d, starts %s, %zu episodes, %.1f s wall, %d jobs)\n%s",
-      catalog.version.c_str(), physics_version, starts.c_str(), work.size(), wall_s, jobs,
-      runs::SplitTable(totals, true).c_str());
+      "wiser expert  (catalog %s, physics v%d, starts %s%s, %zu episodes, %.1f s wall, %d "
+      "jobs)\n%s",
+      catalog.version.c_str(), physics_version, starts.c_str(), mode_text.c_str(), work.size(),
+      wall_s, jobs, runs::SplitTable(totals, true).c_str());
   return failures == 0 ? 0 : 1;
 }
 

@@ -74,6 +74,12 @@ int MergeCommand(const std::vector<std::string>& args) {
                                first.dir + "' ('" + first.dir + "' vs '" + r.dir + "'):\n  " +
                                common::Join(differences, "\n  "));
     }
+    // And in one control mode (a flag-declared mode is not in the identity).
+    if (r.header.ControlMode() != first.header.ControlMode()) {
+      throw std::runtime_error("merge: '" + r.dir + "' acts in control mode " +
+                               r.header.ControlMode() + " but '" + first.dir + "' in " +
+                               first.header.ControlMode());
+    }
     const int planned = r.header.context.planned_episodes;
     if (planned >= 0 && static_cast<int>(r.records.size()) != planned) {
       throw std::runtime_error(

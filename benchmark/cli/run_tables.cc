@@ -32,10 +32,12 @@ void PrintRunSummary(const std::string& title, const std::vector<runs::EpisodeRe
 }
 
 void PrintEvaluationSummary(const EvaluationConfig& config, const EvaluationResult& result) {
+  const std::string mode =
+      result.control_mode == "pd_joint_pos" ? "" : ", control mode " + result.control_mode;
   PrintRunSummary("wiser " + config.command + "  " + result.label + "  (" +
                       std::to_string(result.records.size()) + " of " +
                       std::to_string(result.planned) + " planned episodes in " + config.run_dir +
-                      ")",
+                      mode + ")",
                   result.records);
   if (result.folder_errors > 0) {
     std::fprintf(stderr, "%s: %d episodes in %s ended in error; %s\n", config.command.c_str(),

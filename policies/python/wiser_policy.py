@@ -49,9 +49,9 @@ import numpy as np
 import websockets
 
 __all__ = [
-    "METADATA_RULES", "AuthenticationError", "BasePolicy", "EvaluationError", "MetadataError",
+    "CONTROL_MODES", "METADATA_RULES", "AuthenticationError", "BasePolicy", "EvaluationError", "MetadataError",
     "PolicyClient", "PolicyServer", "ProtocolError", "ReplyError", "ServerError", "check_metadata",
-    "check_reply", "dial_in", "example_observation", "metadata_problem", "packb", "serve",
+    "action_size", "check_reply", "dial_in", "example_observation", "metadata_problem", "packb", "serve",
     "unpackb",
 ]
 
@@ -66,6 +66,10 @@ EPISODE_STEPS = 120
 # The reset ("retract") configuration: 7 arm joints (rad), 2 fingers (m).
 RESET_STATE = (0.0, np.pi / 8, 0.0, -5 * np.pi / 8, 0.0, 3 * np.pi / 4, np.pi / 4, 0.04, 0.04)
 OPTIONAL_OBSERVATIONS = ("first_image", "depth", "segmentation", "point_cloud", "tcp_pose")
+# The control modes a policy may declare as metadata `control_mode` and the width of their action
+# rows (docs/policies.md#control-modes; tasks/control_modes.h). "OSC_POSE" is osc_pose.
+CONTROL_MODES = {"pd_joint_pos": 8, "pd_joint_delta_pos": 8, "pd_ee_delta_pose": 7, "pd_ee_pose": 7,
+                 "osc_pose": 7}
 
 # The metadata keys wiser reads and what it accepts, in the order it checks them: the same table as
 # wiser's handshake (policies/metadata_rules.cc; a test compares the two and their verdicts). "type":
@@ -77,6 +81,8 @@ METADATA_RULES = (
     {"key": "wiser/episode_events", "type": "bool", "default": False},
     {"key": "wiser/observations", "type": "names", "default": [],
      "names": list(OPTIONAL_OBSERVATIONS) + ["wrist_image"]},
+    {"key": "control_mode", "type": "name", "default": "pd_joint_pos",
+     "names": list(CONTROL_MODES) + ["OSC_POSE"]},
 )
 
 _CLOSE_NORMAL = 1000
@@ -155,6 +161,8 @@ class BasePolicy:
       "needs_wrist_camera": bool      False omits observation/wrist_image (default True)
       "wiser/observations": [...]     extra observations, any of OPTIONAL_OBSERVATIONS
       "wiser/episode_events": bool    True: `reset` is called at each episode start
+      "control_mode": str             the action space of the rows, one of CONTROL_MODES (default
+                                      "pd_joint_pos"; docs/policies.md#control-modes)
     """
 
     def __init__(self, metadata=None):
@@ -164,7 +172,8 @@ class BasePolicy:
         """Answer one observation map with {"actions": ndarray (H, 8) float32/float64, ...}.
 
         Rows are control steps at 20 Hz; columns are 7 absolute arm joint-position targets (rad) and
-        the gripper command in [-1, 1] (-1 closed, +1 open). Optional "policy_timing" and
+        the gripper command in [-1, 1] (-1 closed, +1 open), or, with metadata "control_mode", that
+        mode's action_size(metadata) numbers. Optional "policy_timing" and
         "server_timing" maps of milliseconds are logged by wiser. Raising sends the traceback to wiser,
         which ends the episode with error `server_error`.
         """
@@ -239,7 +248,17 @@ def _rule_problem(rule, value):
             if not isinstance(name, str) or name not in rule["names"]:
                 return (f"{key}: unknown name {_json_text(name)}; valid: "
                         + ", ".join(rule["names"]))
+    elif rule["type"] == "name":
+        if not isinstance(value, str) or value not in rule["names"]:
+            return f"{key} {_json_text(value)} is not valid; valid: " + ", ".join(rule["names"])
     return None
+
+
+def action_size(metadata) -> int:
+    """The width of the action rows wiser expects from a policy with `metadata`: 8 in pd_joint_pos
+    and pd_joint_delta_pos, 7 in the end-effector modes."""
+    mode = (metadata or {}).get("control_mode", "pd_joint_pos")
+    return CONTROL_MODES["osc_pose" if mode == "OSC_POSE" else mode]
 
 
 def metadata_problem(metadata):
@@ -801,18 +820,19 @@ class ReplyError(ValueError):
         self.detail = detail
 
 
-def check_reply(reply) -> np.ndarray:
+def check_reply(reply, width=ACTION_SIZE) -> np.ndarray:
     """Check a reply as wiser does and return its actions. Raises ReplyError with wiser's reason code:
     missing_actions, bad_dtype, bad_shape, empty_chunk or non_finite_action (this checks every row;
-    wiser needs at least the rows it executes to be finite)."""
+    wiser needs at least the rows it executes to be finite). `width`: the width of a row in the
+    policy's control mode (`action_size(metadata)`; 8 in pd_joint_pos)."""
     if not isinstance(reply, dict) or "actions" not in reply:
         raise ReplyError("missing_actions", "the reply map has no 'actions'")
     actions = reply["actions"]
     if not isinstance(actions, np.ndarray) or actions.dtype not in (np.float32, np.float64):
         got = actions.dtype.str if isinstance(actions, np.ndarray) else type(actions).__name__
         raise ReplyError("bad_dtype", f"actions must be a float32 or float64 array, got {got}")
-    if actions.ndim != 2 or actions.shape[1] != ACTION_SIZE:
-        raise ReplyError("bad_shape", f"expected (H, {ACTION_SIZE}), got {tuple(actions.shape)}")
+    if actions.ndim != 2 or actions.shape[1] != width:
+        raise ReplyError("bad_shape", f"expected (H, {width}), got {tuple(actions.shape)}")
     if actions.shape[0] == 0:
         raise ReplyError("empty_chunk", "the action chunk has no rows (H = 0)")
     if not np.isfinite(actions).all():
@@ -857,7 +877,7 @@ def _check_main(argv=None) -> int:
             step = "infer"
             reply = client.infer(example_observation(client.metadata))
             step = "reply"
-            actions = check_reply(reply)
+            actions = check_reply(reply, action_size(client.metadata))
     except asyncio.TimeoutError:
         return failed(step, f"no reply within {args.timeout:g} s (--timeout); wiser would record "
                             "step_timeout")

@@ -78,6 +78,15 @@ TEST(CheckReplanSteps, TheRecordedIntervalMustStay) {
                         "another --run-dir or --replan-steps 10")));
 }
 
+TEST(CheckControlMode, TheRecordedModeMustStay) {
+  EXPECT_NO_THROW(CheckControlMode("pd_joint_pos", "pd_joint_pos", "R"));
+  EXPECT_THAT([] { CheckControlMode("pd_ee_delta_pose", "osc_pose", "runs/x"); },
+              ThrowsMessage<std::runtime_error>(StrEq(
+                  "the run in runs/x acts in control mode pd_ee_delta_pose, the policy now in "
+                  "osc_pose; use another --run-dir (or --control-mode pd_ee_delta_pose for a "
+                  "policy that declares none)")));
+}
+
 TEST(ListedDifferences, OneIndentedLineEach) {
   EXPECT_EQ(ListedDifferences({"a: 1 vs 2", "b: x vs y"}), "\n  a: 1 vs 2\n  b: x vs y");
 }

@@ -41,6 +41,10 @@ add_test(NAME python_metadata_rules
 set_tests_properties(python_metadata_rules PROPERTIES TIMEOUT 60 LABELS python
                      ENVIRONMENT "${wiser_python_environment}")
 
+# Control modes over the socket: the mode recorded, mode_actions beside the joint actions, replay,
+# the resume guard, the flag, `wiser_policy.py check`, the expert in pd_ee_delta_pose.
+wiser_python_test(python_control_modes python/control_mode_test.py control_mode_work 900)
+
 wiser_python_test(python_serve_hostile python/serve_hostile_test.py serve_hostile_work 900)
 
 # SIGTERM / SIGINT during eval and serve (exit 143 / 130, what was recorded, the command that

@@ -44,6 +44,8 @@ CASES = [
     {"needs_wrist_camera": "no", "wiser/episode_events": 2},
     {"policy": "anything", "model": {"nested": [1, 2.5]}, "bytes": b"\0\1"},  # unknown keys: ignored
     {"replan_steps": np.int64(30)},
+    {"control_mode": "pd_ee_delta_pose"}, {"control_mode": "OSC_POSE"}, {"control_mode": "osc"},
+    {"control_mode": 3}, {"control_mode": ["pd_joint_pos"]}, {"control_mode": "Pd_Joint_Pos"},
 ]
 files = []
 for i, case in enumerate(CASES):

@@ -151,6 +151,46 @@ TEST(CountsTest, ClampTotalsAddUpTheRecordsAndSayWhichEntries) {
   EXPECT_EQ(t.Text(), "2 episodes, 4 action rows (joint 1 in 3, joint 2 in 1, gripper in 1)");
 }
 
+TEST(EpisodeRecordTest, ModeActionsRoundTripAndMustMatchTheActions) {
+  EpisodeRecord r = Record("test", 4, Outcome::kFailure);
+  EXPECT_FALSE(r.ToJson().contains("mode_actions"));
+  r.actions = {{0, 1, 2, 3, 4, 5, 6, 1}, {0, 1, 2, 3, 4, 5, 6, -1}};
+  r.mode_actions = {{0.5, 0, 0, 0, 0, 0, 1}, {0, -0.25, 0, 0, 0, 0, -1}};
+  r.ik_failures = 1;
+  const nlohmann::json j = r.ToJson();
+  const EpisodeRecord again = EpisodeRecord::FromJson(j, "here");
+  EXPECT_EQ(again.mode_actions, r.mode_actions);
+  EXPECT_EQ(again.ik_failures, 1);
+  EXPECT_EQ(CanonicalJson(again.ToJson()), CanonicalJson(j));
+  nlohmann::json short_rows = j;
+  short_rows["mode_actions"].erase(1);
+  EXPECT_THAT([&] { EpisodeRecord::FromJson(short_rows, "here"); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  HasSubstr("'mode_actions' must be a list of one row per action (2)")));
+  nlohmann::json ragged = j;
+  ragged["mode_actions"][1] = {1, 2};
+  EXPECT_THAT([&] { EpisodeRecord::FromJson(ragged, "here"); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("mode action 1 must hold")));
+}
+
+TEST(RunHeaderTest, TheControlModeIsRecordedAndDefaultsToJointPositions) {
+  RunHeader h = Header();
+  EXPECT_EQ(h.ControlMode(), "pd_joint_pos");
+  EXPECT_FALSE(h.ToJson()["context"].contains("control_mode"));
+  EXPECT_FALSE(h.ToJson()["config"].contains("control_mode_flag"));
+  h.context.control_mode = "pd_ee_delta_pose";
+  h.config.control_mode_flag = "pd_ee_delta_pose";
+  const RunHeader again = RunHeader::FromJson(h.ToJson(), "here");
+  EXPECT_EQ(again.ControlMode(), "pd_ee_delta_pose");
+  EXPECT_EQ(again.config.control_mode_flag, "pd_ee_delta_pose");
+}
+
+TEST(CountsTest, ClampTextNamesAModesEntries) {
+  std::vector<EpisodeRecord> records = {Record("test", 0, Outcome::kFailure)};
+  records[0].clamped = ClampCounts{2, {2, 0, 0, 0, 0, 0, 1, 0}};
+  EXPECT_EQ(CountClamped(records).Text(7), "1 episode, 2 action rows (entry 1 in 2, gripper in 1)");
+}
+
 TEST(EpisodeRecordTest, StemAndKey) {
   const EpisodeRecord r = Record("test", 4, Outcome::kSuccess);
   EXPECT_EQ(r.Stem(), "test_animal_04_ep0");
