@@ -5,7 +5,8 @@
      mode, every record keeps `actions` as 8-number joint actions and adds the policy's 7-number
      `mode_actions`
   2. a resume whose policy declares another mode is refused, naming both; the same policy resumes
-  3. `wiser replay` converts the mode's rows again and verifies; a tampered mode action is caught
+  3. `wiser replay` converts the mode's rows again and verifies; a tampered mode action is caught;
+     `wiser report` and the site name the mode
   4. the flag: --control-mode contradicting the policy's declaration is refused at the handshake; a
      bad --control-mode is a usage error (exit 2) listing the valid modes
   5. `wiser_policy.py check` accepts the 7-wide reply of the declared mode
@@ -105,6 +106,21 @@ with open(os.path.join(tampered, "episodes.jsonl"), "w") as f:
 code, out, err = test_support.run_out([wiser, "replay", tampered, "--picture-cache", cache], RUN_S)
 check(code == 1 and "actions: step 5" in out + err, "a tampered mode action is caught at its step",
       tail(out + err))
+
+# ---- 3b: the reports name the mode -----------------------------------------------------------------
+code, out, err = test_support.run_out([wiser, "report", run_dir], RUN_S)
+check(code == 0 and "- Control mode: pd_ee_delta_pose" in out and "[pd_ee_delta_pose]" in out,
+      "wiser report names the control mode", tail(out + err))
+site = os.path.join(work, "site")
+code, out, err = test_support.run_out([wiser, "web", run_dir, "--out", site], RUN_S)
+page = ""
+for root, _, files in os.walk(site):
+    for name in files:
+        if name.endswith(".html"):
+            with open(os.path.join(root, name)) as f:
+                page += f.read()
+check(code == 0 and "ee-delta-test [pd_ee_delta_pose]" in page and "<dt>Control mode</dt>" in page,
+      "the site tags the policy with its control mode and the run page names it", tail(out + err))
 
 # ---- 4: the flag -----------------------------------------------------------------------------------
 code, out, err = test_support.run_out(
