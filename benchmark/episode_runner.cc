@@ -210,12 +210,11 @@ std::vector<std::vector<double>> PolicyActions::Next(int step, int max_rows,
   const size_t width = static_cast<size_t>(tasks::ActionSize(options_.control_mode));
   for (int r = 0; r < n; ++r) {
     if (chunk.actions[r].size() != width) {
-      throw PolicyError(ErrorReason::kBadShape,
-                        "action row " + std::to_string(r) + " (step " + std::to_string(step + r) +
-                            ") has " + std::to_string(chunk.actions[r].size()) +
-                            " numbers; control mode " +
-                            tasks::ControlModeName(options_.control_mode) + " takes " +
-                            std::to_string(width));
+      throw PolicyError(
+          ErrorReason::kBadShape,
+          "action row " + std::to_string(r) + " (step " + std::to_string(step + r) + ") has " +
+              std::to_string(chunk.actions[r].size()) + " numbers; control mode " +
+              tasks::ControlModeName(options_.control_mode) + " takes " + std::to_string(width));
     }
     for (size_t c = 0; c < width; ++c) {
       if (!std::isfinite(chunk.actions[r][c])) {
@@ -435,8 +434,8 @@ class JointActionCheck : public tasks::RolloutObserver {
     for (size_t c = 0; c < recorded.size(); ++c) {
       if (c >= action.size() || action[c] != recorded[c]) {
         mismatch = "actions: step " + std::to_string(step) + " entry " + std::to_string(c) + ": " +
-                   (c < action.size() ? ExactNumber(action[c]) : "none") +
-                   " (replayed) vs " + ExactNumber(recorded[c]) + " (recorded)";
+                   (c < action.size() ? ExactNumber(action[c]) : "none") + " (replayed) vs " +
+                   ExactNumber(recorded[c]) + " (recorded)";
         return;
       }
     }

@@ -145,8 +145,7 @@ ActionChunk DecodeActionReply(const Value& reply, int width) {
   if (!transport::IsNdArray(*actions)) {
     throw PolicyError(ErrorReason::kBadDtype,
                       "reply: 'actions' must be a numpy array (float32 or float64, shape (H, " +
-                          std::to_string(width) + ")), got msgpack " +
-                          actions->TypeName());
+                          std::to_string(width) + ")), got msgpack " + actions->TypeName());
   }
   NdArray a;
   try {
@@ -159,13 +158,12 @@ ActionChunk DecodeActionReply(const Value& reply, int width) {
                                                   "; expected <f4 or <f8 (float32/64)");
   }
   if (a.shape.size() != 2 || a.shape[1] != width) {
-    throw PolicyError(ErrorReason::kBadShape, "reply: 'actions' expected (H, " +
-                                                  std::to_string(width) + "), got " +
-                                                  ShapeText(a.shape) +
-                                                  (width == scenes::kActionSize
-                                                       ? ""
-                                                       : " (the policy's control mode takes " +
-                                                             std::to_string(width) + " numbers)"));
+    throw PolicyError(
+        ErrorReason::kBadShape,
+        "reply: 'actions' expected (H, " + std::to_string(width) + "), got " + ShapeText(a.shape) +
+            (width == scenes::kActionSize
+                 ? ""
+                 : " (the policy's control mode takes " + std::to_string(width) + " numbers)"));
   }
   if (a.shape[0] == 0) {
     throw PolicyError(ErrorReason::kEmptyChunk, "reply: 'actions' has H = 0 rows; expected H >= 1");

@@ -276,7 +276,8 @@ ActionChunk SocketPolicy::Infer(const Observation& observation) {
   ActionChunk chunk;
   try {
     chunk = DecodeActionReply(
-        reply, tasks::ActionSize(tasks::ParseControlMode(info_->control_mode.value_or("pd_joint_pos"))));
+        reply,
+        tasks::ActionSize(tasks::ParseControlMode(info_->control_mode.value_or("pd_joint_pos"))));
   } catch (const PolicyError&) {
     Drop(1003, "bad reply");
     throw;

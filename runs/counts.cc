@@ -101,8 +101,8 @@ std::string ClampTotals::Text(int width) const {
   for (int c = 0; c < width; ++c) {
     if (entries[c] == 0) continue;
     parts += (parts.empty() ? "" : ", ") +
-             (c == width - 1 ? std::string("gripper") : entry + std::to_string(c + 1)) +
-             " in " + std::to_string(entries[c]);
+             (c == width - 1 ? std::string("gripper") : entry + std::to_string(c + 1)) + " in " +
+             std::to_string(entries[c]);
   }
   return std::to_string(episodes) + (episodes == 1 ? " episode, " : " episodes, ") +
          std::to_string(rows) + (rows == 1 ? " action row (" : " action rows (") + parts + ")";

@@ -148,10 +148,10 @@ RunContext RunContext::FromJson(const nlohmann::json& json, const std::string& w
   c.resumed_at = f.Optional<std::vector<std::string>>("resumed_at", {});
   if (f.Has("merged_from")) c.merged_from = f.Raw("merged_from");
   c.upgraded_from_schema_version = f.Optional<int>("upgraded_from_schema_version", 0);
-  c.extra =
-      f.Rest({"wiser_version", "git_revision", "build_type", "compiler", "libraries", "date",
-              "host", "command_line", "planned_episodes", "replan_steps", "control_mode", "policy",
-              "gl_renderer", "protocol", "resumed_at", "merged_from", "upgraded_from_schema_version"});
+  c.extra = f.Rest({"wiser_version", "git_revision", "build_type", "compiler", "libraries", "date",
+                    "host", "command_line", "planned_episodes", "replan_steps", "control_mode",
+                    "policy", "gl_renderer", "protocol", "resumed_at", "merged_from",
+                    "upgraded_from_schema_version"});
   return c;
 }
 

@@ -82,13 +82,11 @@ ControlMode ParseControlMode(const std::string& name) {
     if (name == ControlModeName(m)) return m;
   }
   if (name == "OSC_POSE") return ControlMode::kOscPose;
-  throw std::invalid_argument("control mode '" + name + "' is not valid; valid: " +
-                              ControlModeNames() + " (or OSC_POSE)");
+  throw std::invalid_argument("control mode '" + name +
+                              "' is not valid; valid: " + ControlModeNames() + " (or OSC_POSE)");
 }
 
-int ActionSize(ControlMode mode) {
-  return IsEndEffectorMode(mode) ? 7 : scenes::kActionSize;
-}
+int ActionSize(ControlMode mode) { return IsEndEffectorMode(mode) ? 7 : scenes::kActionSize; }
 
 std::vector<std::array<double, 2>> ActionBounds(ControlMode mode, const scenes::World& world) {
   std::vector<std::array<double, 2>> bounds(static_cast<size_t>(ActionSize(mode)),
@@ -204,13 +202,13 @@ ConvertedAction ActionController::Convert(const std::vector<double>& action,
     for (int i = 0; i < 3; ++i) dp[i] = kOscDeltaM * Clip(action[i], -1, 1, i, &clipped);
     for (int i = 0; i < 3; ++i) rot[i] = kOscDeltaRad * Clip(action[3 + i], -1, 1, 3 + i, &clipped);
     const double angle = rot.norm();
-    const Eigen::Matrix3d R_delta =
-        angle > 0 ? Eigen::AngleAxisd(angle, rot / angle).toRotationMatrix()
-                  : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d R_delta = angle > 0
+                                        ? Eigen::AngleAxisd(angle, rot / angle).toRotationMatrix()
+                                        : Eigen::Matrix3d::Identity();
     X_WTarget.linear() = R_delta * X_WTcp.linear();
     X_WTarget.translation() = X_WTcp.translation() + dp;
     gripper = -gripper;  // LIBERO: -1 open, +1 close
-  } else {  // kPdEePose
+  } else {               // kPdEePose
     Eigen::Vector3d p_B, angles;
     for (int i = 0; i < 3; ++i) p_B[i] = Clip(action[i], bounds[i][0], bounds[i][1], i, &clipped);
     for (int i = 0; i < 3; ++i) {

@@ -160,7 +160,8 @@ TEST_F(Converting, RotationDeltasTurnAboutTheBaseAxesOnTheLeft) {
 
 TEST_F(Converting, AbsolutePoseReachesItsTargetInTheBaseFrame) {
   const Eigen::Isometry3d X_WTcp = Tcp();
-  const Eigen::Vector3d p_B = X_WTcp.translation() - scenes::kRobotBase + Eigen::Vector3d(0, 0.05, -0.05);
+  const Eigen::Vector3d p_B =
+      X_WTcp.translation() - scenes::kRobotBase + Eigen::Vector3d(0, 0.05, -0.05);
   const Eigen::Vector3d angles = MatrixToEulerXyz(X_WTcp.linear());
   ActionController controller(world, ControlMode::kPdEePose);
   const ConvertedAction out =
@@ -210,9 +211,12 @@ TEST_F(Converting, BadActionsAreRefusedNamingTheEntry) {
               ::testing::ThrowsMessage<std::invalid_argument>(
                   "control mode pd_ee_delta_pose: action has 8 numbers; valid: 7 (dx, dy, dz, "
                   "rot_x, rot_y, rot_z, gripper)"));
-  EXPECT_THAT([&] { controller.Convert({0, 0, 0, NAN, 0, 0, 0}, sim); },
-              ::testing::ThrowsMessage<std::invalid_argument>(
-                  HasSubstr("action entry 3 (rot_x) is nan; valid: finite numbers")));
+  EXPECT_THAT(
+      [&] {
+        controller.Convert({0, 0, 0, NAN, 0, 0, 0}, sim);
+      },
+      ::testing::ThrowsMessage<std::invalid_argument>(
+          HasSubstr("action entry 3 (rot_x) is nan; valid: finite numbers")));
 }
 
 TEST_F(Converting, IsDeterministic) {
@@ -252,9 +256,10 @@ TEST(ExpertInControlModes, SolvesTasksAndItsJointActionsReplayBitwise) {
     ControlMode mode;
     int cube, picture;
   };
-  for (const Case c : {Case{ControlMode::kPdEeDeltaPose, 0, 2}, Case{ControlMode::kPdEeDeltaPose, 3, 0},
-                       Case{ControlMode::kPdEeDeltaPose, 1, 1}, Case{ControlMode::kOscPose, 2, 1},
-                       Case{ControlMode::kPdEePose, 1, 0}, Case{ControlMode::kPdJointDeltaPos, 2, 2}}) {
+  for (const Case c :
+       {Case{ControlMode::kPdEeDeltaPose, 0, 2}, Case{ControlMode::kPdEeDeltaPose, 3, 0},
+        Case{ControlMode::kPdEeDeltaPose, 1, 1}, Case{ControlMode::kOscPose, 2, 1},
+        Case{ControlMode::kPdEePose, 1, 0}, Case{ControlMode::kPdJointDeltaPos, 2, 2}}) {
     const char* name = ControlModeName(c.mode);
     ExpertInMode expert(world, c.cube, c.picture, c.mode);
     Rollout rollout(sim, c.cube, c.picture, c.mode);
@@ -284,8 +289,8 @@ TEST(ExpertInControlModes, SolvesTasksAndItsJointActionsReplayBitwise) {
 TEST(ExpertInControlModes, RunExpertEpisodeTakesTheMode) {
   const auto world = testing::DefaultTestWorld();
   scenes::Simulation sim(world);
-  const ExpertEpisode e = RunExpertEpisode(sim, world, 2, 0, scenes::JointVector(scenes::kResetJoints),
-                                           {}, ControlMode::kPdEeDeltaPose);
+  const ExpertEpisode e = RunExpertEpisode(
+      sim, world, 2, 0, scenes::JointVector(scenes::kResetJoints), {}, ControlMode::kPdEeDeltaPose);
   EXPECT_TRUE(e.metrics.success);
   ASSERT_EQ(e.actions.size(), static_cast<size_t>(scenes::kEpisodeSteps));
   EXPECT_EQ(e.actions[0].size(), 7u);
