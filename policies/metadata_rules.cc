@@ -6,6 +6,7 @@
 #include "policies/adapters.h"
 #include "policies/transport/value_json.h"
 #include "scenes/layout.h"
+#include "tasks/control_modes.h"
 
 namespace wiser::policies {
 namespace {
@@ -16,6 +17,16 @@ using transport::ValueToJson;
 // `value` as one line of JSON, for the problem messages ("got [1, 2]").
 std::string CompactJson(const Value& value) {
   return ValueToJson(value).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// What `control_mode` accepts: every mode's name, and robosuite's OSC_POSE.
+std::vector<std::string> ControlModeRuleNames() {
+  std::vector<std::string> names;
+  for (const tasks::ControlMode m : tasks::AllControlModes()) {
+    names.push_back(tasks::ControlModeName(m));
+  }
+  names.push_back("OSC_POSE");
+  return names;
 }
 
 }  // namespace
@@ -31,6 +42,7 @@ const std::vector<MetadataRule>& MetadataRules() {
        0,
        {"first_image", "depth", "segmentation", "point_cloud", "tcp_pose", "wrist_image"},
        nlohmann::json::array()},
+      {"control_mode", MetadataRule::Type::kName, 0, 0, ControlModeRuleNames(), "pd_joint_pos"},
       {"wiser/adapter", MetadataRule::Type::kName, 0, 0, AdapterPresetNames(), "wiser"},
       {"wiser/image_size", MetadataRule::Type::kInt, 0, kMaxAdapterImageSize, {}, nullptr},
       {"wiser/gripper", MetadataRule::Type::kName, 0, 0, GripperConventionNames(), nullptr},

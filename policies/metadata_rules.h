@@ -33,8 +33,8 @@ struct MetadataRule {
 const std::vector<MetadataRule>& MetadataRules();
 
 // The table as wiser_policy.METADATA_RULES writes it: [{"key", "type": "int" |
-// "bool" | "names" | "name", "min", "max", "names", "default"}, ...]. A null
-// default: the chosen adapter's value.
+// "bool" | "names" (a list of names) | "name" (one name), "min", "max",
+// "names", "default"}, ...]. A null default: the chosen adapter's value.
 nlohmann::json MetadataRulesJson();
 
 // The first problem of `metadata` (a map) in rule order, or nullopt.

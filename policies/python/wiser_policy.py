@@ -49,9 +49,9 @@ import numpy as np
 import websockets
 
 __all__ = [
-    "METADATA_RULES", "AuthenticationError", "BasePolicy", "EvaluationError", "MetadataError",
+    "CONTROL_MODES", "METADATA_RULES", "AuthenticationError", "BasePolicy", "EvaluationError", "MetadataError",
     "PolicyClient", "PolicyServer", "ProtocolError", "ReplyError", "ServerError", "check_metadata",
-    "check_reply", "dial_in", "example_observation", "metadata_problem", "packb", "serve",
+    "action_size", "check_reply", "dial_in", "example_observation", "metadata_problem", "packb", "serve",
     "unpackb",
 ]
 
@@ -83,6 +83,10 @@ ACTION_RANGES = (
     (-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698),
     (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973), (-1.0, 1.0),
 )
+# The control modes a policy may declare as metadata `control_mode` and the width of their action
+# rows (docs/policies.md#control-modes; tasks/control_modes.h). "OSC_POSE" is osc_pose.
+CONTROL_MODES = {"pd_joint_pos": 8, "pd_joint_delta_pos": 8, "pd_ee_delta_pose": 7, "pd_ee_pose": 7,
+                 "osc_pose": 7}
 
 # The metadata keys wiser reads and what it accepts, in the order it checks them: the same table as
 # wiser's handshake (policies/metadata_rules.cc; a test compares the two and their verdicts). "type":
@@ -94,6 +98,8 @@ METADATA_RULES = (
     {"key": "wiser/episode_events", "type": "bool", "default": False},
     {"key": "wiser/observations", "type": "names", "default": [],
      "names": list(OPTIONAL_OBSERVATIONS) + ["wrist_image"]},
+    {"key": "control_mode", "type": "name", "default": "pd_joint_pos",
+     "names": list(CONTROL_MODES) + ["OSC_POSE"]},
     {"key": "wiser/adapter", "type": "name", "default": "wiser", "names": list(ADAPTER_PRESETS)},
     {"key": "wiser/image_size", "type": "int", "min": 0, "max": MAX_ADAPTER_IMAGE_SIZE,
      "default": None},
@@ -176,6 +182,8 @@ class BasePolicy:
       "needs_wrist_camera": bool      False omits observation/wrist_image (default True)
       "wiser/observations": [...]     extra observations, any of OPTIONAL_OBSERVATIONS
       "wiser/episode_events": bool    True: `reset` is called at each episode start
+      "control_mode": str             the action space of the rows, one of CONTROL_MODES (default
+                                      "pd_joint_pos"; docs/policies.md#control-modes)
     """
 
     def __init__(self, metadata=None):
@@ -185,7 +193,8 @@ class BasePolicy:
         """Answer one observation map with {"actions": ndarray (H, 8) float32/float64, ...}.
 
         Rows are control steps at 20 Hz; columns are 7 absolute arm joint-position targets (rad) and
-        the gripper command in [-1, 1] (-1 closed, +1 open). Optional "policy_timing" and
+        the gripper command in [-1, 1] (-1 closed, +1 open), or, with metadata "control_mode", that
+        mode's action_size(metadata) numbers. Optional "policy_timing" and
         "server_timing" maps of milliseconds are logged by wiser. Raising sends the traceback to wiser,
         which ends the episode with error `server_error`.
         """
@@ -285,6 +294,18 @@ def gripper_to_wiser(value, convention):
     if convention == "closed_fraction":
         return 1.0 - 2.0 * value
     return value
+
+
+def control_mode_of(metadata) -> str:
+    """The control mode a policy with `metadata` acts in (OSC_POSE is osc_pose)."""
+    mode = (metadata or {}).get("control_mode", "pd_joint_pos")
+    return "osc_pose" if mode == "OSC_POSE" else mode
+
+
+def action_size(metadata) -> int:
+    """The width of the action rows wiser expects from a policy with `metadata`: 8 in pd_joint_pos
+    and pd_joint_delta_pos, 7 in the end-effector modes."""
+    return CONTROL_MODES[control_mode_of(metadata)]
 
 
 def metadata_problem(metadata):
@@ -882,18 +903,19 @@ class ReplyError(ValueError):
         self.detail = detail
 
 
-def check_reply(reply) -> np.ndarray:
+def check_reply(reply, width=ACTION_SIZE) -> np.ndarray:
     """Check a reply as wiser does and return its actions. Raises ReplyError with wiser's reason code:
     missing_actions, bad_dtype, bad_shape, empty_chunk or non_finite_action (this checks every row;
-    wiser needs at least the rows it executes to be finite)."""
+    wiser needs at least the rows it executes to be finite). `width`: the width of a row in the
+    policy's control mode (`action_size(metadata)`; 8 in pd_joint_pos)."""
     if not isinstance(reply, dict) or "actions" not in reply:
         raise ReplyError("missing_actions", "the reply map has no 'actions'")
     actions = reply["actions"]
     if not isinstance(actions, np.ndarray) or actions.dtype not in (np.float32, np.float64):
         got = actions.dtype.str if isinstance(actions, np.ndarray) else type(actions).__name__
         raise ReplyError("bad_dtype", f"actions must be a float32 or float64 array, got {got}")
-    if actions.ndim != 2 or actions.shape[1] != ACTION_SIZE:
-        raise ReplyError("bad_shape", f"expected (H, {ACTION_SIZE}), got {tuple(actions.shape)}")
+    if actions.ndim != 2 or actions.shape[1] != width:
+        raise ReplyError("bad_shape", f"expected (H, {width}), got {tuple(actions.shape)}")
     if actions.shape[0] == 0:
         raise ReplyError("empty_chunk", "the action chunk has no rows (H = 0)")
     if not np.isfinite(actions).all():
@@ -902,18 +924,42 @@ def check_reply(reply) -> np.ndarray:
     return actions
 
 
+def action_ranges(control_mode="pd_joint_pos"):
+    """The valid range of each action entry in `control_mode` (wiser's tasks::ActionBounds; a test
+    compares the two): ACTION_RANGES in pd_joint_pos, [-1, 1] for the normalised modes, metres and
+    radians for pd_ee_pose."""
+    mode = "osc_pose" if control_mode == "OSC_POSE" else control_mode
+    if mode == "pd_joint_pos":
+        return ACTION_RANGES
+    if mode == "pd_ee_pose":
+        return ((-1.0, 1.0),) * 3 + ((-np.pi, np.pi),) * 3 + ((-1.0, 1.0),)
+    return ((-1.0, 1.0),) * CONTROL_MODES[mode]
+
+
+def _entry_name(mode, column):
+    if column == CONTROL_MODES[mode] - 1:
+        return "gripper (in wiser's sign)"
+    if mode in ("pd_joint_pos", "pd_joint_delta_pos"):
+        return f"joint {column + 1}"
+    names = ("x", "y", "z", "euler_x", "euler_y", "euler_z") if mode == "pd_ee_pose" else (
+        "dx", "dy", "dz", "rot_x", "rot_y", "rot_z")
+    return names[column]
+
+
 def out_of_range(actions, metadata=None) -> list:
-    """What wiser would clamp in `actions` (an (H, 8) chunk in the policy's own gripper convention,
-    `adapter_of(metadata)`): one line per action entry outside its valid range, naming the entry,
-    how many rows and the range. Empty if every entry is in range."""
+    """What wiser would clamp in `actions` (a chunk in the policy's control mode and its own gripper
+    convention, `control_mode_of(metadata)`, `adapter_of(metadata)`): one line per action entry
+    outside its valid range, naming the entry, how many rows and the range. Empty if every entry is
+    in range."""
+    mode = control_mode_of(metadata)
     actions = np.asarray(actions, dtype=np.float64).copy()
     actions[:, -1] = gripper_to_wiser(actions[:, -1], adapter_of(metadata)["gripper"])
     lines = []
-    for column, (low, high) in enumerate(ACTION_RANGES):
+    for column, (low, high) in enumerate(action_ranges(mode)):
         values = actions[:, column]
         rows = int(np.count_nonzero((values < low) | (values > high)))
         if rows:
-            name = "gripper (in wiser's sign)" if column == ACTION_SIZE - 1 else f"joint {column + 1}"
+            name = _entry_name(mode, column)
             lines.append(f"{name}: {rows} of {len(values)} rows outside [{low:g}, {high:g}] "
                          f"(up to {values[np.argmax(np.abs(values - (low + high) / 2))]:.4g}); "
                          "wiser clamps them and counts them in the run's summary")
@@ -938,6 +984,9 @@ def _check_main(argv=None) -> int:
                             "check with, over the metadata's wiser/adapter")
     check.add_argument("--image-size", type=int, help="as wiser eval's --image-size")
     check.add_argument("--gripper", choices=GRIPPER_CONVENTIONS, help="as wiser eval's --gripper")
+    check.add_argument("--control-mode", choices=list(CONTROL_MODES) + ["OSC_POSE"],
+                       help="as wiser eval's --control-mode: the mode of a policy whose metadata "
+                            "names none")
     args = parser.parse_args(argv)
     if args.image_size is not None and not 0 <= args.image_size <= MAX_ADAPTER_IMAGE_SIZE:
         parser.error(f"--image-size: {args.image_size} is invalid; valid: an integer in "
@@ -967,11 +1016,18 @@ def _check_main(argv=None) -> int:
             step = "infer"
             # The flags win over the metadata field by field, as wiser's do.
             adapted = {**client.metadata, **flags}
+            if args.control_mode:
+                declared = client.metadata.get("control_mode")
+                if declared is not None and control_mode_of(client.metadata) != control_mode_of(
+                        {"control_mode": args.control_mode}):
+                    raise MetadataError(f"the policy declares control_mode {declared!r}, "
+                                        f"--control-mode says {args.control_mode!r}")
+                adapted["control_mode"] = args.control_mode
             if flags:
                 print(f"adapter: {adapter_of(adapted)}")
             reply = client.infer(example_observation(adapted))
             step = "reply"
-            actions = check_reply(reply)
+            actions = check_reply(reply, action_size(adapted))
     except asyncio.TimeoutError:
         return failed(step, f"no reply within {args.timeout:g} s (--timeout); wiser would record "
                             "step_timeout")

@@ -178,7 +178,7 @@ TEST(AdapterReplies, GripperColumnIsConvertedToWisersSign) {
   reply.Set("actions", transport::EncodeNdArray(a));
   const ActionChunk wiser = DecodeActionReply(reply);
   EXPECT_EQ(wiser.actions[0][7], 1.0);
-  const ActionChunk libero = DecodeActionReply(reply, AdapterPreset("libero", "test"));
+  const ActionChunk libero = DecodeActionReply(reply, 8, AdapterPreset("libero", "test"));
   EXPECT_EQ(libero.actions[0][7], -1.0);
   EXPECT_EQ(libero.actions[1][7], 1.0);
   EXPECT_EQ(libero.actions[0][3], -2.0);  // the other columns as sent

@@ -32,9 +32,11 @@ check(rules == python_rules, "the C++ and Python rule tables are equal, in the s
 
 ranges = json.loads(subprocess.run([tool, "--action-ranges"], capture_output=True, text=True,
                                    check=True).stdout)
-check(ranges == [list(r) for r in wiser_policy.ACTION_RANGES],
-      "wiser_policy.ACTION_RANGES equals wiser's action entry ranges",
-      f"C++ {ranges}\n     Python {wiser_policy.ACTION_RANGES}")
+python_ranges = {mode: [list(r) for r in wiser_policy.action_ranges(mode)]
+                 for mode in wiser_policy.CONTROL_MODES}
+check(ranges == python_ranges,
+      "wiser_policy.action_ranges equals wiser's action bounds in every control mode",
+      f"C++ {ranges}\n     Python {python_ranges}")
 # check's warning: what wiser would clamp, in the policy's gripper convention.
 inside = np.array([[0.0, 0.3, 0.0, -2.0, 0.0, 2.0, 0.7, 1.0]] * 3)
 check(wiser_policy.out_of_range(inside) == [], "no warning for an in-range chunk",
@@ -71,6 +73,8 @@ CASES = [
     {"wiser/adapter": "droid"}, {"wiser/adapter": "libero", "wiser/image_size": 256},
     {"wiser/adapter": "DROID"}, {"wiser/adapter": ["droid"]}, {"wiser/image_size": 2000},
     {"wiser/gripper": "closed_fraction"}, {"wiser/gripper": "inverted"}, {"wiser/image_size": 0},
+    {"control_mode": "pd_ee_delta_pose"}, {"control_mode": "OSC_POSE"}, {"control_mode": "osc"},
+    {"control_mode": 3}, {"control_mode": ["pd_joint_pos"]}, {"control_mode": "Pd_Joint_Pos"},
 ]
 files = []
 for i, case in enumerate(CASES):

@@ -2,9 +2,9 @@
 // verdicts, from the C++ side.
 //
 //   metadata_rules_tool --rules          prints MetadataRulesJson()
-//   metadata_rules_tool --action-ranges  prints [[lower, upper], ...] of the 8
-//       action entries (scenes::ActionEntryRange), which `wiser_policy.py
-//       check` warns against
+//   metadata_rules_tool --action-ranges  prints {mode: [[lower, upper], ...]}:
+//       the bounds of every control mode's action entries
+//       (tasks::ActionBounds), which `wiser_policy.py check` warns against
 //   metadata_rules_tool FILE.msgpack...  prints one JSON line per file:
 //       {"file": ..., "ok": true} or {"file": ..., "ok": false, "error": ...}
 //     where error is what ParseMetadata throws, less its "handshake: metadata "
@@ -20,7 +20,7 @@
 #include "policies/metadata_rules.h"
 #include "policies/openpi_messages.h"
 #include "policies/transport/msgpack_value.h"
-#include "scenes/simulation.h"
+#include "tasks/control_modes.h"
 #include "tests/support/test_world.h"
 
 int main(int argc, char** argv) {
@@ -29,11 +29,12 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (argc == 2 && std::string(argv[1]) == "--action-ranges") {
-    nlohmann::json ranges = nlohmann::json::array();
+    nlohmann::json ranges = nlohmann::json::object();
     const auto world = wiser::testing::DefaultTestWorld();
-    for (int c = 0; c < wiser::scenes::kActionSize; ++c) {
-      const auto range = wiser::scenes::ActionEntryRange(*world, c);
-      ranges.push_back({range[0], range[1]});
+    for (const wiser::tasks::ControlMode mode : wiser::tasks::AllControlModes()) {
+      nlohmann::json bounds = nlohmann::json::array();
+      for (const auto& b : wiser::tasks::ActionBounds(mode, *world)) bounds.push_back({b[0], b[1]});
+      ranges[wiser::tasks::ControlModeName(mode)] = bounds;
     }
     std::cout << ranges.dump() << "\n";
     return 0;
