@@ -141,16 +141,59 @@ const char* TypeName(ParquetType t) {
 
 }  // namespace
 
-void ParquetColumn::Check(ParquetType type, bool list) const {
-  if (type != spec_.type || list != spec_.list) {
+void ParquetColumn::Check(ParquetType type, bool list, int depth) const {
+  const int spec_depth = spec_.list ? spec_.depth : 0;
+  if (type != spec_.type || list != spec_.list || (list ? depth : 0) != spec_depth) {
+    auto kind = [](bool l, int d) {
+      return l ? (d > 1 ? "a depth-" + std::to_string(d) + " list of " : std::string("a list of "))
+               : std::string();
+    };
     throw std::logic_error("parquet: column '" + spec_.name + "' is " +
-                           (spec_.list ? "a list of " : "") + TypeName(spec_.type) +
-                           ", given " + (list ? "a list of " : "") + TypeName(type));
+                           kind(spec_.list, spec_.depth) + TypeName(spec_.type) + ", given " +
+                           kind(list, depth) + TypeName(type));
   }
 }
 
 void ParquetColumn::EndListRow(std::size_t n) {
-  lengths_.push_back(static_cast<std::uint32_t>(n));
+  // Repetition level 0 starts a row, 1 continues it; definition level 1 is a
+  // present element, 0 an empty list (one level, no value).
+  if (n == 0) {
+    rep_.push_back(0);
+    def_.push_back(0);
+  } else {
+    rep_.push_back(0);
+    rep_.insert(rep_.end(), n - 1, 1);
+    def_.insert(def_.end(), n, 1);
+  }
+  values_ += n;
+  ++rows_;
+}
+
+void ParquetColumn::AddDoubleTensor(const double* v, const std::vector<std::size_t>& shape) {
+  Check(ParquetType::kDouble, true, static_cast<int>(shape.size()));
+  std::size_t n = 1;
+  for (std::size_t d : shape) {
+    if (d == 0) {
+      throw std::invalid_argument("parquet: column '" + spec_.name +
+                                  "': a nested row needs non-zero dimensions");
+    }
+    n *= d;
+  }
+  plain_.append(reinterpret_cast<const char*>(v), n * sizeof(double));
+  // Value k's repetition level is 1 + the outermost dimension whose index
+  // changed from value k - 1 (0 for the row's first); every value is defined
+  // at the maximum level, the depth.
+  std::vector<std::size_t> index(shape.size(), 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    std::uint8_t level = 0;
+    if (k > 0) {
+      std::size_t d = shape.size() - 1;
+      while (++index[d] == shape[d]) index[d--] = 0;
+      level = static_cast<std::uint8_t>(d + 1);
+    }
+    rep_.push_back(level);
+    def_.push_back(static_cast<std::uint8_t>(shape.size()));
+  }
   values_ += n;
   ++rows_;
 }
@@ -255,7 +298,7 @@ void ParquetFileWriter::WriteRowGroup(const std::vector<ParquetColumn>& columns)
   for (std::size_t c = 0; c < columns.size(); ++c) {
     const ParquetColumn& column = columns[c];
     if (column.spec().name != columns_[c].name || column.spec().type != columns_[c].type ||
-        column.spec().list != columns_[c].list) {
+        column.spec().list != columns_[c].list || column.spec().depth != columns_[c].depth) {
       throw std::invalid_argument("parquet: " + path_ + ": column " + std::to_string(c) + " is '" +
                                   column.spec().name + "'; the schema has '" + columns_[c].name +
                                   "' there");
@@ -268,24 +311,9 @@ void ParquetFileWriter::WriteRowGroup(const std::vector<ParquetColumn>& columns)
     std::string page;
     std::int64_t num_values = static_cast<std::int64_t>(column.values());
     if (column.spec().list) {
-      // Repetition level 0 starts a row, 1 continues it; definition level 1
-      // is a present element, 0 an empty list (one level, no value).
-      std::vector<std::uint8_t> rep, def;
-      rep.reserve(column.values() + column.rows());
-      def.reserve(rep.capacity());
-      for (std::uint32_t n : column.lengths_) {
-        if (n == 0) {
-          rep.push_back(0);
-          def.push_back(0);
-          continue;
-        }
-        rep.push_back(0);
-        rep.insert(rep.end(), n - 1, 1);
-        def.insert(def.end(), n, 1);
-      }
-      num_values = static_cast<std::int64_t>(rep.size());
-      page += EncodeLevels(rep);
-      page += EncodeLevels(def);
+      num_values = static_cast<std::int64_t>(column.rep_.size());
+      page += EncodeLevels(column.rep_);
+      page += EncodeLevels(column.def_);
     }
     if (column.spec().type == ParquetType::kBoolean) {
       std::string packed((column.bools_.size() + 7) / 8, '\0');
@@ -333,9 +361,10 @@ void ParquetFileWriter::Close(
   p.writeStructBegin("FileMetaData");
   meta.I32(1, 1);  // version
   // Schema, depth first: the root, then each column (a list column is three
-  // elements: the LIST group, its repeated "list" group, the "element").
+  // elements: the LIST group, its repeated "list" group, the "element"; a
+  // nested one repeats the two groups, the inner LIST group named "element").
   std::size_t elements = 1;
-  for (const auto& c : columns_) elements += c.list ? 3 : 1;
+  for (const auto& c : columns_) elements += c.list ? 2 * c.depth + 1 : 1;
   meta.BeginList(2, apache::thrift::protocol::T_STRUCT, elements);
   meta.BeginElement();
   meta.String(4, "schema");
@@ -359,20 +388,22 @@ void ParquetFileWriter::Close(
       leaf(c, c.name);
       continue;
     }
-    meta.BeginElement();
-    meta.I32(3, kRequired);
-    meta.String(4, c.name);
-    meta.I32(5, 1);
-    meta.I32(6, kConvertedList);
-    meta.BeginStruct(10);
-    meta.EmptyStruct(kLogicalList);
-    meta.EndStruct();
-    meta.EndElement();
-    meta.BeginElement();
-    meta.I32(3, kRepeated);
-    meta.String(4, "list");
-    meta.I32(5, 1);
-    meta.EndElement();
+    for (int level = 0; level < c.depth; ++level) {
+      meta.BeginElement();
+      meta.I32(3, kRequired);
+      meta.String(4, level == 0 ? c.name : "element");
+      meta.I32(5, 1);
+      meta.I32(6, kConvertedList);
+      meta.BeginStruct(10);
+      meta.EmptyStruct(kLogicalList);
+      meta.EndStruct();
+      meta.EndElement();
+      meta.BeginElement();
+      meta.I32(3, kRepeated);
+      meta.String(4, "list");
+      meta.I32(5, 1);
+      meta.EndElement();
+    }
     leaf(c, "element");
   }
   meta.EndList();
@@ -393,9 +424,9 @@ void ParquetFileWriter::Close(
       p.writeI32(kEncodingPlain);
       if (spec.list) p.writeI32(kEncodingRle);
       meta.EndList();
-      meta.BeginList(3, apache::thrift::protocol::T_STRING, spec.list ? 3 : 1);
+      meta.BeginList(3, apache::thrift::protocol::T_STRING, spec.list ? 2 * spec.depth + 1 : 1);
       p.writeString(spec.name);
-      if (spec.list) {
+      for (int level = 0; spec.list && level < spec.depth; ++level) {
         p.writeString("list");
         p.writeString("element");
       }

@@ -1,6 +1,7 @@
 // A Parquet file writer for the columns the exported datasets need: scalar
 // and list columns of booleans, 32/64-bit integers, floats, doubles and UTF-8
-// strings, in one or more row groups.
+// strings, and nested lists of doubles (LeRobot's [3][1][1] image statistics),
+// in one or more row groups.
 //
 // Debian 12 packages no Arrow or Parquet library, so the file is written here
 // from the format's specification (apache/parquet-format): every column chunk
@@ -10,7 +11,8 @@
 // compact protocol, with the field ids of parquet.thrift. Every column is
 // REQUIRED and a list column is the standard three-level LIST
 // (`required group NAME (LIST) { repeated group list { required T element } }`),
-// which pyarrow reads as list<T>, and HF datasets as a Sequence. The
+// which pyarrow reads as list<T>, and HF datasets as a Sequence; a column of
+// depth d nests d such groups (list<list<list<double>>> for d = 3). The
 // independent readers of tests/datasets check the files.
 //
 // Use: declare the columns, fill a ParquetColumns with a row group's values,
@@ -34,6 +36,7 @@ struct ParquetColumnSpec {
   std::string name;
   ParquetType type = ParquetType::kFloat;
   bool list = false;  // each row a list of values (any length, 0 included)
+  int depth = 1;      // list columns: lists of lists (2, 3, ...) of one shape per row
 };
 
 // The values of one column for one row group, PLAIN-encoded as they are added.
@@ -55,19 +58,26 @@ class ParquetColumn {
   void AddDoubleList(const double* v, std::size_t n);
   void AddInt64List(const std::int64_t* v, std::size_t n);
   void AddStringList(const std::vector<std::string>& v);
+  // One row of a nested double column of the spec's depth: `v` holds the
+  // values in row-major order of `shape` (shape.size() == depth, no zero
+  // dimension). Throws std::invalid_argument for another shape.
+  void AddDoubleTensor(const double* v, const std::vector<std::size_t>& shape);
 
   std::size_t rows() const { return rows_; }
   std::size_t values() const { return values_; }
+  // The encoded size of the values so far (what a row group adds to a file,
+  // less its page headers).
+  std::size_t bytes() const { return plain_.size() + bools_.size() / 8 + rep_.size() / 2; }
 
  private:
   friend class ParquetFileWriter;
-  void Check(ParquetType type, bool list) const;
+  void Check(ParquetType type, bool list, int depth = 1) const;
   void EndListRow(std::size_t n);
 
   ParquetColumnSpec spec_;
   std::string plain_;                 // PLAIN values (booleans packed at write)
   std::vector<std::uint8_t> bools_;   // booleans before packing
-  std::vector<std::uint32_t> lengths_;  // per row, list columns only
+  std::vector<std::uint8_t> rep_, def_;  // repetition and definition levels, list columns only
   std::size_t rows_ = 0, values_ = 0;
 };
 
@@ -87,6 +97,8 @@ class ParquetFileWriter {
   // Writes the footer with `key_value_metadata` (e.g. {"huggingface", json}),
   // closes the file and renames it into place. Throws std::runtime_error.
   void Close(const std::vector<std::pair<std::string, std::string>>& key_value_metadata);
+  // Bytes written so far (header and row groups).
+  std::int64_t bytes() const { return offset_; }
 
  private:
   struct ChunkMeta {

@@ -11,6 +11,7 @@ extern "C" {
 
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 
@@ -155,6 +156,122 @@ void VideoWriter::Close() {
                              rename_error.message());
   }
   closed_ = true;
+}
+
+}  // namespace wiser::datasets
+
+namespace wiser::datasets {
+namespace {
+
+// Owns the contexts of one concatenation; frees them on every path.
+struct Concatenation {
+  AVFormatContext* out = nullptr;
+  AVFormatContext* in = nullptr;
+  AVPacket* packet = nullptr;
+  std::string partial;
+  bool renamed = false;
+  ~Concatenation() {
+    if (in != nullptr) avformat_close_input(&in);
+    if (out != nullptr) {
+      if (out->pb != nullptr) avio_closep(&out->pb);
+      avformat_free_context(out);
+    }
+    av_packet_free(&packet);
+    if (!renamed && !partial.empty()) {
+      std::error_code ignored;
+      std::filesystem::remove(partial, ignored);
+    }
+  }
+};
+
+[[noreturn]] void ConcatFail(const std::string& path, const std::string& what, int error) {
+  char reason[AV_ERROR_MAX_STRING_SIZE] = {0};
+  if (error < 0) av_strerror(error, reason, sizeof(reason));
+  throw std::runtime_error("video: " + path + ": " + what + (error < 0 ? std::string(": ") + reason : ""));
+}
+
+}  // namespace
+
+std::vector<std::int64_t> ConcatenateVideos(const std::vector<std::string>& inputs,
+                                            const std::string& path, int fps) {
+  if (inputs.empty()) throw std::invalid_argument("video: " + path + ": nothing to concatenate");
+  av_log_set_level(AV_LOG_ERROR);
+  Concatenation c;
+  c.partial = path + "." + std::to_string(::getpid()) + ".part";
+  c.packet = av_packet_alloc();
+  if (c.packet == nullptr) throw std::runtime_error("video: " + path + ": out of memory");
+  int error = avformat_alloc_output_context2(&c.out, nullptr, "mp4", c.partial.c_str());
+  if (error < 0 || c.out == nullptr) ConcatFail(path, "cannot set up the mp4 muxer", error);
+  AVStream* stream = nullptr;
+  const AVRational frame_base{1, fps};
+  std::vector<std::int64_t> counts;
+  std::int64_t frames_before = 0;
+  for (const std::string& input : inputs) {
+    error = avformat_open_input(&c.in, input.c_str(), nullptr, nullptr);
+    if (error < 0) ConcatFail(input, "cannot open", error);
+    if (c.in->nb_streams != 1 || c.in->streams[0]->codecpar->codec_type != AVMEDIA_TYPE_VIDEO) {
+      ConcatFail(input, "is not one video stream", 0);
+    }
+    const AVStream* source = c.in->streams[0];
+    const AVCodecParameters* par = source->codecpar;
+    if (stream == nullptr) {
+      stream = avformat_new_stream(c.out, nullptr);
+      if (stream == nullptr) ConcatFail(path, "cannot add a stream", 0);
+      error = avcodec_parameters_copy(stream->codecpar, par);
+      if (error < 0) ConcatFail(path, "cannot copy the stream parameters", error);
+      stream->codecpar->codec_tag = 0;
+      stream->time_base = frame_base;
+      stream->avg_frame_rate = AVRational{fps, 1};
+      error = avio_open(&c.out->pb, c.partial.c_str(), AVIO_FLAG_WRITE);
+      if (error < 0) ConcatFail(c.partial, "cannot create", error);
+      error = avformat_write_header(c.out, nullptr);
+      if (error < 0) ConcatFail(path, "cannot write the mp4 header", error);
+    } else {
+      const AVCodecParameters* first = stream->codecpar;
+      const bool same_header =
+          par->extradata_size == first->extradata_size &&
+          (par->extradata_size == 0 ||
+           std::memcmp(par->extradata, first->extradata, par->extradata_size) == 0);
+      if (par->codec_id != first->codec_id || par->width != first->width ||
+          par->height != first->height || par->format != first->format || !same_header) {
+        ConcatFail(input, "its stream differs from " + inputs[0] +
+                              "'s (codec, size, pixel format or codec header); only videos "
+                              "encoded alike are joined",
+                   0);
+      }
+    }
+    std::int64_t count = 0;
+    for (;;) {
+      error = av_read_frame(c.in, c.packet);
+      if (error == AVERROR_EOF) break;
+      if (error < 0) ConcatFail(input, "cannot read a packet", error);
+      // Frame units first (exact: the writer's time base is 1/fps), then the
+      // muxer's time base.
+      c.packet->pts = av_rescale_q(c.packet->pts, source->time_base, frame_base) + frames_before;
+      c.packet->dts = av_rescale_q(c.packet->dts, source->time_base, frame_base) + frames_before;
+      c.packet->duration = 1;
+      c.packet->pos = -1;
+      c.packet->stream_index = 0;
+      av_packet_rescale_ts(c.packet, frame_base, stream->time_base);
+      error = av_interleaved_write_frame(c.out, c.packet);
+      if (error < 0) ConcatFail(path, "cannot write a packet", error);
+      ++count;
+    }
+    avformat_close_input(&c.in);
+    counts.push_back(count);
+    frames_before += count;
+  }
+  error = av_write_trailer(c.out);
+  if (error < 0) ConcatFail(path, "cannot write the mp4 trailer", error);
+  error = avio_closep(&c.out->pb);
+  if (error < 0) ConcatFail(c.partial, "cannot close", error);
+  std::error_code rename_error;
+  std::filesystem::rename(c.partial, path, rename_error);
+  if (rename_error) {
+    ConcatFail(path, "cannot rename " + c.partial + ": " + rename_error.message(), 0);
+  }
+  c.renamed = true;
+  return counts;
 }
 
 }  // namespace wiser::datasets

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 struct AVCodecContext;
 struct AVFormatContext;
@@ -32,6 +33,17 @@ enum class VideoCodec { kH264, kAv1 };
 const char* VideoCodecName(VideoCodec codec);
 // Parses "h264" / "av1"; throws std::invalid_argument naming the valid ones.
 VideoCodec ParseVideoCodec(const std::string& name);
+
+// Joins mp4 files of one video stream each, written by VideoWriter with the
+// same size, codec and settings, into one mp4 at `path` without re-encoding,
+// as LeRobot's own concatenate_video_files does: every packet is copied, its
+// timestamps moved by the frames of the files before it, so input k's frame t
+// is presented at (frames before k + t) / fps s. Returns each input's frame
+// count. Written to "<path>.<pid>.part" and renamed. Throws
+// std::runtime_error naming the file (unreadable, or a stream unlike the
+// first input's: another codec, size or codec header).
+std::vector<std::int64_t> ConcatenateVideos(const std::vector<std::string>& inputs,
+                                            const std::string& path, int fps);
 
 class VideoWriter {
  public:

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <utility>
+#include <vector>
 
 #include "datasets/exporter.h"
 #include "datasets/video_writer.h"
@@ -69,6 +71,55 @@ TEST(ParquetFileWriter, WritesTheMagicAroundTheFooter) {
   EXPECT_EQ(bytes.substr(0, 4), "PAR1");
   EXPECT_EQ(bytes.substr(bytes.size() - 4), "PAR1");
   std::filesystem::remove(path);
+}
+
+TEST(ParquetColumn, NestedRowsMustHaveTheColumnsDepthAndNoEmptyDimension) {
+  ParquetColumn column({"stats/observation.images.main/mean", ParquetType::kDouble, true, 3});
+  const double v[3] = {0.25, 0.5, 0.75};
+  column.AddDoubleTensor(v, {3, 1, 1});
+  EXPECT_EQ(column.rows(), 1u);
+  EXPECT_EQ(column.values(), 3u);
+  try {
+    column.AddDoubleTensor(v, {3});
+    FAIL() << "no exception";
+  } catch (const std::logic_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is a depth-3 list of double, given a list of double"));
+  }
+  try {
+    column.AddDoubleList(v, 3);
+    FAIL() << "no exception";
+  } catch (const std::logic_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is a depth-3 list of double"));
+  }
+  EXPECT_THROW(column.AddDoubleTensor(v, {3, 0, 1}), std::invalid_argument);
+}
+
+TEST(ConcatenateVideos, RefusesVideosEncodedDifferentlyAndLeavesNoFile) {
+  const std::string a = TempPath("a.mp4"), b = TempPath("b.mp4"), out = TempPath("ab.mp4");
+  std::filesystem::remove(out);
+  for (const auto& [path, width] : {std::pair{a, 16}, std::pair{b, 32}}) {
+    VideoWriter video(path, width, 16, 20, VideoCodec::kH264);
+    const std::vector<std::uint8_t> frame(static_cast<std::size_t>(width) * 16 * 3, 128);
+    for (int f = 0; f < 3; ++f) video.AddFrame(frame.data());
+    video.Close();
+  }
+  EXPECT_EQ(ConcatenateVideos({a, a}, out, 20), (std::vector<std::int64_t>{3, 3}));
+  std::filesystem::remove(out);
+  try {
+    ConcatenateVideos({a, b}, out, 20);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("its stream differs from " + a));
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+  try {
+    ConcatenateVideos({TempPath("missing.mp4")}, out, 20);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("missing.mp4: cannot open"));
+  }
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
 }
 
 TEST(ExportFactories, NameTheValidChoices) {
