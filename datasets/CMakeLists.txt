@@ -15,6 +15,7 @@ add_library(wiser_datasets
   exporter.cc
   lerobot_features.cc
   lerobot_v21.cc
+  lerobot_v30.cc
   parquet_writer.cc
   rlds.cc
   tfrecord_writer.cc

@@ -148,13 +148,14 @@ std::vector<DemoEpisodeRef> ListDemoEpisodes(const std::string& demos_dir) {
   return refs;
 }
 
-tasks::DemoTrajectory ReadDemoEpisode(const DemoEpisodeRef& ref) {
+tasks::DemoTrajectory ReadDemoEpisode(const DemoEpisodeRef& ref, bool cameras) {
   tasks::DemoTrajectory t = tasks::ReadDemoTrajectory(ref.path, ref.group, false);
   const std::string where = ref.path + ":" + ref.group;
   if (t.frames != ref.frames) {
     Fail(where, std::to_string(t.frames) + " frames; index.json says " +
                     std::to_string(ref.frames));
   }
+  if (!cameras) return t;
   Hid file(H5Fopen(ref.path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (file.id < 0) Fail(ref.path, "not a readable HDF5 file");
   Hid group(H5Gopen2(file.id, ref.group.c_str(), H5P_DEFAULT), H5Gclose);

@@ -39,7 +39,9 @@ struct DemoEpisodeRef {
 std::vector<DemoEpisodeRef> ListDemoEpisodes(const std::string& demos_dir);
 
 // One episode with the main and wrist camera frames (DemoTrajectory's other
-// image buffers stay empty). Throws std::runtime_error naming file and group.
-tasks::DemoTrajectory ReadDemoEpisode(const DemoEpisodeRef& ref);
+// image buffers stay empty; with `cameras` false, all of them, which reads a
+// small fraction of the file). Throws std::runtime_error naming file and
+// group.
+tasks::DemoTrajectory ReadDemoEpisode(const DemoEpisodeRef& ref, bool cameras = true);
 
 }  // namespace wiser::datasets

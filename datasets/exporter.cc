@@ -9,18 +9,20 @@
 #include <stdexcept>
 
 #include "datasets/lerobot_v21.h"
+#include "datasets/lerobot_v30.h"
 #include "datasets/rlds.h"
 
 namespace wiser::datasets {
 
 const std::vector<std::string>& ExportFormats() {
-  static const std::vector<std::string> kFormats = {"lerobot-v2.1", "rlds"};
+  static const std::vector<std::string> kFormats = {"lerobot-v2.1", "lerobot-v3", "rlds"};
   return kFormats;
 }
 
 std::unique_ptr<DatasetExporter> MakeExporter(const std::string& format,
                                               const ExportOptions& options) {
   if (format == "lerobot-v2.1") return MakeLeRobotV21Exporter(options);
+  if (format == "lerobot-v3" || format == "lerobot-v3.0") return MakeLeRobotV30Exporter(options);
   if (format == "rlds") return MakeRldsExporter(options);
   std::string valid;
   for (const std::string& f : ExportFormats()) valid += (valid.empty() ? "" : ", ") + f;

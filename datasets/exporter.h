@@ -1,9 +1,10 @@
 // Dataset exporters: one class per format behind one interface, chosen by
 // name (`wiser export --format NAME`); each class lives in its format's .cc
-// file, made by that file's factory (lerobot_v21.h, rlds.h).
+// file, made by that file's factory (lerobot_v21.h, lerobot_v30.h, rlds.h).
 //
 // An export is cut into units of work, each a set of episodes whose files no
-// other unit touches (LeRobot v2.1: one episode; RLDS: one TFRecord shard).
+// other unit touches (LeRobot v2.1 and v3.0: one episode; RLDS: one TFRecord
+// shard).
 // A unit is written by WriteUnit, on any worker process, and returns its
 // record (JSON: lengths, statistics, sizes) that the caller stores as the
 // unit's done-marker; Finish then writes the dataset-wide files from every
@@ -26,9 +27,16 @@ constexpr int kFps = 20;  // control rate of every episode (docs/simulation.md)
 
 struct ExportOptions {
   std::string out_dir;
+  // The export's own state (markers, staged files), OUT/.wiser-export.
+  std::string work_dir;
   VideoCodec codec = VideoCodec::kH264;  // LeRobot videos
   int gop = 2;                           // keyframe interval of the videos (LeRobot's default)
   int episodes_per_shard = 16;           // RLDS TFRecord shards
+  // LeRobot v3.0: a data or video file is closed before an episode would take
+  // it to this size (MiB; LeRobot's DEFAULT_DATA_FILE_SIZE_IN_MB and
+  // DEFAULT_VIDEO_FILE_SIZE_IN_MB).
+  double data_file_mb = 100;
+  double video_file_mb = 200;
 };
 
 struct ExportUnit {

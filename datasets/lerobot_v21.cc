@@ -55,6 +55,53 @@ void EncodeVideo(const std::string& path, const std::vector<std::uint8_t>& frame
 
 }  // namespace
 
+Json LeRobotEncodeEpisode(const std::vector<DemoEpisodeRef>& episodes, std::size_t i,
+                          const std::string& main_path, const std::string& wrist_path,
+                          const ExportOptions& options, tasks::DemoTrajectory* trajectory) {
+  const DemoEpisodeRef& ref = episodes.at(i);
+  *trajectory = ReadDemoEpisode(ref);
+  const tasks::DemoTrajectory& t = *trajectory;
+  const std::int64_t task_index = LeRobotTaskIndices(episodes).at(ref.instruction);
+  const std::int64_t first_index = LeRobotFirstIndices(episodes)[i];
+  EncodeVideo(main_path, t.main_rgb, t.frames, t.main_width, t.main_height, options);
+  EncodeVideo(wrist_path, t.wrist_rgb, t.frames, t.wrist_width, t.wrist_height, options);
+  Json record = LeRobotEpisodeEntry(ref, i);
+  record["cameras"] = Json{{kMainVideoKey, {t.main_width, t.main_height}},
+                           {kWristVideoKey, {t.wrist_width, t.wrist_height}}};
+  record["stats"] = LeRobotEpisodeStats(t, static_cast<std::int64_t>(i), first_index, task_index);
+  record["video_bytes"] = Json{{kMainVideoKey, fs::file_size(main_path)},
+                               {kWristVideoKey, fs::file_size(wrist_path)}};
+  return record;
+}
+
+LeRobotCameras LeRobotCheckCameras(const std::vector<Json>& records, VideoCodec codec) {
+  const Json& cameras = records.at(0).at("cameras");
+  for (const Json& r : records) {
+    if (r.at("cameras") != cameras) {
+      throw std::runtime_error("export: episode " + r.at("source").get<std::string>() +
+                               " has other camera sizes than " +
+                               records[0].at("source").get<std::string>() +
+                               "; one LeRobot dataset has one size per camera");
+    }
+  }
+  LeRobotCameras out;
+  out.main_width = cameras[kMainVideoKey][0];
+  out.main_height = cameras[kMainVideoKey][1];
+  out.wrist_width = cameras[kWristVideoKey][0];
+  out.wrist_height = cameras[kWristVideoKey][1];
+  out.video_info =
+      Json{{kMainVideoKey, LeRobotVideoInfo(out.main_width, out.main_height, codec)},
+           {kWristVideoKey, LeRobotVideoInfo(out.wrist_width, out.wrist_height, codec)}};
+  return out;
+}
+
+std::vector<std::string> LeRobotTasks(const std::vector<DemoEpisodeRef>& episodes) {
+  const auto task_indices = LeRobotTaskIndices(episodes);
+  std::vector<std::string> tasks(task_indices.size());
+  for (const auto& [task, index] : task_indices) tasks[static_cast<std::size_t>(index)] = task;
+  return tasks;
+}
+
 std::map<std::string, std::int64_t> LeRobotTaskIndices(const std::vector<DemoEpisodeRef>& episodes) {
   std::map<std::string, std::int64_t> tasks;
   for (const DemoEpisodeRef& e : episodes) {
@@ -108,29 +155,20 @@ class LeRobotV21Exporter : public DatasetExporter {
 
   Json WriteUnit(const ExportUnit& unit, const Episodes& episodes) const override {
     const std::size_t i = unit.episodes.at(0);
-    const DemoEpisodeRef& ref = episodes.at(i);
-    const tasks::DemoTrajectory t = ReadDemoEpisode(ref);
-    const std::int64_t task_index = LeRobotTaskIndices(episodes).at(ref.instruction);
-    const std::int64_t first_index = LeRobotFirstIndices(episodes)[i];
     const fs::path out(options_.out_dir);
+    const std::string main_path = (out / VideoPath(kMainVideoKey, i)).string();
+    const std::string wrist_path = (out / VideoPath(kWristVideoKey, i)).string();
+    tasks::DemoTrajectory t;
+    Json record = LeRobotEncodeEpisode(episodes, i, main_path, wrist_path, options_, &t);
 
     const std::string data_path = (out / DataPath(i)).string();
     fs::create_directories(fs::path(data_path).parent_path());
     ParquetFileWriter parquet(data_path, LeRobotColumns());
     std::vector<ParquetColumn> columns = parquet.NewColumns();
-    AppendLeRobotRows(t, static_cast<std::int64_t>(i), first_index, task_index, &columns);
+    AppendLeRobotRows(t, static_cast<std::int64_t>(i), LeRobotFirstIndices(episodes)[i],
+                      LeRobotTaskIndices(episodes).at(episodes[i].instruction), &columns);
     parquet.WriteRowGroup(columns);
     parquet.Close({{"huggingface", LeRobotHfFeaturesJson()}});
-
-    const std::string main_path = (out / VideoPath(kMainVideoKey, i)).string();
-    const std::string wrist_path = (out / VideoPath(kWristVideoKey, i)).string();
-    EncodeVideo(main_path, t.main_rgb, t.frames, t.main_width, t.main_height, options_);
-    EncodeVideo(wrist_path, t.wrist_rgb, t.frames, t.wrist_width, t.wrist_height, options_);
-
-    Json record = LeRobotEpisodeEntry(ref, i);
-    record["cameras"] = Json{{kMainVideoKey, {t.main_width, t.main_height}},
-                             {kWristVideoKey, {t.wrist_width, t.wrist_height}}};
-    record["stats"] = LeRobotEpisodeStats(t, static_cast<std::int64_t>(i), first_index, task_index);
     record["bytes"] = fs::file_size(data_path) + fs::file_size(main_path) + fs::file_size(wrist_path);
     return record;
   }
@@ -150,26 +188,11 @@ class LeRobotV21Exporter : public DatasetExporter {
       stats.push_back(s);
       frames += episodes[i].frames;
     }
-    const auto task_indices = LeRobotTaskIndices(episodes);
-    std::vector<const std::string*> tasks(task_indices.size());
-    for (const auto& [task, index] : task_indices) tasks[static_cast<std::size_t>(index)] = &task;
+    const std::vector<std::string> tasks = LeRobotTasks(episodes);
     for (std::size_t k = 0; k < tasks.size(); ++k) {
-      tasks_jsonl += Json{{"task_index", k}, {"task", *tasks[k]}}.dump() + "\n";
+      tasks_jsonl += Json{{"task_index", k}, {"task", tasks[k]}}.dump() + "\n";
     }
-
-    const Json& cameras = records.at(0).at("cameras");
-    const int main_w = cameras[kMainVideoKey][0], main_h = cameras[kMainVideoKey][1];
-    const int wrist_w = cameras[kWristVideoKey][0], wrist_h = cameras[kWristVideoKey][1];
-    for (const Json& r : records) {
-      if (r.at("cameras") != cameras) {
-        throw std::runtime_error("export: episode " + r.at("source").get<std::string>() +
-                                 " has other camera sizes than " +
-                                 records[0].at("source").get<std::string>() +
-                                 "; one LeRobot dataset has one size per camera");
-      }
-    }
-    Json video_info{{kMainVideoKey, LeRobotVideoInfo(main_w, main_h, options_.codec)},
-                    {kWristVideoKey, LeRobotVideoInfo(wrist_w, wrist_h, options_.codec)}};
+    const LeRobotCameras cameras = LeRobotCheckCameras(records, options_.codec);
     Json info{{"codebase_version", "v2.1"},
               {"robot_type", "panda"},
               {"total_episodes", episodes.size()},
@@ -183,7 +206,9 @@ class LeRobotV21Exporter : public DatasetExporter {
               {"data_path", "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"},
               {"video_path",
                "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"},
-              {"features", LeRobotFeatures(main_w, main_h, wrist_w, wrist_h, video_info)}};
+              {"features", LeRobotFeatures(cameras.main_width, cameras.main_height,
+                                           cameras.wrist_width, cameras.wrist_height,
+                                           cameras.video_info)}};
     WriteFileReplacing((meta / "episodes.jsonl").string(), episodes_jsonl);
     WriteFileReplacing((meta / "episodes_stats.jsonl").string(), stats_jsonl);
     WriteFileReplacing((meta / "tasks.jsonl").string(), tasks_jsonl);

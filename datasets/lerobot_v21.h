@@ -23,5 +23,27 @@ std::vector<std::int64_t> LeRobotFirstIndices(const std::vector<DemoEpisodeRef>&
 nlohmann::ordered_json LeRobotSplits(const std::vector<DemoEpisodeRef>& episodes);
 // An episodes.jsonl line: LeRobot's keys plus where the episode came from.
 nlohmann::ordered_json LeRobotEpisodeEntry(const DemoEpisodeRef& episode, std::size_t index);
+// The instructions in task-index order.
+std::vector<std::string> LeRobotTasks(const std::vector<DemoEpisodeRef>& episodes);
+
+// Reads episode i (into *trajectory) and encodes its two cameras to the given
+// mp4 paths; returns its record: LeRobotEpisodeEntry plus "cameras" (each
+// camera's [width, height]), "stats" (LeRobotEpisodeStats) and "video_bytes"
+// (each mp4's size). Throws std::runtime_error naming the file.
+nlohmann::ordered_json LeRobotEncodeEpisode(const std::vector<DemoEpisodeRef>& episodes,
+                                            std::size_t i, const std::string& main_path,
+                                            const std::string& wrist_path,
+                                            const ExportOptions& options,
+                                            tasks::DemoTrajectory* trajectory);
+
+// The camera sizes every record shares and their info.json video info.
+struct LeRobotCameras {
+  int main_width = 0, main_height = 0, wrist_width = 0, wrist_height = 0;
+  nlohmann::ordered_json video_info;  // {video_key: LeRobotVideoInfo}
+};
+// Throws std::runtime_error naming an episode whose cameras differ from the
+// first's (one LeRobot dataset has one size per camera).
+LeRobotCameras LeRobotCheckCameras(const std::vector<nlohmann::ordered_json>& records,
+                                   VideoCodec codec);
 
 }  // namespace wiser::datasets

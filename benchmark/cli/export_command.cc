@@ -78,6 +78,7 @@ Json ReadJson(const fs::path& path) {
 int ExportCommand(const std::vector<std::string>& args) {
   std::string format, split = "train", codec = "h264";
   int jobs = 2, limit = 0, shard = 16;
+  datasets::ExportOptions options;
   std::string formats;
   for (const std::string& f : datasets::ExportFormats()) formats += (formats.empty() ? "" : "|") + f;
   FlagParser flags("export",
@@ -98,6 +99,14 @@ int ExportCommand(const std::vector<std::string>& args) {
   flags.AddInt("limit", &limit, "export only the first N episodes of the selection (0: all)", 0,
                1 << 30);
   flags.AddInt("episodes-per-shard", &shard, "RLDS: episodes per TFRecord shard", 1, 4096);
+  flags.AddDouble("data-file-size-mb", &options.data_file_mb,
+                  "LeRobot v3.0: data files are closed before they reach this size (MiB; "
+                  "LeRobot's default 100)",
+                  0.001, 1e6);
+  flags.AddDouble("video-file-size-mb", &options.video_file_mb,
+                  "LeRobot v3.0: video files (one per camera) are closed before they reach this "
+                  "size (MiB; LeRobot's default 200)",
+                  0.001, 1e6);
   std::vector<std::string> positionals;
   if (!flags.ParseWithPositionals(args, &positionals)) return 0;
   if (positionals.size() != 2) {
@@ -105,12 +114,7 @@ int ExportCommand(const std::vector<std::string>& args) {
                      " positional arguments; usage: wiser export DEMOS OUT --format " + formats);
   }
   if (format.empty()) throw UsageError("--format is required; valid: " + formats);
-  if (format == "lerobot-v3" || format == "lerobot-v3.0") {
-    throw UsageError("--format " + format +
-                     " is not written yet; valid: " + formats +
-                     ". LeRobot converts a v2.1 dataset to v3.0 with its own "
-                     "lerobot.datasets.v30.convert_dataset_v21_to_v30 (docs/datasets.md)");
-  }
+  if (format == "lerobot-v3.0") format = "lerobot-v3";  // the codebase version's own spelling
   const auto& valid = datasets::ExportFormats();
   if (std::find(valid.begin(), valid.end(), format) == valid.end()) {
     throw UsageError("--format: '" + format + "' is invalid; valid: " + formats);
@@ -128,8 +132,8 @@ int ExportCommand(const std::vector<std::string>& args) {
     episodes.resize(static_cast<std::size_t>(limit));
   }
 
-  datasets::ExportOptions options;
   options.out_dir = out_dir;
+  options.work_dir = (fs::path(out_dir) / ".wiser-export").string();
   options.codec = datasets::ParseVideoCodec(codec);
   options.episodes_per_shard = shard;
   const auto exporter = datasets::MakeExporter(format, options);
@@ -143,6 +147,8 @@ int ExportCommand(const std::vector<std::string>& args) {
               {"codec", codec},
               {"gop", options.gop},
               {"episodes_per_shard", shard},
+              {"data_file_size_mb", options.data_file_mb},
+              {"video_file_size_mb", options.video_file_mb},
               {"split", split},
               {"source", fs::weakly_canonical(demos_dir).string()},
               {"episodes", episodes.size()},

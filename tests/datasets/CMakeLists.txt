@@ -4,7 +4,7 @@ gtest_discover_tests(datasets_test TEST_PREFIX "datasets." DISCOVERY_TIMEOUT 60 
 
 # `wiser export` read back by independent readers (export_test.py); the npm
 # Parquet readers are installed once under the build folder, never skipped.
-foreach(format lerobot-v2.1 rlds)
+foreach(format lerobot-v2.1 lerobot-v3 rlds)
   add_test(NAME export_${format}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py $<TARGET_FILE:wiser>
                    ${CMAKE_CURRENT_BINARY_DIR}/export_${format}_work ${PROJECT_BINARY_DIR}/npm ${format})

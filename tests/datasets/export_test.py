@@ -12,7 +12,7 @@ compared with the HDF5 source (read with h5py), resume, and the CLI's errors.
            protoc from datasets/example.proto), JPEG frames decoded with Pillow.
 
 usage: export_test.py WISER_BINARY WORK_DIR NPM_DIR FORMAT
-FORMAT: lerobot-v2.1 | rlds
+FORMAT: lerobot-v2.1 | lerobot-v3 | rlds
 """
 import glob
 import io
@@ -101,6 +101,42 @@ def psnr(a, b):
     return 99.0 if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
 
 
+def read_parquet(files):
+    """{file: {reader: {rows, columns, ...}}} from both independent readers."""
+    r = run("node", os.path.join(here, "parquet_read.mjs"), npm_dir, *files)
+    if r.returncode != 0:
+        print(r.stderr[-3000:])
+    return json.loads(r.stdout or "{}")
+
+
+DATA_COLUMNS = ["observation.state", "observation.velocity", "observation.tcp_pose", "action",
+                "next.reward", "next.success", "next.done", "timestamp", "frame_index",
+                "episode_index", "index", "task_index"]
+
+
+def h5_values(path, group, e, first_index, task_index):
+    """The data columns an exported episode must hold, from the HDF5 file, and
+    its two cameras' frames."""
+    with h5py.File(path, "r") as f:
+        g = f[group]
+        n = g["actions"].shape[0]
+        want = {
+            "observation.state": np.float32(g["joint_positions"][()]),
+            "observation.velocity": np.float32(g["joint_velocities"][()]),
+            "observation.tcp_pose": np.float32(g["tcp_pose"][()]),
+            "action": np.float32(g["actions"][()]),
+            "next.reward": np.float32(g["success"][()]),
+            "next.success": g["success"][()].astype(bool),
+            "next.done": np.arange(n) == n - 1,
+            "timestamp": np.float32(np.arange(n, dtype=np.float32) / np.float32(20)),
+            "frame_index": np.arange(n),
+            "episode_index": np.full(n, e),
+            "index": np.arange(n) + first_index,
+            "task_index": np.full(n, task_index),
+        }
+        return want, g["main_rgb"][()], g["wrist_rgb"][()]
+
+
 def tree_bytes(root):
     out = {}
     for path in sorted(glob.glob(os.path.join(root, "**", "*"), recursive=True)):
@@ -148,34 +184,12 @@ def check_lerobot_v21(out, refs):
               and ep["split"] == split and ep["task_id"] == entry["task_id"],
               f"episodes.jsonl line {e}: {entry['task_id']} start {entry['episode']}")
         files.append(os.path.join(out, "data", "chunk-000", f"episode_{e:06d}.parquet"))
-    r = run("node", os.path.join(here, "parquet_read.mjs"), npm_dir, *files)
-    if r.returncode != 0:
-        print(r.stderr[-3000:])
-    read = json.loads(r.stdout or "{}")
+    read = read_parquet(files)
     check(len(read) == n, "both Parquet readers read every episode file")
 
-    columns = ["observation.state", "observation.velocity", "observation.tcp_pose", "action",
-               "next.reward", "next.success", "next.done", "timestamp", "frame_index",
-               "episode_index", "index", "task_index"]
+    columns = DATA_COLUMNS
     for e, (split, path, group, entry) in enumerate(refs):
-        with h5py.File(path, "r") as f:
-            g = f[group]
-            want = {
-                "observation.state": np.float32(g["joint_positions"][()]),
-                "observation.velocity": np.float32(g["joint_velocities"][()]),
-                "observation.tcp_pose": np.float32(g["tcp_pose"][()]),
-                "action": np.float32(g["actions"][()]),
-                "next.reward": np.float32(g["success"][()]),
-                "next.success": g["success"][()].astype(bool),
-                "next.done": np.arange(120) == 119,
-                "timestamp": np.float32(np.arange(120, dtype=np.float32) / np.float32(20)),
-                "frame_index": np.arange(120),
-                "episode_index": np.full(120, e),
-                "index": np.arange(120) + 120 * e,
-                "task_index": np.full(120, task_of[entry["instruction"]]),
-            }
-            main = g["main_rgb"][()]
-            wrist = g["wrist_rgb"][()]
+        want, main, wrist = h5_values(path, group, e, 120 * e, task_of[entry["instruction"]])
         for reader in ("hyparquet", "parquet-wasm"):
             got = read.get(files[e], {}).get(reader, {})
             cols = got.get("columns", {})
@@ -220,6 +234,162 @@ def check_lerobot_v21(out, refs):
                 check(min(values) > 27.0 and np.mean(values) > 31.0,
                       f"episode {e} {key}: frames within codec error (PSNR worst "
                       f"{min(values):.1f} dB > 27, mean {np.mean(values):.1f} dB > 31)")
+
+
+def check_lerobot_v30(out, refs, data_mb, video_mb):
+    info = json.load(open(os.path.join(out, "meta", "info.json")))
+    n = len(refs)
+    check(info["codebase_version"] == "v3.0" and info["fps"] == 20, "info.json codebase_version v3.0, fps 20")
+    check(info["total_episodes"] == n and info["total_frames"] == 120 * n,
+          f"info.json totals: {n} episodes, {120 * n} frames")
+    check(info["chunks_size"] == 1000 and info["data_files_size_in_mb"] == data_mb and
+          info["video_files_size_in_mb"] == video_mb and "total_videos" not in info and
+          "total_chunks" not in info, "info.json chunks_size 1000, the file sizes, no v2.1 totals")
+    check(info["data_path"] == "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet" and
+          info["video_path"] == "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4",
+          "info.json data_path and video_path templates")
+    check(info["splits"] == {"train": "0:6", "test": "6:7"}, "info.json splits " + str(info["splits"]))
+    feats = info["features"]
+    check(all(f.get("fps") == 20 for f in feats.values() if f["dtype"] != "video") and
+          all("fps" not in f for f in feats.values() if f["dtype"] == "video"),
+          "info.json: every feature but the videos has fps 20")
+    check(feats["observation.state"]["dtype"] == "float32" and feats["observation.state"]["shape"] == [9],
+          "feature observation.state float32 [9]")
+    sizes = {"observation.images.main": (224, 448), "observation.images.wrist": (128, 128)}
+    for key, (h, w) in sizes.items():
+        f = feats[key]
+        check(f["dtype"] == "video" and f["shape"] == [h, w, 3] and f["info"]["video.fps"] == 20 and
+              f["info"]["video.codec"] == "h264", f"feature {key} video [{h}, {w}, 3], h264, 20 fps")
+
+    tasks_file = os.path.join(out, "meta", "tasks.parquet")
+    episodes_file = os.path.join(out, "meta", "episodes", "chunk-000", "file-000.parquet")
+    meta = read_parquet([tasks_file, episodes_file])
+    check(len(meta) == 2, "both Parquet readers read meta/tasks.parquet and meta/episodes/chunk-000/file-000.parquet")
+    tasks = meta[tasks_file]["hyparquet"]["columns"]
+    task_of = {t: i for t, i in zip(tasks["task"], tasks["task_index"])}
+    check(tasks["task_index"] == list(range(len(tasks["task"]))) and
+          sorted(task_of) == sorted({r[3]["instruction"] for r in refs}) and info["total_tasks"] == len(task_of),
+          f"tasks.parquet: {len(task_of)} tasks, task_index 0.., every instruction")
+    check(meta[tasks_file]["parquet-wasm"]["columns"] == tasks, "tasks.parquet: both readers agree")
+    pandas = json.loads(meta[tasks_file]["hyparquet"]["metadata"].get("pandas", "{}"))
+    check(pandas.get("index_columns") == ["task"] and
+          [c["name"] for c in pandas.get("columns", [])] == ["task_index", "task"],
+          "tasks.parquet: pandas metadata makes 'task' the index (LeRobot's load_tasks)")
+
+    eps = meta[episodes_file]["hyparquet"]["columns"]
+    check(meta[episodes_file]["hyparquet"]["rows"] == n, f"episodes parquet: {n} rows")
+    check(meta[episodes_file]["parquet-wasm"]["columns"] == eps,
+          "episodes parquet: both readers read the same values in every column")
+    keys = sorted(sizes)
+    wanted_columns = (["episode_index", "data/chunk_index", "data/file_index", "dataset_from_index",
+                       "dataset_to_index"] +
+                      [f"videos/{k}/{c}" for k in keys
+                       for c in ("chunk_index", "file_index", "from_timestamp", "to_timestamp")] +
+                      ["tasks", "length", "split", "category", "task_id", "start", "outcome", "source"])
+    stat_columns = [f"stats/{f}/{s}" for f in DATA_COLUMNS + keys for s in ("min", "max", "mean", "std", "count")]
+    check(all(c in eps for c in wanted_columns + stat_columns + ["meta/episodes/chunk_index",
+                                                                  "meta/episodes/file_index"]),
+          "episodes parquet: LeRobot's columns, ours, and stats/FEATURE/{min,max,mean,std,count} for every feature: "
+          + str([c for c in wanted_columns + stat_columns if c not in eps]))
+
+    # Data files: every file the episodes name, read whole by both readers.
+    data_files = sorted({(eps["data/chunk_index"][e], eps["data/file_index"][e]) for e in range(n)})
+    check(len(data_files) > 1, f"the data rolled over into {len(data_files)} files at {data_mb} MiB")
+    on_disk = sorted(glob.glob(os.path.join(out, "data", "*", "*.parquet")))
+    paths = [os.path.join(out, "data", f"chunk-{c:03d}", f"file-{f:03d}.parquet") for c, f in data_files]
+    check(on_disk == paths, "the data files on disk are those the episodes name")
+    data = read_parquet(paths)
+    check(len(data) == len(paths), "both Parquet readers read every data file")
+    first_index = 0
+    for e, (split, path, group, entry) in enumerate(refs):
+        check(eps["episode_index"][e] == e and eps["length"][e] == 120 and eps["tasks"][e] == [entry["instruction"]]
+              and eps["split"][e] == split and eps["task_id"][e] == entry["task_id"] and
+              eps["start"][e] == entry["episode"] and eps["category"][e] == "fruit" and
+              eps["outcome"][e] == entry["outcome"] and eps["source"][e] == os.path.basename(path) + ":" + group,
+              f"episodes parquet row {e}: {entry['task_id']} start {entry['episode']}, split {split}")
+        check(eps["dataset_from_index"][e] == first_index and eps["dataset_to_index"][e] == first_index + 120,
+              f"episode {e}: dataset_from_index {first_index}, dataset_to_index {first_index + 120}")
+        want, main, wrist = h5_values(path, group, e, first_index, task_of[entry["instruction"]])
+        file = os.path.join(out, "data", f"chunk-{eps['data/chunk_index'][e]:03d}",
+                            f"file-{eps['data/file_index'][e]:03d}.parquet")
+        for reader in ("hyparquet", "parquet-wasm"):
+            cols = data.get(file, {}).get(reader, {}).get("columns", {})
+            check(sorted(cols) == sorted(DATA_COLUMNS), f"{reader}: {os.path.relpath(file, out)} has the data columns")
+            rows = [i for i, v in enumerate(cols.get("episode_index", [])) if v == e]
+            check(len(rows) == 120 and rows == list(range(rows[0], rows[0] + 120)),
+                  f"{reader}: episode {e}'s 120 rows are consecutive in {os.path.relpath(file, out)}")
+            for c in DATA_COLUMNS:
+                if c not in cols or len(rows) != 120:
+                    continue
+                value = np.array([cols[c][i] for i in rows], dtype=want[c].dtype)
+                check(value.shape == want[c].shape and np.array_equal(value, want[c]),
+                      f"{reader}: episode {e} {c} equals the HDF5 values")
+        check(np.allclose(eps["stats/observation.state/mean"][e],
+                          want["observation.state"].astype(np.float64).mean(0), rtol=0, atol=1e-9) and
+              eps["stats/observation.state/count"][e] == [120],
+              f"episodes parquet: episode {e} stats/observation.state/mean and count")
+        check(np.array(eps["stats/observation.images.main/mean"][e]).shape == (3, 1, 1) and
+              np.array(eps["stats/observation.images.wrist/std"][e]).shape == (3, 1, 1),
+              f"episodes parquet: episode {e} image statistics per channel [3][1][1]")
+        first_index += 120
+    index = []
+    for p in paths:
+        index += data[p]["hyparquet"]["columns"]["index"]
+    check(index == list(range(120 * n)), "the files in order hold index 0.. without a gap")
+    stats = json.load(open(os.path.join(out, "meta", "stats.json")))
+    all_state = np.concatenate([np.float32(h5py.File(p, "r")[g]["joint_positions"][()]).astype(np.float64)
+                                for _, p, g, _ in refs])
+    check(np.allclose(stats["observation.state"]["mean"], all_state.mean(0), rtol=0, atol=1e-9) and
+          stats["observation.state"]["count"] == [120 * n], "stats.json observation.state mean over all episodes")
+
+    # Videos: each camera's files hold their episodes' frames one after another.
+    for key in keys:
+        h, w = sizes[key]
+        files = sorted({(eps[f"videos/{key}/chunk_index"][e], eps[f"videos/{key}/file_index"][e]) for e in range(n)})
+        if key == "observation.images.main":
+            check(len(files) > 1, f"{key}: the videos rolled over into {len(files)} files at {video_mb} MiB")
+        on_disk = sorted(glob.glob(os.path.join(out, "videos", key, "*", "*.mp4")))
+        paths = [os.path.join(out, "videos", key, f"chunk-{c:03d}", f"file-{f:03d}.mp4") for c, f in files]
+        check(on_disk == paths, f"{key}: the video files on disk are those the episodes name")
+        for (c, f), video in zip(files, paths):
+            members = [e for e in range(n) if (eps[f"videos/{key}/chunk_index"][e],
+                                               eps[f"videos/{key}/file_index"][e]) == (c, f)]
+            check(members == list(range(members[0], members[-1] + 1)), f"{key} file {f}: consecutive episodes")
+            t = 0.0
+            for e in members:
+                check(eps[f"videos/{key}/from_timestamp"][e] == t and
+                      eps[f"videos/{key}/to_timestamp"][e] == t + 6.0,
+                      f"{key} episode {e}: from_timestamp {t}, to_timestamp {t + 6.0}")
+                t += 6.0
+            probe = ffprobe(video)
+            frames = 120 * len(members)
+            check(probe is not None and probe["codec_name"] == "h264" and probe["width"] == w and
+                  probe["height"] == h and probe["r_frame_rate"] == "20/1" and
+                  int(probe["nb_read_frames"]) == frames and probe["pix_fmt"] == "yuv420p",
+                  f"ffprobe: {os.path.relpath(video, out)}: h264 {w}x{h}, 20/1 fps, {frames} frames ({probe})")
+            decoded = decode(video, w, h)
+            if not check(decoded is not None and decoded.shape[0] == frames,
+                         f"ffmpeg decodes {os.path.relpath(video, out)} to {frames} frames"):
+                continue
+            for e in members:
+                _, path, group, _ = refs[e]
+                with h5py.File(path, "r") as src:
+                    recorded = src[group]["main_rgb" if key.endswith("main") else "wrist_rgb"][()]
+                start = int(round(eps[f"videos/{key}/from_timestamp"][e] * 20))
+                values = [psnr(decoded[start + t], recorded[t]) for t in range(120)]
+                check(min(values) > 27.0 and np.mean(values) > 31.0,
+                      f"{key} episode {e}: the frames from its from_timestamp are its frames (PSNR worst "
+                      f"{min(values):.1f} dB > 27, mean {np.mean(values):.1f} dB > 31)")
+                # A seek to from_timestamp, as LeRobot's decoders do, lands on its frame 0.
+                r = subprocess.run(["ffmpeg", "-v", "error", "-ss", str(eps[f"videos/{key}/from_timestamp"][e]),
+                                    "-i", video, "-frames:v", "1", "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+                                   capture_output=True)
+                seeked = np.frombuffer(r.stdout, np.uint8)
+                check(seeked.size == h * w * 3 and np.array_equal(seeked.reshape(h, w, 3), decoded[start]),
+                      f"{key} episode {e}: a seek to from_timestamp decodes its first frame (frame {start})")
+    check(not os.path.exists(os.path.join(out, ".wiser-export", "segments")) or
+          not glob.glob(os.path.join(out, ".wiser-export", "segments", "*", "*.mp4")),
+          "the staged per-episode segments are gone once joined")
 
 
 def read_tfrecord(path):
@@ -341,9 +511,8 @@ def main():
     r = run(wiser, "export", demos_dir, os.path.join(work, "x"), "--format", "nope")
     check(r.returncode == 2 and "valid: " in r.stderr and "lerobot-v2.1" in r.stderr,
           "an unknown --format exits 2 naming the valid ones: " + r.stderr.strip()[-200:])
-    r = run(wiser, "export", demos_dir, os.path.join(work, "x"), "--format", "lerobot-v3")
-    check(r.returncode == 2 and "not written yet" in r.stderr and "convert_dataset_v21_to_v30" in r.stderr,
-          "--format lerobot-v3 is refused, naming LeRobot's converter")
+    r = run(wiser, "export", demos_dir, os.path.join(work, "x"), "--format", "lerobot-v2")
+    check(r.returncode == 2 and "lerobot-v3" in r.stderr, "an unknown --format names lerobot-v3 among the valid")
     r = run(wiser, "export", demos_dir, os.path.join(work, "x"), "--format", fmt, "--jobz", "2")
     check(r.returncode == 2 and "--jobz" in r.stderr, "an unknown flag exits 2")
     r = run(wiser, "export", os.path.join(work, "missing"), os.path.join(work, "x"), "--format", fmt)
@@ -351,6 +520,11 @@ def main():
 
     out = os.path.join(work, fmt)
     extra = ["--episodes-per-shard", "2"] if fmt == "rlds" else []
+    # Small files, so that seven episodes fill several data and video files.
+    # (main camera about 0.57 MiB per episode: two per file; wrist 0.12 MiB: all in one)
+    data_mb, video_mb = 0.05, 1.5
+    if fmt == "lerobot-v3":
+        extra = ["--data-file-size-mb", str(data_mb), "--video-file-size-mb", str(video_mb)]
     start = time.time()
     r = run(wiser, "export", demos_dir, out, "--format", fmt, "--split", "both", "--jobs", "2", *extra)
     check(r.returncode == 0, "export exits 0" + ("" if r.returncode == 0 else ": " + r.stderr[-1500:]))
@@ -358,6 +532,8 @@ def main():
     check("episodes/s" in r.stdout and "full set" in r.stdout, "the summary gives the throughput")
     if fmt == "lerobot-v2.1":
         check_lerobot_v21(out, refs)
+    elif fmt == "lerobot-v3":
+        check_lerobot_v30(out, refs, data_mb, video_mb)
     elif fmt == "rlds":
         check_rlds(out, refs)
     else:
@@ -385,6 +561,10 @@ def main():
     check(not differ, "every file is byte-identical to the uninterrupted export's" +
           (": " + ", ".join(differ[:5]) if differ else ""))
     check(not glob.glob(os.path.join(resumed, "**", "*.part"), recursive=True), "no temporary file left")
+    # Again on the finished export: nothing to write, the same files.
+    r = run(wiser, "export", demos_dir, resumed, "--format", fmt, "--split", "both", "--jobs", "1", *extra)
+    check(r.returncode == 0 and "every unit was already done" in r.stdout and tree_bytes(resumed) == a,
+          "the same command on a finished export exits 0 and leaves every file as it was")
     r = run(wiser, "export", demos_dir, resumed, "--format", fmt, "--split", "train", "--jobs", "1", *extra)
     check(r.returncode == 1 and "split" in r.stderr, "a resume with other settings is refused: " +
           r.stderr.strip()[-200:])

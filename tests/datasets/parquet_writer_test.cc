@@ -127,7 +127,7 @@ TEST(ExportFactories, NameTheValidChoices) {
     MakeExporter("lerobot-v9", ExportOptions{});
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("unknown format 'lerobot-v9'; valid: lerobot-v2.1, rlds"));
+    EXPECT_THAT(e.what(), HasSubstr("unknown format 'lerobot-v9'; valid: lerobot-v2.1, lerobot-v3, rlds"));
   }
   try {
     ParseVideoCodec("vp9");
