@@ -3,8 +3,8 @@
 # each on their own), replay verification, the demonstration recorder, the
 # wiser-mini pretraining corpus and the progress line. It returns results;
 # the command line prints them.
-add_library(wiser_benchmark episode_runner.cc evaluation.cc work_selection.cc identity_guard.cc
-  stop_rule.cc replay.cc demo_recorder.cc progress.cc corpus.cc
+add_library(wiser_benchmark episode_runner.cc observation_renderer.cc evaluation.cc
+  work_selection.cc identity_guard.cc stop_rule.cc replay.cc demo_recorder.cc progress.cc corpus.cc
   scene_facts.cc)
 target_link_libraries(wiser_benchmark PUBLIC wiser_policies wiser_tasks wiser_render wiser_runs
   PRIVATE opencv::core opencv::imgproc opencv::imgcodecs opencv::videoio msgpackc-cxx Boost::boost

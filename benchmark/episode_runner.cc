@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "benchmark/observation_renderer.h"
 #include "common/file_io.h"
 #include "common/stopwatch.h"
 #include "common/text.h"
@@ -92,16 +93,12 @@ class PolicyActions : public tasks::ActionSource, public tasks::RolloutObserver 
                 scenes::Renderer& renderer, const RunnerOptions& options, Video* video,
                 runs::EpisodeRecord* record)
       : policy_(policy),
-        want_(info.observations),
         context_(context),
-        renderer_(renderer),
         options_(options),
         video_(video),
         record_(*record),
         world_(world),
-        main_(world.main_camera()),
-        wrist_(world.wrist_camera()),
-        X_WMain_(world.X_WMainCamera()) {}
+        observations_(world, renderer, info.observations, options.point_cloud) {}
 
   void Begin(const scenes::JointVector&, const scenes::Simulation&) override {
     const Stopwatch t;
@@ -140,58 +137,34 @@ class PolicyActions : public tasks::ActionSource, public tasks::RolloutObserver 
   // The main camera; with depth and segmentation as the policy asked when
   // `extras`.
   scenes::RenderOutput RenderMain(const scenes::Simulation& sim, bool extras) {
-    const Stopwatch t;
-    scenes::RenderRequest request;
-    request.depth = extras && (want_.depth || want_.point_cloud);
-    request.segmentation = extras && want_.segmentation;
-    scenes::RenderOutput out = renderer_.Render(main_, X_WMain_, sim.VisualPoses(), request);
-    render_s_ += t.seconds();
-    return out;
+    return observations_.RenderMain(sim, extras);
   }
 
   const scenes::ImageRgb8& first_rgb() const { return first_rgb_; }
   double policy_seconds() const { return policy_s_; }
-  double render_seconds() const { return render_s_; }
+  double render_seconds() const { return observations_.render_seconds(); }
 
  private:
   policies::Policy& policy_;
-  const policies::ObservationRequest& want_;
   const policies::EpisodeContext& context_;
-  scenes::Renderer& renderer_;
   const RunnerOptions& options_;
   Video* video_;
   runs::EpisodeRecord& record_;
   const scenes::World& world_;
-  const scenes::CameraSpec main_, wrist_;
-  const Eigen::Isometry3d X_WMain_;
+  ObservationRenderer observations_;
   scenes::RenderOutput frame_;  // main camera before the current step
   scenes::ImageRgb8 first_rgb_;
-  double policy_s_ = 0, render_s_ = 0;
+  double policy_s_ = 0;
 };
 
 std::vector<std::vector<double>> PolicyActions::Next(int step, int max_rows,
                                                      const scenes::Simulation& sim) {
   using policies::ErrorReason;
   using policies::PolicyError;
-  policies::Observation obs;
-  obs.step = step;
-  obs.episode = &context_;
-  const scenes::RobotObservation robot = sim.Robot();
-  obs.joint_positions = robot.q;
-  obs.X_WTcp = robot.X_WTcp;
-  obs.main_rgb = frame_.rgb;
-  obs.main_depth = std::move(frame_.depth);
-  obs.main_segmentation = std::move(frame_.segmentation);
-  if (want_.first_image) obs.first_rgb = first_rgb_;
-  const Stopwatch t;
-  if (want_.wrist_image) {
-    obs.wrist_rgb = renderer_.Render(wrist_, sim.WristCameraPose(), sim.VisualPoses(), {}).rgb;
-  }
-  if (want_.point_cloud) {
-    obs.point_cloud = scenes::BuildPointCloud(obs.main_depth, &obs.main_rgb, main_, X_WMain_,
-                                              options_.point_cloud);
-  }
-  render_s_ += t.seconds();
+  // frame_ is rendered again before the next query; its pixels move into the
+  // observation.
+  const policies::Observation obs =
+      observations_.Observe(step, &context_, sim, std::move(frame_), first_rgb_);
   const Stopwatch t_policy;
   policies::ActionChunk chunk = policy_.Infer(obs);
   policy_s_ += t_policy.seconds();

@@ -4,7 +4,8 @@
 # own: transport/ (wiser_transport), scoring/ (wiser_scoring and its http/ and
 # mini/ backends) and builtin/ (wiser_builtin_policies).
 add_subdirectory(transport)
-add_library(wiser_policies policy.cc metadata_rules.cc openpi_messages.cc socket_policy.cc
+add_library(wiser_policies policy.cc metadata_rules.cc observation_fields.cc openpi_messages.cc
+  socket_policy.cc
   dial_in_server.cc)
 target_link_libraries(wiser_policies PUBLIC wiser_tasks wiser_transport wiser_point_cloud
                       nlohmann_json::nlohmann_json)

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "policies/metadata_rules.h"
+#include "policies/observation_fields.h"
 #include "policies/transport/ndarray.h"
 #include "policies/transport/value_json.h"
 #include "scenes/layout.h"
@@ -13,27 +14,6 @@ namespace {
 
 using transport::NdArray;
 using transport::Value;
-
-template <typename T>
-Value Array(const char* dtype, std::vector<std::int64_t> shape, const T* data, size_t count) {
-  NdArray a;
-  a.dtype = dtype;
-  a.shape = std::move(shape);
-  a.data.assign(reinterpret_cast<const char*>(data), count * sizeof(T));
-  return transport::EncodeNdArray(a);
-}
-
-Value ImageValue(const scenes::ImageRgb8& image) {
-  return Array("|u1", {image.height, image.width, 3}, image.data.data(), image.data.size());
-}
-
-std::string ShapeText(const std::vector<std::int64_t>& shape) {
-  std::string s = "(";
-  for (size_t i = 0; i < shape.size(); ++i) {
-    s += (i ? ", " : "") + std::to_string(shape[i]);
-  }
-  return s + (shape.size() == 1 ? ",)" : ")");
-}
 
 }  // namespace
 
@@ -58,56 +38,32 @@ PolicyInfo ParseMetadata(const Value& metadata) {
   }
   if (const Value* v = metadata.Find("wiser/episode_events")) info.episode_events = v->as_bool();
   if (const Value* v = metadata.Find("wiser/observations")) {
-    ObservationRequest& r = info.observations;
-    for (const Value& name : v->as_array()) {
-      const std::string& n = name.as_str();
-      r.first_image |= n == "first_image";
-      r.depth |= n == "depth";
-      r.segmentation |= n == "segmentation";
-      r.point_cloud |= n == "point_cloud";
-      r.tcp_pose |= n == "tcp_pose";
-      r.wrist_image |= n == "wrist_image";
-    }
+    // Every name is a valid one here (metadata_rules.cc).
+    for (const Value& name : v->as_array()) info.observations.Add(name.as_str());
   }
   return info;
 }
 
 Value EncodeObservation(const Observation& o, const PolicyInfo& info) {
   Value m = Value::Map({});
-  m.Set("observation/image", ImageValue(o.main_rgb));
-  const ObservationRequest& r = info.observations;
-  if (r.wrist_image) m.Set("observation/wrist_image", ImageValue(o.wrist_rgb));
-  std::array<float, scenes::kNumJoints> state{};
-  for (int i = 0; i < scenes::kNumJoints; ++i) state[i] = static_cast<float>(o.joint_positions[i]);
-  m.Set("observation/state", Array("<f4", {scenes::kNumJoints}, state.data(), state.size()));
-  if (r.first_image) m.Set("observation/first_image", ImageValue(o.first_rgb));
-  if (r.depth) {
-    m.Set("observation/depth", Array("<f4", {o.main_depth.height, o.main_depth.width},
-                                     o.main_depth.data.data(), o.main_depth.data.size()));
+  for (const ObservationField& f : ObservationFields(o, info)) {
+    switch (f.kind) {
+      case ObservationField::Kind::kArray: {
+        NdArray a;
+        a.dtype = f.dtype;
+        a.shape = f.shape;
+        a.data.assign(f.Data(), f.bytes);
+        m.Set(f.key, transport::EncodeNdArray(a));
+        break;
+      }
+      case ObservationField::Kind::kString:
+        m.Set(f.key, Value::Str(f.owned));
+        break;
+      case ObservationField::Kind::kInt:
+        m.Set(f.key, Value::Int(f.integer));
+        break;
+    }
   }
-  if (r.segmentation) {
-    m.Set("observation/segmentation",
-          Array("<u2", {o.main_segmentation.height, o.main_segmentation.width},
-                o.main_segmentation.data.data(), o.main_segmentation.data.size()));
-  }
-  if (r.point_cloud) {
-    const auto n = static_cast<std::int64_t>(o.point_cloud.size());
-    m.Set("observation/point_cloud",
-          Array("<f4", {n, 3}, o.point_cloud.xyz_W.data(), o.point_cloud.xyz_W.size()));
-    m.Set("observation/point_cloud_rgb",
-          Array("|u1", {n, 3}, o.point_cloud.rgb.data(), o.point_cloud.rgb.size()));
-  }
-  if (r.tcp_pose) {
-    const Eigen::Vector3d p = o.X_WTcp.translation();
-    const Eigen::Quaterniond q(o.X_WTcp.linear());
-    const std::array<float, 7> pose{float(p.x()), float(p.y()), float(p.z()), float(q.w()),
-                                    float(q.x()), float(q.y()), float(q.z())};
-    m.Set("observation/tcp_pose", Array("<f4", {7}, pose.data(), pose.size()));
-  }
-  m.Set("prompt", Value::Str(o.episode->task->instruction));
-  m.Set("wiser/task_id", Value::Str(o.episode->task->id.ToString()));
-  m.Set("wiser/episode", Value::Int(o.episode->episode));
-  m.Set("wiser/step", Value::Int(o.step));
   if (info.episode_events) m.Set("endpoint", Value::Str("infer"));
   return m;
 }

@@ -66,6 +66,22 @@ std::vector<std::string> ObservationRequest::Names() const {
   return names;
 }
 
+bool ObservationRequest::Add(const std::string& name) {
+  for (auto [flag_name, flag] :
+       {std::pair{"wrist_image", &ObservationRequest::wrist_image},
+        std::pair{"first_image", &ObservationRequest::first_image},
+        std::pair{"depth", &ObservationRequest::depth},
+        std::pair{"segmentation", &ObservationRequest::segmentation},
+        std::pair{"point_cloud", &ObservationRequest::point_cloud},
+        std::pair{"tcp_pose", &ObservationRequest::tcp_pose}}) {
+    if (name == flag_name) {
+      this->*flag = true;
+      return true;
+    }
+  }
+  return false;
+}
+
 nlohmann::json ObservationRequest::ToJson() const { return Names(); }
 
 }  // namespace wiser::policies

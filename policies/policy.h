@@ -88,6 +88,9 @@ struct ObservationRequest {
 
   // The names used in metadata `wiser/observations`.
   std::vector<std::string> Names() const;
+  // Requests the optional observation `name` (a name of Names()); false if
+  // there is none of that name.
+  bool Add(const std::string& name);
   nlohmann::json ToJson() const;
 };
 
