@@ -5,6 +5,9 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every library is also linked into the Python extension (python/), a shared
+# object: position-independent code throughout.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -67,6 +70,7 @@ add_subdirectory(datasets)
 add_subdirectory(policies)
 add_subdirectory(reports)
 add_subdirectory(benchmark)
+add_subdirectory(python)
 
 enable_testing()
 add_subdirectory(tests)

@@ -1,10 +1,10 @@
 # wiser_common: what every library shares and none owns: durable and atomic
 # file writes, the worker pools (ParallelFor in threads, ProcessParallelFor in
-# forked processes), digests, small text and number helpers. The standard
+# forked processes, WorkerThreads that stay for many short rounds), digests, small text and number helpers. The standard
 # library, Boost.Asio (header-only) and libcrypto, all private: the headers
 # include none of them.
 add_library(wiser_common file_io.cc text.cc numeric.cc digest.cc parallel_for.cc process_pool.cc
-            interrupts.cc
+            worker_threads.cc interrupts.cc
             ${CMAKE_CURRENT_BINARY_DIR}/revision.cc)
 
 # The revision stamp (common/revision.h): regenerated at every build, the file

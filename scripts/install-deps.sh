@@ -19,6 +19,8 @@ packages=(
   libgtest-dev libgmock-dev
   chromium
   python3-h5py python3-numpy python3-msgpack python3-websockets
+  # the Python module wiser (python/, docs/python.md): pybind11 and the headers it builds against
+  pybind11-dev python3-dev
   python3-torch python3-tqdm
   # python3-torch multiplies matrices through libblas.so.3; with OpenBLAS behind it instead of the
   # reference BLAS, the chunk policy trains 4.5 times faster (docs/training.md).

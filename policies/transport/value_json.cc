@@ -1,5 +1,7 @@
 #include "policies/transport/value_json.h"
 
+#include <cstdint>
+
 #include "policies/transport/ndarray.h"
 
 namespace wiser::transport {
@@ -43,6 +45,42 @@ nlohmann::json ValueToJson(const Value& v) {
     }
   }
   return nullptr;
+}
+
+Value JsonToValue(const nlohmann::json& j) {
+  switch (j.type()) {
+    case nlohmann::json::value_t::null:
+    case nlohmann::json::value_t::discarded:
+      return Value::Nil();
+    case nlohmann::json::value_t::boolean:
+      return Value::Bool(j.get<bool>());
+    case nlohmann::json::value_t::number_integer:
+      return Value::Int(j.get<std::int64_t>());
+    case nlohmann::json::value_t::number_unsigned: {
+      const auto u = j.get<std::uint64_t>();
+      return u > static_cast<std::uint64_t>(INT64_MAX) ? Value::UInt(u)
+                                                        : Value::Int(static_cast<std::int64_t>(u));
+    }
+    case nlohmann::json::value_t::number_float:
+      return Value::Float(j.get<double>());
+    case nlohmann::json::value_t::string:
+      return Value::Str(j.get<std::string>());
+    case nlohmann::json::value_t::binary: {
+      const auto& b = j.get_binary();
+      return Value::Bin(std::string(b.begin(), b.end()));
+    }
+    case nlohmann::json::value_t::array: {
+      std::vector<Value> items;
+      for (const auto& item : j) items.push_back(JsonToValue(item));
+      return Value::Array(std::move(items));
+    }
+    case nlohmann::json::value_t::object: {
+      std::vector<std::pair<Value, Value>> entries;
+      for (const auto& [key, item] : j.items()) entries.emplace_back(Value::Str(key), JsonToValue(item));
+      return Value::Map(std::move(entries));
+    }
+  }
+  return Value::Nil();
 }
 
 }  // namespace wiser::transport

@@ -17,4 +17,10 @@ namespace wiser::transport {
 // their JSON text. Never throws for a well-formed Value.
 nlohmann::json ValueToJson(const Value& value);
 
+// The msgpack value of plain JSON data (what a Python policy's metadata map
+// arrives as): null, bools, integers (signed, or unsigned above INT64_MAX),
+// floats (float64), strings, arrays and objects (str keys, in nlohmann::json's
+// sorted order). Never throws.
+Value JsonToValue(const nlohmann::json& json);
+
 }  // namespace wiser::transport

@@ -64,3 +64,16 @@ wiser_python_test(mini_camera_pooling mini/camera_pooling_test.py camera_pooling
 # Clamped actions counted and shown, the label from the metadata, what `report` prints, the
 # instruction in episodes.csv, the site's deviation tags (tests/python/clamp_report_test.py).
 wiser_python_test(python_clamp_report python/clamp_report_test.py clamp_report_work 600)
+
+# The Python module wiser (python/, docs/python.md), imported from build/python as a user does.
+if(TARGET _wiser)
+  set(wiser_module_environment PYTHONDONTWRITEBYTECODE=1
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}:${PROJECT_SOURCE_DIR}/policies/python")
+  foreach(name module evaluate)
+    add_test(NAME python_wiser_${name}
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/wiser_${name}_test.py
+                     $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/wiser_${name}_work)
+    set_tests_properties(python_wiser_${name} PROPERTIES TIMEOUT 600 LABELS python
+                         ENVIRONMENT "${wiser_module_environment}")
+  endforeach()
+endif()
