@@ -22,8 +22,8 @@ add_library(wiser_cli
   cli/eval_command.cc cli/serve_command.cc cli/replay_command.cc cli/merge_command.cc
   cli/sweep_command.cc cli/report_command.cc cli/leaderboard_command.cc cli/web_command.cc
   cli/bench_command.cc cli/bench_sim_command.cc cli/mujoco_peer.cc cli/bench_demos_command.cc
-  cli/bench_socket_command.cc cli/bench_gwm_command.cc cli/corpus_command.cc cli/facts_command.cc
-  cli/export_command.cc)
+  cli/bench_socket_command.cc cli/bench_env_command.cc cli/bench_gwm_command.cc
+  cli/corpus_command.cc cli/facts_command.cc cli/export_command.cc)
 target_link_libraries(wiser_cli PUBLIC wiser_benchmark wiser_builtin_policies wiser_reports
   wiser_datasets
   PRIVATE Threads::Threads)

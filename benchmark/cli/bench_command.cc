@@ -1,4 +1,4 @@
-// `wiser bench sim|demos|socket|gwm`: which benchmark to run.
+// `wiser bench sim|demos|socket|gwm|env`: which benchmark to run.
 #include <iostream>
 
 #include "benchmark/cli/cli_flags.h"
@@ -16,18 +16,21 @@ int BenchCommand(const std::vector<std::string>& args) {
   if (!args.empty() && args[0] == "socket") {
     return BenchSocket(std::vector<std::string>(args.begin() + 1, args.end()));
   }
+  if (!args.empty() && args[0] == "env") {
+    return BenchEnv(std::vector<std::string>(args.begin() + 1, args.end()));
+  }
   if (!args.empty() && args[0] == "sim") {
     return BenchSim(std::vector<std::string>(args.begin() + 1, args.end()));
   }
-  static const char* kUsage = "usage: wiser bench sim|demos|socket|gwm [flags]   (wiser bench sim --help)";
+  static const char* kUsage = "usage: wiser bench sim|demos|socket|gwm|env [flags]   (wiser bench sim --help)";
   if (!args.empty() && (args[0] == "--help" || args[0] == "-h")) {
     std::cout << kUsage << "\n";
     return 0;
   }
   if (args.empty()) {
-    throw UsageError(std::string("which benchmark? one of sim, demos, socket, gwm; ") + kUsage);
+    throw UsageError(std::string("which benchmark? one of sim, demos, socket, gwm, env; ") + kUsage);
   }
-  throw UsageError("unknown benchmark '" + args[0] + "'; valid: sim, demos, socket, gwm");
+  throw UsageError("unknown benchmark '" + args[0] + "'; valid: sim, demos, socket, gwm, env");
 }
 
 }  // namespace wiser::benchmark

@@ -21,6 +21,7 @@ int ServeCommand(const std::vector<std::string>& args);
 int ReplayCommand(const std::vector<std::string>& args);
 int MergeCommand(const std::vector<std::string>& args);
 int BenchSocket(const std::vector<std::string>& args);  // `wiser bench socket`
+int BenchEnv(const std::vector<std::string>& args);     // `wiser bench env`
 int SweepCommand(const std::vector<std::string>& args);
 int BenchGwm(const std::vector<std::string>& args);  // `wiser bench gwm`
 int ReportCommand(const std::vector<std::string>& args);

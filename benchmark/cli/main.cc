@@ -49,7 +49,7 @@ const Command kCommands[] = {
      wiser::benchmark::CorpusCommand},
     {"facts", "write the camera, layout and shape facts that Python reads (JSON)",
      wiser::benchmark::FactsCommand},
-    {"bench", "speed benchmarks: `wiser bench sim|demos|socket|gwm`",
+    {"bench", "speed benchmarks: `wiser bench sim|demos|socket|gwm|env`",
      wiser::benchmark::BenchCommand},
 };
 
