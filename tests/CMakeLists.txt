@@ -18,7 +18,8 @@ target_link_libraries(runs_test PRIVATE wiser_runs GTest::gtest_main GTest::gmoc
 target_compile_definitions(runs_test PRIVATE WISER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(runs_test TEST_PREFIX "runs." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
-add_executable(common_test common/process_pool_test.cc common/text_test.cc)
+add_executable(common_test common/process_pool_test.cc common/text_test.cc
+  common/worker_threads_test.cc)
 target_link_libraries(common_test PRIVATE wiser_common GTest::gtest_main GTest::gmock)
 gtest_discover_tests(common_test TEST_PREFIX "common." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 

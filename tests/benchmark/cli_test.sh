@@ -95,7 +95,7 @@ else
     "$wiser" bench sim --physics-only --repeats 1 --peer mujoco --cards-dir "$work/cards"
 fi
 check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim, demos" "$wiser" bench gpu
-check "bench alone asks which benchmark" 2 "which benchmark? one of sim, demos, socket, gwm" "$wiser" bench
+check "bench alone asks which benchmark" 2 "which benchmark? one of sim, demos, socket, gwm, env" "$wiser" bench
 check "serve's refusal names the command once" 2 "wiser serve: --token-file '$work/no-token' cannot be read" \
   "$wiser" serve --token-file "$work/no-token" --run-dir "$work/serve-refused"
 check "merge needs the folder to create" 2 "wiser merge: --run-dir DIR is required" \
