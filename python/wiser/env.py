@@ -1,7 +1,13 @@
 """The environments: `Env` (one task, Gymnasium's Env API) and `VectorEnv` (n at once)."""
 import numpy as np
 
-from . import _wiser
+try:
+    from . import _wiser
+except ImportError as error:  # the source folder python/ on the path, or an unbuilt tree
+    import os as _os
+    raise ImportError(f"wiser: the compiled module _wiser is not beside {_os.path.dirname(__file__)}"
+                      f" ({error}); build it (cmake --build build --target _wiser, with "
+                      "pybind11-dev) and put build/python, not python/, on PYTHONPATH") from error
 from . import spaces as _spaces
 
 try:
@@ -85,6 +91,8 @@ class Env(_EnvBase):
         demonstration starts (options={"start": "demo", "episode": k}); the benchmark's start (the
         default) is the same every time."""
         start_noise, episode = _reset_options(options)
+        if _gymnasium is not None:
+            super().reset(seed=seed)  # gymnasium.Env seeds self.np_random
         if seed is not None:
             self._seed = _seed_value(seed)
             self.action_space.seed(self._seed)

@@ -66,7 +66,10 @@ wiser_python_test(mini_camera_pooling mini/camera_pooling_test.py camera_pooling
 wiser_python_test(python_clamp_report python/clamp_report_test.py clamp_report_work 600)
 
 # The Python module wiser (python/, docs/python.md), imported from build/python as a user does.
-if(TARGET _wiser)
+# Not in sanitizer builds (scripts/sanitize.sh): an instrumented extension cannot be loaded into
+# Debian's uninstrumented /usr/bin/python3 without preloading the sanitizer runtimes, whose leak
+# checker would then report the interpreter's own allocations.
+if(TARGET _wiser AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
   set(wiser_module_environment PYTHONDONTWRITEBYTECODE=1
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}:${PROJECT_SOURCE_DIR}/policies/python")
   foreach(name module evaluate)

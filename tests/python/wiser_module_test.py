@@ -41,6 +41,7 @@ if len(sys.argv) > 3 and sys.argv[3] == "--gymnasium-child":
     obs, reward, terminated, truncated, info = wrapped.step(env.action_space.sample())
     check(obs["observation/state"].shape == (9,) and info["step"] == 1,
           "with gymnasium: a gymnasium.Wrapper steps the env")
+    check(hasattr(env, "np_random"), "with gymnasium: reset(seed=) seeds gymnasium's np_random")
     check.finish()
 
 import wiser  # noqa: E402

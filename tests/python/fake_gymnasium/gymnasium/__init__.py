@@ -9,6 +9,10 @@ class Env:
     metadata = {"render_modes": []}
     render_mode = None
 
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+
     @property
     def unwrapped(self):
         return self
