@@ -12,8 +12,8 @@ nlohmann::json ValueToJson(const Value& v) {
       return nullptr;
     case Value::Type::kBool:
       return v.as_bool();
-    case Value::Type::kInt:
-      return v.as_int();
+    case Value::Type::kInt:  // above INT64_MAX only as uint64 (as_int would throw)
+      return v.is_uint64() ? nlohmann::json(v.as_uint64()) : nlohmann::json(v.as_int());
     case Value::Type::kFloat:
       return v.as_number();
     case Value::Type::kStr:

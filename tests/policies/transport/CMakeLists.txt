@@ -7,6 +7,7 @@ add_executable(transport_test
   ndarray_test.cc
   python_fixtures_test.cc
   python_peer_test.cc
+  value_json_test.cc
   websocket_test.cc
 )
 target_link_libraries(transport_test PRIVATE wiser_transport GTest::gtest_main GTest::gmock
