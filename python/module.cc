@@ -173,7 +173,7 @@ py::dict BatchInfo(VectorEnvironment& venv, const std::vector<const StepResult*>
   const int n = venv.size();
   py::array_t<bool> grasp(n), reach(n), success(n), success_once(n);
   py::array_t<int> step(n);
-  py::list task_id, failure_mode;
+  py::list task_id, prompt, failure_mode;
   for (int i = 0; i < n; ++i) {
     const StepResult* r = steps[i];
     grasp.mutable_at(i) = r && r->metrics.grasp;
@@ -182,10 +182,12 @@ py::dict BatchInfo(VectorEnvironment& venv, const std::vector<const StepResult*>
     success_once.mutable_at(i) = r && r->success_once;
     step.mutable_at(i) = r ? r->step : 0;
     task_id.append(venv.at(i).task().id.ToString());
+    prompt.append(venv.at(i).task().instruction);
     failure_mode.append(r ? r->failure_mode : std::string());
   }
   py::dict info;
   info["task_id"] = task_id;
+  info["prompt"] = prompt;
   info["step"] = step;
   info["grasp"] = grasp;
   info["reach"] = reach;
@@ -369,6 +371,8 @@ PYBIND11_MODULE(_wiser, m) {
 
   m.def("observation_names", &ObservationNames);
   m.attr("LATEST_PHYSICS_VERSION") = wiser::scenes::kLatestPhysicsVersion;
+  m.attr("EPISODE_STEPS") = wiser::scenes::kEpisodeSteps;
+  m.attr("DEFAULT_OBSERVATIONS") = py::tuple(py::cast(EnvOptions{}.observations));
   m.def(
       "task_ids",
       [](const std::string& split, const std::vector<std::string>& categories, const std::string& filter,

@@ -18,9 +18,9 @@ except ImportError:
     _EnvBase = object
 
 # The socket protocol's default observation (docs/policies.md): main image, wrist image, state.
-DEFAULT_OBS = ("image", "wrist_image", "state")
+DEFAULT_OBS = _wiser.DEFAULT_OBSERVATIONS
 # The benchmark's episode: 120 control steps at 20 Hz.
-EPISODE_STEPS = 120
+EPISODE_STEPS = _wiser.EPISODE_STEPS
 
 
 def task_ids(split="both", categories=None, filter="", catalog=""):

@@ -168,7 +168,10 @@ singles = [wiser.make_env(t, obs=("image", "state", "tcp_pose"), max_episode_ste
 vobs, vinfo = venv.reset(seed=5)
 sobs = [s.reset(seed=5 + i)[0] for i, s in enumerate(singles)]
 check(vobs["observation/image"].shape == (2, 224, 448, 3), "VectorEnv: batched (n, ...) arrays")
-check(list(vinfo["task_id"]) == ids, "VectorEnv: info names each env's task")
+check(list(vinfo["task_id"]) == ids and vinfo["prompt"] == [s.instruction for s in singles],
+      "VectorEnv: info names each env's task and prompt")
+check(wiser.env.DEFAULT_OBS == ("image", "wrist_image", "state"),
+      "make_env: the socket's default observation by default (from C++)")
 same = all(np.array_equal(vobs[k][i], sobs[i][k]) for k in vobs for i in range(2))
 rng = np.random.default_rng(0)
 auto_ok = True
