@@ -46,8 +46,8 @@ policies::Observation ObservationRenderer::Observe(int step,
     obs.wrist_rgb = renderer_.Render(wrist_, sim.WristCameraPose(), sim.VisualPoses(), {}).rgb;
   }
   if (want_.point_cloud) {
-    obs.point_cloud = scenes::BuildPointCloud(obs.main_depth, &obs.main_rgb, main_, X_WMain_,
-                                              point_cloud_);
+    obs.point_cloud =
+        scenes::BuildPointCloud(obs.main_depth, &obs.main_rgb, main_, X_WMain_, point_cloud_);
   }
   render_s_ += t.seconds();
   return obs;

@@ -29,8 +29,7 @@ ObservationField Owned(const char* key, const char* dtype, const std::array<T, N
 }
 
 ObservationField Image(const char* key, const scenes::ImageRgb8& image) {
-  return Borrowed(key, "|u1", {image.height, image.width, 3}, image.data.data(),
-                  image.data.size());
+  return Borrowed(key, "|u1", {image.height, image.width, 3}, image.data.data(), image.data.size());
 }
 
 ObservationField Text(const char* key, std::string text) {

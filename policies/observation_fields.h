@@ -28,12 +28,10 @@ struct ObservationField {
   std::vector<std::int64_t> shape;
   const void* borrowed = nullptr;  // into the Observation, or null: the bytes are `owned`
   std::size_t bytes = 0;
-  std::string owned;      // kArray: converted bytes when not borrowed; kString: the text
+  std::string owned;         // kArray: converted bytes when not borrowed; kString: the text
   std::int64_t integer = 0;  // kInt
 
-  const char* Data() const {
-    return borrowed ? static_cast<const char*>(borrowed) : owned.data();
-  }
+  const char* Data() const { return borrowed ? static_cast<const char*>(borrowed) : owned.data(); }
 };
 
 // The fields of `observation` that `info` asks for, in wire order:

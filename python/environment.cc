@@ -65,12 +65,12 @@ std::unique_ptr<tasks::Rollout> MakeRollout(scenes::Simulation& sim, const tasks
 }
 
 std::vector<std::string> ObservationNames() {
-  return {"image",        "wrist_image", "state",    "first_image",
-          "depth",        "segmentation", "point_cloud", "tcp_pose"};
+  return {"image", "wrist_image",  "state",       "first_image",
+          "depth", "segmentation", "point_cloud", "tcp_pose"};
 }
 
-Environment::Environment(std::shared_ptr<const tasks::Catalog> catalog,
-                         const std::string& task_id, EnvOptions options)
+Environment::Environment(std::shared_ptr<const tasks::Catalog> catalog, const std::string& task_id,
+                         EnvOptions options)
     : catalog_(std::move(catalog)), options_(std::move(options)) {
   const tasks::TaskId id = tasks::TaskId::Parse(task_id);
   try {
@@ -83,8 +83,8 @@ Environment::Environment(std::shared_ptr<const tasks::Catalog> catalog,
   const std::vector<std::string> valid = ObservationNames();
   for (const std::string& name : options_.observations) {
     if (std::find(valid.begin(), valid.end(), name) == valid.end()) {
-      throw std::invalid_argument("wiser: unknown observation '" + name + "'; valid: " +
-                                  Join(valid));
+      throw std::invalid_argument("wiser: unknown observation '" + name +
+                                  "'; valid: " + Join(valid));
     }
     main_image_ |= name == "image";
     state_ |= name == "state";
@@ -103,9 +103,8 @@ Environment::Environment(std::shared_ptr<const tasks::Catalog> catalog,
   control_ = ResolveControlMode(options_.control_mode, *world_);
   sim_ = std::make_unique<scenes::Simulation>(world_);
   renderer_ = std::make_unique<scenes::Renderer>(world_->visuals());
-  observations_ = std::make_unique<benchmark::ObservationRenderer>(*world_, *renderer_,
-                                                                   info_.observations,
-                                                                   scenes::PointCloudOptions{});
+  observations_ = std::make_unique<benchmark::ObservationRenderer>(
+      *world_, *renderer_, info_.observations, scenes::PointCloudOptions{});
   context_.task = task_;
   context_.sim = sim_.get();
   context_.world = world_;
@@ -174,8 +173,7 @@ StepResult Environment::Step(const std::vector<double>& action) {
   if (static_cast<int>(action.size()) != control_.action_size) {
     throw std::invalid_argument("wiser: action must have shape (" +
                                 std::to_string(control_.action_size) + ",) for control_mode '" +
-                                control_.name + "', got (" + std::to_string(action.size()) +
-                                ",)");
+                                control_.name + "', got (" + std::to_string(action.size()) + ",)");
   }
   if (!rollout_) throw std::logic_error("wiser: step() before reset()");
   if (failed_) {
@@ -226,8 +224,7 @@ scenes::ImageRgb8 Environment::RenderFrame() { return observations_->RenderMain(
 
 VectorEnvironment::VectorEnvironment(std::shared_ptr<const tasks::Catalog> catalog,
                                      const std::vector<std::string>& task_ids,
-                                     const EnvOptions& options, int threads)
-{
+                                     const EnvOptions& options, int threads) {
   if (task_ids.empty()) throw std::invalid_argument("wiser.VectorEnv: no task ids; give n >= 1");
   for (const std::string& id : task_ids) {
     envs_.push_back(std::make_unique<Environment>(catalog, id, options));
@@ -259,10 +256,10 @@ std::vector<StepResult> VectorEnvironment::Step(const std::vector<std::vector<do
   }
   for (const auto& a : actions) {
     if (static_cast<int>(a.size()) != envs_[0]->control().action_size) {
-      throw std::invalid_argument(
-          "wiser.VectorEnv: actions must have shape " +
-          policies::ShapeText({static_cast<std::int64_t>(envs_.size()), envs_[0]->control().action_size}) +
-          ", got rows of " + std::to_string(a.size()));
+      throw std::invalid_argument("wiser.VectorEnv: actions must have shape " +
+                                  policies::ShapeText({static_cast<std::int64_t>(envs_.size()),
+                                                       envs_[0]->control().action_size}) +
+                                  ", got rows of " + std::to_string(a.size()));
     }
   }
   std::vector<StepResult> out(envs_.size());

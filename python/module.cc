@@ -100,9 +100,8 @@ py::dict Info(const Environment& env, const StepResult* step) {
 std::vector<double> ActionVector(const py::handle& action, int size, const std::string& mode) {
   const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(action);
   if (!a) {
-    throw py::type_error("wiser: action must be a number array of shape (" +
-                         std::to_string(size) + ",), got " +
-                         std::string(py::str(py::type::of(action).attr("__name__"))));
+    throw py::type_error("wiser: action must be a number array of shape (" + std::to_string(size) +
+                         ",), got " + std::string(py::str(py::type::of(action).attr("__name__"))));
   }
   if (a.ndim() != 1 || a.shape(0) != size) {
     throw py::value_error("wiser: action must have shape (" + std::to_string(size) +
@@ -218,8 +217,7 @@ class PythonPolicy : public policies::Policy {
   }
 
   policies::PolicyInfo Start() override {
-    info_ = policies::ParseMetadata(
-        transport::JsonToValue(nlohmann::json::parse(metadata_json_)));
+    info_ = policies::ParseMetadata(transport::JsonToValue(nlohmann::json::parse(metadata_json_)));
     info_.name = "python";
     info_.protocol = "python-in-process/1";
     return info_;
@@ -375,8 +373,8 @@ PYBIND11_MODULE(_wiser, m) {
   m.attr("DEFAULT_OBSERVATIONS") = py::tuple(py::cast(EnvOptions{}.observations));
   m.def(
       "task_ids",
-      [](const std::string& split, const std::vector<std::string>& categories, const std::string& filter,
-         const std::string& catalog) {
+      [](const std::string& split, const std::vector<std::string>& categories,
+         const std::string& filter, const std::string& catalog) {
         wiser::tasks::TaskSelection s;
         s.split = wiser::tasks::ParseSplitSelection(split);
         s.categories = categories;
@@ -439,46 +437,49 @@ PYBIND11_MODULE(_wiser, m) {
                               frame->data.data(), owner);
            })
       .def("observation_spec", &Spec)
-      .def_property_readonly("action_bounds", [](const Environment& e) { return e.control().bounds; })
+      .def_property_readonly("action_bounds",
+                             [](const Environment& e) { return e.control().bounds; })
       .def_property_readonly("control_mode", [](const Environment& e) { return e.control().name; })
       .def_property_readonly("task_id", [](const Environment& e) { return e.task().id.ToString(); })
-      .def_property_readonly("instruction", [](const Environment& e) { return e.task().instruction; })
+      .def_property_readonly("instruction",
+                             [](const Environment& e) { return e.task().instruction; })
       .def_property_readonly("max_episode_steps",
                              [](const Environment& e) { return e.options().episode_steps; })
       .def_property_readonly("steps_taken", &Environment::steps_taken)
-      .def("_bench_steps",
-           [](Environment& env, const py::handle& action, int steps) {
-             // `steps` steps from C++ alone (reset when the episode is over): the
-             // figure the Python overhead of `wiser bench env` is measured against.
-             const std::vector<double> a =
-                 ActionVector(action, env.control().action_size, env.control().name);
-             py::gil_scoped_release release;
-             const wiser::common::Stopwatch t;
-             for (int i = 0; i < steps; ++i) {
-               if (env.episode_over()) env.Reset();
-               env.Step(a);
-             }
-             return t.seconds();
-           });
+      .def("_bench_steps", [](Environment& env, const py::handle& action, int steps) {
+        // `steps` steps from C++ alone (reset when the episode is over): the
+        // figure the Python overhead of `wiser bench env` is measured against.
+        const std::vector<double> a =
+            ActionVector(action, env.control().action_size, env.control().name);
+        py::gil_scoped_release release;
+        const wiser::common::Stopwatch t;
+        for (int i = 0; i < steps; ++i) {
+          if (env.episode_over()) env.Reset();
+          env.Step(a);
+        }
+        return t.seconds();
+      });
 
   py::class_<VectorEnvironment>(m, "VectorEnv")
-      .def(py::init([](const std::vector<std::string>& task_ids, const std::vector<std::string>& obs,
-                       const std::string& control_mode, const std::string& reward_mode,
-                       int max_episode_steps, int wrist_size, int physics_version,
-                       const std::string& picture_cache, const std::string& catalog, int threads) {
-             const EnvOptions options = MakeOptions(obs, control_mode, reward_mode,
-                                                    max_episode_steps, wrist_size,
-                                                    physics_version, picture_cache);
-             const auto c = LoadCatalogOrBundled(catalog);
-             py::gil_scoped_release release;
-             return std::make_unique<VectorEnvironment>(c, task_ids, options, threads);
-           }),
-           py::arg("task_ids"), py::arg("obs"), py::arg("control_mode"), py::arg("reward_mode"),
-           py::arg("max_episode_steps"), py::arg("wrist_size"), py::arg("physics_version"),
-           py::arg("picture_cache"), py::arg("catalog"), py::arg("threads"))
+      .def(
+          py::init([](const std::vector<std::string>& task_ids, const std::vector<std::string>& obs,
+                      const std::string& control_mode, const std::string& reward_mode,
+                      int max_episode_steps, int wrist_size, int physics_version,
+                      const std::string& picture_cache, const std::string& catalog, int threads) {
+            const EnvOptions options =
+                MakeOptions(obs, control_mode, reward_mode, max_episode_steps, wrist_size,
+                            physics_version, picture_cache);
+            const auto c = LoadCatalogOrBundled(catalog);
+            py::gil_scoped_release release;
+            return std::make_unique<VectorEnvironment>(c, task_ids, options, threads);
+          }),
+          py::arg("task_ids"), py::arg("obs"), py::arg("control_mode"), py::arg("reward_mode"),
+          py::arg("max_episode_steps"), py::arg("wrist_size"), py::arg("physics_version"),
+          py::arg("picture_cache"), py::arg("catalog"), py::arg("threads"))
       .def_property_readonly("num_envs", &VectorEnvironment::size)
-      .def("env", [](VectorEnvironment& v, int i) -> Environment& { return v.at(i); },
-           py::return_value_policy::reference_internal)
+      .def(
+          "env", [](VectorEnvironment& v, int i) -> Environment& { return v.at(i); },
+          py::return_value_policy::reference_internal)
       .def("reset",
            [](VectorEnvironment& v, const std::vector<std::uint64_t>& seeds, bool start_noise) {
              std::vector<ResetOptions> resets;
@@ -494,7 +495,8 @@ PYBIND11_MODULE(_wiser, m) {
       .def("step", [](VectorEnvironment& v, const py::handle& actions) {
         const int n = v.size();
         const int size = v.at(0).control().action_size;
-        const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(actions);
+        const auto a =
+            py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(actions);
         if (!a || a.ndim() != 2 || a.shape(0) != n || a.shape(1) != size) {
           throw py::value_error("wiser.VectorEnv: actions must have shape (" + std::to_string(n) +
                                 ", " + std::to_string(size) + ") for control_mode '" +

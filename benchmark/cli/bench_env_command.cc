@@ -57,7 +57,8 @@ double RunnerRate(const tasks::Catalog& catalog, const tasks::Task& task, int re
   job.task = &task;
   runner.Run(policy, info, job);  // warm-up: the scene, its pictures
   std::vector<double> rates;
-  for (int r = 0; r < repeats; ++r) rates.push_back(runner.Run(policy, info, job).timing->env_steps_per_s);
+  for (int r = 0; r < repeats; ++r)
+    rates.push_back(runner.Run(policy, info, job).timing->env_steps_per_s);
   return common::Median(rates);
 }
 
@@ -106,15 +107,17 @@ int BenchEnv(const std::vector<std::string>& args) {
   while (const size_t n = fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, n);
   const int status = pclose(pipe);
   if (status != 0) {
-    throw std::runtime_error("bench env: " + command + " failed (status " +
-                             std::to_string(status) + "); its output: " + output);
+    throw std::runtime_error("bench env: " + command + " failed (status " + std::to_string(status) +
+                             "); its output: " + output);
   }
   const nlohmann::json py = nlohmann::json::parse(output);
   const auto rate = [&](const char* key, int envs) {
     return envs * steps / common::Median(py.at(key).get<std::vector<double>>());
   };
-  std::printf("wiser bench env: %s, %d steps x %d repeats (medians); other processes share the "
-              "CPUs\n\n", task_id.c_str(), steps, repeats);
+  std::printf(
+      "wiser bench env: %s, %d steps x %d repeats (medians); other processes share the "
+      "CPUs\n\n",
+      task_id.c_str(), steps, repeats);
   std::printf("%-44s %12s\n", "", "steps/s");
   const double env_nr = rate("env_no_render_s", 1), cpp_nr = rate("cpp_no_render_s", 1);
   const double env_r = rate("env_render_s", 1), cpp_r = rate("cpp_render_s", 1);

@@ -74,9 +74,10 @@ class Env(_EnvBase):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"wiser: render_mode {render_mode!r}; valid: 'rgb_array' or None")
         self.render_mode = render_mode
+        physics = int(physics_version) or _wiser.LATEST_PHYSICS_VERSION
         self._env = _wiser.Env(task_id, _obs_names(obs), control_mode, reward_mode,
-                               int(max_episode_steps), int(wrist_size),
-                               int(physics_version) or _wiser.LATEST_PHYSICS_VERSION, picture_cache, catalog)
+                               int(max_episode_steps), int(wrist_size), physics, picture_cache,
+                               catalog)
         self.task_id = self._env.task_id
         self.instruction = self._env.instruction
         self.control_mode = self._env.control_mode
@@ -152,10 +153,10 @@ class VectorEnv:
                              f"{len(ids)}")
         self.num_envs = n
         self.task_ids = ids
+        physics = int(physics_version) or _wiser.LATEST_PHYSICS_VERSION
         self._venv = _wiser.VectorEnv(ids, _obs_names(obs), control_mode, reward_mode,
-                                      int(max_episode_steps), int(wrist_size),
-                                      int(physics_version) or _wiser.LATEST_PHYSICS_VERSION, picture_cache, catalog,
-                                      int(threads or n))
+                                      int(max_episode_steps), int(wrist_size), physics,
+                                      picture_cache, catalog, int(threads or n))
         first = self._venv.env(0)
         self.control_mode = first.control_mode
         self.single_observation_space = _spaces.observation_space(first.observation_spec())
