@@ -68,7 +68,7 @@ std::string Quoted(const std::string& s) { return "'" + s + "'"; }
 
 int BenchEnv(const std::vector<std::string>& args) {
   std::string task_id = "test/animal/4";
-  int repeats = 3;
+  int repeats = 9;
   int steps = 120;
   TaskFlags task_flags;
   FlagParser flags("bench env",
@@ -136,8 +136,19 @@ int BenchEnv(const std::vector<std::string>& args) {
               two_r / cpp_r);
   std::printf("%-44s %12.1f\n", "C++ episode runner, a query every step", runner_every_step);
   std::printf("%-44s %12.1f\n", "C++ episode runner, replan 20 (benchmark)", runner_default);
-  std::printf("\nPython overhead per step: %.1f %% without rendering, %.1f %% with rendering\n",
-              100.0 * (cpp_nr / env_nr - 1.0), 100.0 * (cpp_r / env_r - 1.0));
+  // The overhead from each repeat's pair (Python, then the same steps from
+  // C++, back to back): steadier than a ratio of medians when the load drifts.
+  const auto overhead = [&](const char* py_key, const char* cpp_key) {
+    const auto p = py.at(py_key).get<std::vector<double>>();
+    const auto c = py.at(cpp_key).get<std::vector<double>>();
+    std::vector<double> ratios;
+    for (size_t i = 0; i < p.size() && i < c.size(); ++i) ratios.push_back(p[i] / c[i] - 1.0);
+    return 100.0 * common::Median(ratios);
+  };
+  std::printf(
+      "\nPython overhead per step (median of the repeats' pairs): %.1f %% without rendering, "
+      "%.1f %% with rendering\n",
+      overhead("env_no_render_s", "cpp_no_render_s"), overhead("env_render_s", "cpp_render_s"));
   return 0;
 }
 

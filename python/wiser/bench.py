@@ -64,7 +64,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--task", default="test/animal/4")
     parser.add_argument("--steps", type=int, default=120)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=9)
     args = parser.parse_args()
     out = {"task": args.task, "steps": args.steps, "repeats": args.repeats}
     for name, obs in (("no_render", NO_RENDER), ("render", RENDER)):
@@ -85,8 +85,12 @@ def main():
                                     for _ in range(args.repeats)]
         pair = [env, wiser.make_env(args.task, obs=obs)]
         out[f"cpp2_{name}_s"] = [two_threads(pair, action, args.steps) for _ in range(args.repeats)]
-        env.close()
+        # Every renderer of this configuration goes before the next is timed: with the contexts
+        # of earlier environments alive, llvmpipe rendered about a third slower here.
+        for e in pair:
+            e.close()
         venv.close()
+        del env, venv, pair
     print(json.dumps(out))
 
 
