@@ -96,6 +96,8 @@ else
 fi
 check "unknown benchmark" 2 "unknown benchmark 'gpu'; valid: sim, demos" "$wiser" bench gpu
 check "bench alone asks which benchmark" 2 "which benchmark? one of sim, demos, socket, gwm, env" "$wiser" bench
+check "bench env: a bad int names the valid range" 2 \
+  "--repeats: 'many' is invalid; valid: an integer in [1, 100]" "$wiser" bench env --repeats many
 check "serve's refusal names the command once" 2 "wiser serve: --token-file '$work/no-token' cannot be read" \
   "$wiser" serve --token-file "$work/no-token" --run-dir "$work/serve-refused"
 check "merge needs the folder to create" 2 "wiser merge: --run-dir DIR is required" \
