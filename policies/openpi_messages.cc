@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "policies/metadata_rules.h"
+#include "policies/observation_fields.h"
 #include "policies/transport/ndarray.h"
 #include "policies/transport/value_json.h"
 #include "scenes/layout.h"
@@ -14,27 +15,6 @@ namespace {
 
 using transport::NdArray;
 using transport::Value;
-
-template <typename T>
-Value Array(const char* dtype, std::vector<std::int64_t> shape, const T* data, size_t count) {
-  NdArray a;
-  a.dtype = dtype;
-  a.shape = std::move(shape);
-  a.data.assign(reinterpret_cast<const char*>(data), count * sizeof(T));
-  return transport::EncodeNdArray(a);
-}
-
-Value ImageValue(const scenes::ImageRgb8& image) {
-  return Array("|u1", {image.height, image.width, 3}, image.data.data(), image.data.size());
-}
-
-std::string ShapeText(const std::vector<std::int64_t>& shape) {
-  std::string s = "(";
-  for (size_t i = 0; i < shape.size(); ++i) {
-    s += (i ? ", " : "") + std::to_string(shape[i]);
-  }
-  return s + (shape.size() == 1 ? ",)" : ")");
-}
 
 }  // namespace
 
@@ -71,101 +51,32 @@ PolicyInfo ParseMetadata(const Value& metadata, const AdapterChoice& adapter_fla
   }
   info.adapter = ResolveAdapter(chosen, adapter_flags);
   if (const Value* v = metadata.Find("wiser/observations")) {
-    ObservationRequest& r = info.observations;
-    for (const Value& name : v->as_array()) {
-      const std::string& n = name.as_str();
-      r.first_image |= n == "first_image";
-      r.depth |= n == "depth";
-      r.segmentation |= n == "segmentation";
-      r.point_cloud |= n == "point_cloud";
-      r.tcp_pose |= n == "tcp_pose";
-      r.wrist_image |= n == "wrist_image";
-    }
+    // Every name is a valid one here (metadata_rules.cc).
+    for (const Value& name : v->as_array()) info.observations.Add(name.as_str());
   }
   return info;
 }
 
 Value EncodeObservation(const Observation& o, const PolicyInfo& info) {
   Value m = Value::Map({});
-  const Adapter& adapter = info.adapter;
-  const auto image = [&](const scenes::ImageRgb8& rgb) {
-    return ImageValue(adapter.image_size > 0 ? ResizeWithPad(rgb, adapter.image_size) : rgb);
-  };
-  const ObservationRequest& r = info.observations;
-  switch (adapter.keys) {
-    case ObservationKeys::kWiser: {
-      m.Set("observation/image", image(o.main_rgb));
-      if (r.wrist_image) m.Set("observation/wrist_image", image(o.wrist_rgb));
-      std::array<float, scenes::kNumJoints> state{};
-      for (int i = 0; i < scenes::kNumJoints; ++i) {
-        state[i] = static_cast<float>(o.joint_positions[i]);
+  for (const ObservationField& f : ObservationFields(o, info)) {
+    switch (f.kind) {
+      case ObservationField::Kind::kArray: {
+        NdArray a;
+        a.dtype = f.dtype;
+        a.shape = f.shape;
+        a.data.assign(f.Data(), f.bytes);
+        m.Set(f.key, transport::EncodeNdArray(a));
+        break;
       }
-      m.Set("observation/state", Array("<f4", {scenes::kNumJoints}, state.data(), state.size()));
-      break;
-    }
-    case ObservationKeys::kDroid: {
-      // openpi's pi0_droid inputs: one exterior camera, the wrist camera, 7
-      // joint positions and the gripper as a closed fraction.
-      m.Set("observation/exterior_image_1_left", image(o.main_rgb));
-      if (r.wrist_image) m.Set("observation/wrist_image_left", image(o.wrist_rgb));
-      std::array<float, scenes::kNumArmJoints> joints{};
-      for (int i = 0; i < scenes::kNumArmJoints; ++i) {
-        joints[i] = static_cast<float>(o.joint_positions[i]);
-      }
-      m.Set("observation/joint_position",
-            Array("<f4", {scenes::kNumArmJoints}, joints.data(), joints.size()));
-      const std::array<float, 1> gripper{static_cast<float>(
-          DroidGripperPosition(o.joint_positions[scenes::kNumArmJoints]))};
-      m.Set("observation/gripper_position", Array("<f4", {1}, gripper.data(), gripper.size()));
-      break;
-    }
-    case ObservationKeys::kLibero: {
-      // openpi's pi0_libero inputs: the agent-view and wrist images and an
-      // 8-number state: TCP position in the robot base frame (m), its
-      // orientation as an axis-angle vector (rad), and the two finger
-      // positions with robosuite's signs (left +, right -).
-      m.Set("observation/image", image(o.main_rgb));
-      if (r.wrist_image) m.Set("observation/wrist_image", image(o.wrist_rgb));
-      const Eigen::Vector3d p = o.X_WTcp.translation() - scenes::kRobotBase;
-      const Eigen::AngleAxisd aa(o.X_WTcp.linear());
-      const Eigen::Vector3d rotation = aa.axis() * aa.angle();
-      const std::array<float, 8> state{
-          float(p.x()),        float(p.y()),        float(p.z()),
-          float(rotation.x()), float(rotation.y()), float(rotation.z()),
-          float(o.joint_positions[scenes::kNumArmJoints]),
-          float(-o.joint_positions[scenes::kNumArmJoints + 1])};
-      m.Set("observation/state", Array("<f4", {8}, state.data(), state.size()));
-      break;
+      case ObservationField::Kind::kString:
+        m.Set(f.key, Value::Str(f.owned));
+        break;
+      case ObservationField::Kind::kInt:
+        m.Set(f.key, Value::Int(f.integer));
+        break;
     }
   }
-  if (r.first_image) m.Set("observation/first_image", image(o.first_rgb));
-  if (r.depth) {
-    m.Set("observation/depth", Array("<f4", {o.main_depth.height, o.main_depth.width},
-                                     o.main_depth.data.data(), o.main_depth.data.size()));
-  }
-  if (r.segmentation) {
-    m.Set("observation/segmentation",
-          Array("<u2", {o.main_segmentation.height, o.main_segmentation.width},
-                o.main_segmentation.data.data(), o.main_segmentation.data.size()));
-  }
-  if (r.point_cloud) {
-    const auto n = static_cast<std::int64_t>(o.point_cloud.size());
-    m.Set("observation/point_cloud",
-          Array("<f4", {n, 3}, o.point_cloud.xyz_W.data(), o.point_cloud.xyz_W.size()));
-    m.Set("observation/point_cloud_rgb",
-          Array("|u1", {n, 3}, o.point_cloud.rgb.data(), o.point_cloud.rgb.size()));
-  }
-  if (r.tcp_pose) {
-    const Eigen::Vector3d p = o.X_WTcp.translation();
-    const Eigen::Quaterniond q(o.X_WTcp.linear());
-    const std::array<float, 7> pose{float(p.x()), float(p.y()), float(p.z()), float(q.w()),
-                                    float(q.x()), float(q.y()), float(q.z())};
-    m.Set("observation/tcp_pose", Array("<f4", {7}, pose.data(), pose.size()));
-  }
-  m.Set("prompt", Value::Str(o.episode->task->instruction));
-  m.Set("wiser/task_id", Value::Str(o.episode->task->id.ToString()));
-  m.Set("wiser/episode", Value::Int(o.episode->episode));
-  m.Set("wiser/step", Value::Int(o.step));
   if (info.episode_events) m.Set("endpoint", Value::Str("infer"));
   return m;
 }

@@ -71,3 +71,19 @@ wiser_python_test(python_clamp_report python/clamp_report_test.py clamp_report_w
 # Input/output adapters: DROID and LIBERO keys, square images, gripper signs, the --adapter flags,
 # check's out-of-range warning (tests/python/adapter_test.py).
 wiser_python_test(python_adapters python/adapter_test.py adapters_work 600)
+
+# The Python module wiser (python/, docs/python.md), imported from build/python as a user does.
+# Not in sanitizer builds (scripts/sanitize.sh): an instrumented extension cannot be loaded into
+# Debian's uninstrumented /usr/bin/python3 without preloading the sanitizer runtimes, whose leak
+# checker would then report the interpreter's own allocations.
+if(TARGET _wiser AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
+  set(wiser_module_environment PYTHONDONTWRITEBYTECODE=1
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}:${PROJECT_SOURCE_DIR}/policies/python")
+  foreach(name module evaluate)
+    add_test(NAME python_wiser_${name}
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/wiser_${name}_test.py
+                     $<TARGET_FILE:wiser> ${CMAKE_CURRENT_BINARY_DIR}/wiser_${name}_work)
+    set_tests_properties(python_wiser_${name} PROPERTIES TIMEOUT 600 LABELS python
+                         ENVIRONMENT "${wiser_module_environment}")
+  endforeach()
+endif()
