@@ -197,6 +197,26 @@ check(auto_ok, "VectorEnv: truncated at the last step, next step auto-resets (re
 check.raises(ValueError, lambda: venv.step(np.zeros((3, 8))), "VectorEnv: a wrong batch is refused",
              "must have shape (2, 8)")
 
+# End-effector control: pd_ee_delta_pose takes 7 numbers in [-1, 1]; a closed loop on the TCP
+# position reaches a goal 9 cm away (the IK of the expert converts each step).
+ee = wiser.make_env(TASK, obs=("state", "tcp_pose"), control_mode="pd_ee_delta_pose",
+                    picture_cache=CACHE)
+check(tuple(ee.action_space.shape) == (7,) and float(ee.action_space.low[0]) == -1.0,
+      "pd_ee_delta_pose: a (7,) action space in [-1, 1]", repr(ee.action_space))
+obs, _ = ee.reset(seed=0)
+goal = obs["observation/tcp_pose"][:3] + np.array([0.05, -0.05, -0.06])
+for _ in range(40):
+    a = np.zeros(7, np.float32)
+    a[:3] = np.clip((goal - obs["observation/tcp_pose"][:3]) / 0.1, -1, 1)
+    a[6] = 1.0
+    obs, _, _, _, _ = ee.step(a)
+miss = float(np.linalg.norm(obs["observation/tcp_pose"][:3] - goal))
+check(miss < 1e-3, "pd_ee_delta_pose: a closed loop on the TCP reaches its goal within 1 mm",
+      f"{miss * 1000:.2f} mm")
+check.raises(ValueError, lambda: ee.step(np.zeros(8)), "pd_ee_delta_pose: 8 numbers are refused",
+             "(7,)")
+ee.close()
+
 # The Gymnasium path, in a child with the stand-in gymnasium on sys.path.
 env_vars = dict(os.environ)
 env_vars["PYTHONPATH"] = os.path.join(HERE, "fake_gymnasium") + os.pathsep + env_vars.get("PYTHONPATH", "")
