@@ -13,7 +13,6 @@ usage: adapter_test.py WISER_BINARY WORK_DIR
 """
 import json
 import os
-import shutil
 import sys
 
 sys.dont_write_bytecode = True
@@ -22,20 +21,14 @@ import test_support  # noqa: E402
 from test_support import HERE, PYTHON, ROOT, Background, Checks, read_episodes, tail  # noqa: E402
 
 RUN_S = 300
-wiser, work = sys.argv[1], sys.argv[2]
-shutil.rmtree(work, ignore_errors=True)
-os.makedirs(work)
-cache = os.path.join(work, "pictures")
+wiser, work, cache = test_support.fresh_work(sys.argv)
 check = Checks()
 
 
 def run_out(cmd, timeout_s=RUN_S):
     return test_support.run_out(cmd, timeout_s)
 
-
-def read(path):
-    with open(path) as f:
-        return f.read()
+read = test_support.read_text
 
 
 def server(log, metadata, *flags):

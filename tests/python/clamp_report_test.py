@@ -17,7 +17,6 @@ import csv
 import json
 import os
 import re
-import shutil
 import sys
 
 sys.dont_write_bytecode = True
@@ -29,20 +28,14 @@ RUN_S = 300
 DIGEST = "sha256:" + "0123456789abcdef" * 4
 JOINT1_UPPER = 2.8973  # panda_joint1's URDF limit (scenes/robots/panda/panda.urdf)
 
-wiser, work = sys.argv[1], sys.argv[2]
-shutil.rmtree(work, ignore_errors=True)
-os.makedirs(work)
-cache = os.path.join(work, "pictures")
+wiser, work, cache = test_support.fresh_work(sys.argv)
 check = Checks()
 
 
 def run_out(cmd, timeout_s=RUN_S):
     return test_support.run_out(cmd, timeout_s)
 
-
-def read(path):
-    with open(path) as f:
-        return f.read()
+read = test_support.read_text
 
 
 def eval_cmd(port, run_dir, *flags, tasks=r"^test/animal/[01]$"):

@@ -2,6 +2,7 @@
 import json
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -154,6 +155,20 @@ def run_out(cmd, timeout_s):
 def tail(text, n=900):
     """The last `n` characters of `text`, indented under a check's line."""
     return (text or "")[-n:].replace("\n", "\n     ")
+
+
+def fresh_work(argv):
+    """(WISER_BINARY, WORK_DIR, picture cache) of a test invoked as `test.py WISER_BINARY WORK_DIR`,
+    with WORK_DIR emptied."""
+    wiser, work = argv[1], argv[2]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    return wiser, work, os.path.join(work, "pictures")
+
+
+def read_text(path):
+    with open(path) as f:
+        return f.read()
 
 
 def read_episodes(run_dir):
