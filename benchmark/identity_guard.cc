@@ -48,7 +48,8 @@ void CheckReplanSteps(const std::optional<int>& recorded, int now, const std::st
   throw std::runtime_error("the run in " + run_dir + " used replan_steps " + used +
                            ", the policy now gives " + std::to_string(now) +
                            "; use another --run-dir, or have the policy declare replan_steps " +
-                           used + " again (the run follows the policy's declaration, which a "
+                           used +
+                           " again (the run follows the policy's declaration, which a "
                            "--replan-steps flag on resume cannot replace: it is part of the "
                            "run's config)");
 }

@@ -13,11 +13,12 @@ namespace wiser::policies {
 namespace {
 
 template <typename E>
-E ParseName(const std::string& name, const std::vector<std::string>& names, const std::string& what) {
+E ParseName(const std::string& name, const std::vector<std::string>& names,
+            const std::string& what) {
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end()) {
-    throw std::invalid_argument(what + ": unknown name '" + name + "'; valid: " +
-                                common::Join(names));
+    throw std::invalid_argument(what + ": unknown name '" + name +
+                                "'; valid: " + common::Join(names));
   }
   return static_cast<E>(it - names.begin());
 }
@@ -103,8 +104,10 @@ nlohmann::json Adapter::ToJson() const {
 
 Adapter Adapter::FromJson(const nlohmann::json& json) {
   if (!json.is_object()) {
-    throw std::invalid_argument("adapter: expected an object with keys, image_size and gripper, "
-                                "got " + json.dump());
+    throw std::invalid_argument(
+        "adapter: expected an object with keys, image_size and gripper, "
+        "got " +
+        json.dump());
   }
   Adapter a;
   const auto text = [&](const char* field) {
@@ -154,8 +157,8 @@ scenes::ImageRgb8 ResizeWithPad(const scenes::ImageRgb8& image, int size) {
   if (image.width <= 0 || image.height <= 0) return image;
   // The scale that fits the larger side; the other side rounds down, as
   // openpi's resize_with_pad computes it.
-  const double ratio = std::max(static_cast<double>(image.width) / size,
-                                static_cast<double>(image.height) / size);
+  const double ratio =
+      std::max(static_cast<double>(image.width) / size, static_cast<double>(image.height) / size);
   const int w = std::max(1, static_cast<int>(image.width / ratio));
   const int h = std::max(1, static_cast<int>(image.height / ratio));
   const cv::Mat source(image.height, image.width, CV_8UC3,

@@ -208,9 +208,10 @@ void DialInServer::OnEvent(const ConnectionEvent& event) {
       event.kind != ConnectionEvent::Kind::kAccepted) {
     std::string code;
     if (event.http_status != 0) code += "HTTP " + std::to_string(event.http_status);
-    if (event.close_code != 0) code += (code.empty() ? "" : ", ") + ("close " + std::to_string(event.close_code));
-    human = event.peer + " refused (" + kind + (code.empty() ? "" : ", " + code) +
-            "): " + event.detail;
+    if (event.close_code != 0)
+      code += (code.empty() ? "" : ", ") + ("close " + std::to_string(event.close_code));
+    human =
+        event.peer + " refused (" + kind + (code.empty() ? "" : ", " + code) + "): " + event.detail;
     std::lock_guard<std::mutex> lock(mutex_);
     ++refusals_[code.empty() ? kind : kind + " (" + code + ")"];
   }

@@ -34,7 +34,8 @@ std::string ScorerText(const nlohmann::json& backend) {
     std::vector<std::string> figures;
     for (const auto& [key, value] : backend["zero_shot"].items()) {
       if (!value.is_number()) continue;
-      figures.push_back(key + "=" + common::ShortNumber(std::round(value.get<double>() * 100) / 100));
+      figures.push_back(key + "=" +
+                        common::ShortNumber(std::round(value.get<double>() * 100) / 100));
     }
     if (!figures.empty()) parts.push_back("zero-shot on the catalog: " + common::Join(figures));
   }

@@ -58,19 +58,37 @@ void FlagParser::AddString(const std::string& name, std::string* value, const st
   Add({name, help, *value, "any text", false, [value](const std::string& text) { *value = text; }});
 }
 
+namespace {
+
+// `text` as an integer in [min, max]; throws UsageError naming --name.
+int ParseIntFlag(const std::string& name, const std::string& text, int min, int max,
+                 const std::string& valid) {
+  int parsed = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), parsed);
+  if (ec != std::errc() || end != text.data() + text.size() || parsed < min || parsed > max) {
+    throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " + valid);
+  }
+  return parsed;
+}
+
+std::string IntRange(int min, int max) {
+  return "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+}
+
+}  // namespace
+
 void FlagParser::AddInt(const std::string& name, int* value, const std::string& help, int min,
                         int max) {
-  const std::string valid =
-      "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
-  Add({name, help, std::to_string(*value), valid, false, [=](const std::string& text) {
-         int parsed = 0;
-         const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), parsed);
-         if (ec != std::errc() || end != text.data() + text.size() || parsed < min ||
-             parsed > max) {
-           throw UsageError("--" + name + ": '" + text + "' is invalid; valid: " + valid);
-         }
-         *value = parsed;
-       }});
+  const std::string valid = IntRange(min, max);
+  Add({name, help, std::to_string(*value), valid, false,
+       [=](const std::string& text) { *value = ParseIntFlag(name, text, min, max, valid); }});
+}
+
+void FlagParser::AddOptionalInt(const std::string& name, std::optional<int>* value,
+                                const std::string& help, int min, int max) {
+  const std::string valid = IntRange(min, max);
+  Add({name, help, value->has_value() ? std::to_string(**value) : "", valid, false,
+       [=](const std::string& text) { *value = ParseIntFlag(name, text, min, max, valid); }});
 }
 
 void FlagParser::AddDouble(const std::string& name, double* value, const std::string& help,

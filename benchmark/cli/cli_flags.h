@@ -9,6 +9,7 @@
 
 #include <functional>
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,9 @@ class FlagParser {
 
   void AddString(const std::string& name, std::string* value, const std::string& help);
   void AddInt(const std::string& name, int* value, const std::string& help, int min, int max);
+  // An integer flag that may be absent (`value` stays unset unless given).
+  void AddOptionalInt(const std::string& name, std::optional<int>* value, const std::string& help,
+                      int min, int max);
   void AddDouble(const std::string& name, double* value, const std::string& help, double min,
                  double max);
   void AddBool(const std::string& name, bool* value, const std::string& help);

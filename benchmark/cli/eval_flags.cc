@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <string>
 
 #include "tasks/control_modes.h"
 
@@ -62,10 +61,10 @@ void EvalFlags::Register(FlagParser& flags) {
                   "socket policies: the observation keys, image size and gripper sign the policy "
                   "was trained with (docs/policies.md#adapters); over its wiser/adapter metadata",
                   policies::AdapterPresetNames());
-  flags.AddString("image-size", &image_size,
-                  "socket policies: send RGB images resized with padding to N x N, N in [0, " +
-                      std::to_string(policies::kMaxAdapterImageSize) +
-                      "] (0: as rendered; default: the adapter's)");
+  flags.AddOptionalInt("image-size", &image_size,
+                       "socket policies: send RGB images resized with padding to N x N (0: as "
+                       "rendered; absent: the adapter's)",
+                       0, policies::kMaxAdapterImageSize);
   flags.AddChoice("gripper", &gripper,
                   "socket policies: the sign of the policy's gripper column (default: the "
                   "adapter's): open_positive (+1 open, wiser), close_positive (+1 closed, "
@@ -76,8 +75,7 @@ void EvalFlags::Register(FlagParser& flags) {
                 "write the first and last main-camera frame of every episode (JPEG)");
 }
 
-tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line,
-                                 bool need_run_dir) {
+tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line, bool need_run_dir) {
   if (need_run_dir && config.run_dir.empty()) throw UsageError("--run-dir is required");
   try {
     config.shard = shard.empty() ? ShardFromEnvironment() : ParseShard(shard);
@@ -99,20 +97,7 @@ tasks::Catalog EvalFlags::Finish(const std::vector<std::string>& command_line,
   config.picture_cache = tasks.picture_cache;
   config.command_line = command_line;
   if (!adapter.empty()) config.adapter_flags.preset = adapter;
-  if (!image_size.empty()) {
-    size_t used = 0;
-    int n = -1;
-    try {
-      n = std::stoi(image_size, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != image_size.size() || n < 0 || n > policies::kMaxAdapterImageSize) {
-      throw UsageError("--image-size: '" + image_size + "' is invalid; valid: an integer in [0, " +
-                       std::to_string(policies::kMaxAdapterImageSize) + "]");
-    }
-    config.adapter_flags.image_size = n;
-  }
+  config.adapter_flags.image_size = image_size;
   if (!gripper.empty()) {
     config.adapter_flags.gripper = policies::ParseGripperConvention(gripper, "--gripper");
   }

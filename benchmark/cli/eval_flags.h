@@ -2,6 +2,7 @@
 // and its config, the workers and the socket timeouts.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,8 +19,9 @@ struct EvalFlags {
   EvaluationConfig config;
   std::string shard;
   int seed = 0;
-  // The adapter flags; "": not given.
-  std::string adapter, image_size, gripper;
+  // The adapter flags; "" / unset: not given.
+  std::string adapter, gripper;
+  std::optional<int> image_size;
 
   void Register(FlagParser& flags);
   // Completes the config after parsing; returns the catalog. Throws

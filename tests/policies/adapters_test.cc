@@ -62,8 +62,9 @@ TEST(Adapter, PresetsAndResolution) {
   const Adapter a = ResolveAdapter(metadata, flags);
   EXPECT_EQ(a.image_size, 0);
   EXPECT_EQ(a.gripper, GripperConvention::kOpenPositive);
-  EXPECT_EQ(flags.ToJson(),
-            nlohmann::json({{"adapter", "droid"}, {"image_size", 0}, {"gripper", "open_positive"}}));
+  EXPECT_EQ(
+      flags.ToJson(),
+      nlohmann::json({{"adapter", "droid"}, {"image_size", 0}, {"gripper", "open_positive"}}));
   EXPECT_EQ(Adapter::FromJson(droid.ToJson()), droid);
   EXPECT_THROW(Adapter::FromJson({{"keys", "droid"}, {"image_size", -1}, {"gripper", "x"}}),
                std::invalid_argument);
