@@ -1,7 +1,7 @@
 """A grounded world model (GWM) in wiser-mini's space, trained on the training demonstrations.
 
     /usr/bin/python3 -m mini.gwm --demos DEMOS --mini mini/weights/wiser-mini.pt \
-        --out mini/weights/gwm [--half]
+        --out mini/weights/gwm [--half | --action-encoder]
 
 GWM-MPC shows a candidate to its scorer as a rendered-action clip: the current
 main-camera frame, then the robot alone (on black) at the candidate's later
@@ -37,10 +37,20 @@ poses, projected (training only; at planning time the GWM sees pixels), then
 the MLP with both locators fixed. --half keeps half the categories and one
 demonstration per task (the paper's 1/2 D ablation).
 
-Writes OUT/wiser-gwm.pt (TorchScript with encode_text and encode_clips, what
-`wiser eval --policy gwm-mpc --backend mini` loads), OUT/manifest.json (the
-demonstration set's digest, the wiser-mini weights' digest, seed, figures),
-OUT/train_log.jsonl, OUT/loss.png.
+--action-encoder is the paper's GWM-MPC-AC ablation: the candidate's actions
+reach the world model as raw numbers, not as rendered images. A learned action
+encoder (an MLP shared by the keyframes, ActionEncoder) maps each later
+keyframe's 9 joint positions and gripper command to the TCP and ground point
+that the robot locator finds in that keyframe's render; it takes the locator's
+place in stage 1, with the same labels, steps, batch and learning rate, and
+everything after it (head, towers, samples, stage 2) is unchanged. Its export
+has encode_actions(now, joints, gripper) in place of encode_clips, so the
+planner renders no robot-only clips for it.
+
+Writes OUT/wiser-gwm.pt (TorchScript with encode_text and encode_clips, or
+encode_actions, what `wiser eval --policy gwm-mpc --backend mini` loads),
+OUT/manifest.json (the demonstration set's digest, the wiser-mini weights'
+digest, seed, figures), OUT/train_log.jsonl, OUT/loss.png.
 """
 
 import argparse
@@ -78,13 +88,17 @@ def floats(a: np.ndarray) -> torch.Tensor:
     return t.movedim(-1, -3)
 
 
-def load_demos(folder: str, steps: List[int], half: bool, mini: torch.jit.ScriptModule):
+def load_demos(folder: str, steps: List[int], half: bool, mini: torch.jit.ScriptModule,
+               action_numbers: bool = False):
     """Samples of the training split's demonstrations.
 
-    For each trajectory and start step t: the frame at t, the robot-only renders at
-    t + KEYFRAME_OFFSETS (what a candidate's clip shows), their TCP and ground points
-    projected (robot-locator labels), and the target: wiser-mini's parts of the real frame at
-    t + HORIZON_LAST (computed here, so the future frames are not kept)."""
+    For each trajectory and start step t: the frame at t, the candidate's actions at
+    t + KEYFRAME_OFFSETS (the robot-only renders a candidate's clip shows, or with
+    `action_numbers` the raw numbers a candidate carries: float32 (K, 10), the 9 joint positions
+    and the gripper command at each keyframe, as ScoringCandidate's keyframe_joints and
+    keyframe_gripper), their TCP and ground points projected (stage-1 labels), and the target:
+    wiser-mini's parts of the real frame at t + HORIZON_LAST (computed here, so the future
+    frames are not kept)."""
     import h5py
     files = sorted(glob.glob(os.path.join(folder, "*_train.h5")))
     if not files:
@@ -115,14 +129,21 @@ def load_demos(folder: str, steps: List[int], half: bool, mini: torch.jit.Script
                     continue
                 g = h[group]
                 main = g["main_rgb"]
-                robot = g["main_robot_only_rgb"]
                 tcp = g["tcp_pose"][:]
                 idx = [t for t in steps if t + HORIZON_LAST < main.shape[0]]
                 # One frame at a time: h5py's list selection is ten times slower.
                 now.append(area_downsample(np.stack([main[t] for t in idx]), frame_size))
-                robots.append(area_downsample(
-                    np.stack([np.stack([robot[t + o] for o in KEYFRAME_OFFSETS]) for t in idx]),
-                    frame_size))
+                if action_numbers:
+                    # joint_positions[t] is the state shown in frame t; actions[t, 7] the gripper
+                    # command from it (the planner's JointsAt and ActionAt of the same frame).
+                    joints, gripper = g["joint_positions"][:], g["actions"][:, -1]
+                    robots.append(np.array([[np.append(joints[t + o], gripper[t + o])
+                                             for o in KEYFRAME_OFFSETS] for t in idx], np.float32))
+                else:
+                    robot = g["main_robot_only_rgb"]
+                    robots.append(area_downsample(
+                        np.stack([np.stack([robot[t + o] for o in KEYFRAME_OFFSETS]) for t in idx]),
+                        frame_size))
                 future = area_downsample(np.stack([main[t + HORIZON_LAST] for t in idx]), frame_size)
                 with torch.no_grad():
                     c, pic, s, _ = mini.frame_parts(floats(future))
@@ -137,26 +158,20 @@ def load_demos(folder: str, steps: List[int], half: bool, mini: torch.jit.Script
             np.array(labels, np.float32), names, digest.hexdigest(), len(files))
 
 
-class Gwm(nn.Module):
-    """The world model on top of a frozen wiser-mini (its towers and locator).
+class GwmCore(nn.Module):
+    """What both world models share: the frozen wiser-mini and the head.
 
-    From the clip [frame now, robot alone at the 5 later keyframes]:
-      - a robot locator (trained here on the robot-only renders) finds the candidate's TCP and
-        ground point at every keyframe; wiser-mini's own locator finds them in the frame now;
-      - a small MLP on those 12 points says which of 6 colour sources the future's colour is
-        (attention weights: the cube already in the gripper, or the current frame read under
-        the gripper at one of the keyframes, shifted by a learned offset: the cube a
-        candidate grasps is where its gripper stops and descends), where in the current frame
-        the picture under the last keyframe is, and which slot of the row it is over;
-      - wiser-mini's frozen colour and picture towers read the current frame there.
-    """
+    A subclass sets its action tokenizer (the module that finds the candidate's TCP and ground
+    point at every later keyframe), then calls make_head, so that parameters are created (and
+    the seed's draws made) in the order of the first version: tokenizer, head."""
 
-    def __init__(self, mini: torch.jit.ScriptModule, locator_width: int = 8, hidden: int = 128):
+    def __init__(self, mini: torch.jit.ScriptModule):
         super().__init__()
         self.mini = mini
-        self.robot_locator = model_lib.Locator(locator_width)
-        k = len(KEYFRAME_OFFSETS)
-        self.keyframes = k
+        self.keyframes = len(KEYFRAME_OFFSETS)
+
+    def make_head(self, hidden: int) -> None:
+        k = self.keyframes
         self.head = nn.Sequential(nn.Linear(4 + 4 * k, hidden), nn.ReLU(), nn.Linear(hidden, hidden),
                                   nn.ReLU(), nn.Linear(hidden, (k + 1) + 2 + 2 + 2))
         nn.init.zeros_(self.head[-1].weight)
@@ -183,19 +198,11 @@ class Gwm(nn.Module):
         slots = self.mini.position_head(last + 20.0 * h[:, k + 5:k + 7])
         return colour, picture, slots
 
-    @torch.jit.export
-    def encode_clips(self, clips: torch.Tensor) -> torch.Tensor:
-        """Rendered-action clips uint8 (N, 6, 224, 448, 3) -> predicted future embeddings (N, 196)."""
-        n = clips.shape[0]
-        if clips.shape[1] != self.keyframes + 1:
-            raise ValueError("wiser-gwm: clips of " + str(clips.shape[1]) + " images; this world model "
-                             "was trained on 6 (the planner's default --keyframes)")
-        first = clips[:, 0]
-        # The planner shows every candidate the same current frame: locate it once.
-        same = bool((first == first[0:1]).all())
-        now = half_size(first)
-        robots = half_size(clips[:, 1:].flatten(0, 1))
-        there = model_lib.heat_to_points(self.robot_locator(robots)).reshape(n, self.keyframes, 2, 2)
+    def embed(self, now: torch.Tensor, there: torch.Tensor, same: bool) -> torch.Tensor:
+        """Half-size current frames (N, 3, 112, 224) and the keyframes' points (N, K, 2, 2) ->
+        predicted future embeddings (N, 196). `same`: every row shows the same frame (the
+        planner's case), located once."""
+        n = now.shape[0]
         if same:
             here = model_lib.heat_to_points(self.mini.locator(now[0:1])).expand(n, 2, 2)
         else:
@@ -208,8 +215,110 @@ class Gwm(nn.Module):
     def encode_text(self, texts: List[str]) -> torch.Tensor:
         return self.mini.encode_text(texts)
 
+
+class Gwm(GwmCore):
+    """The world model on top of a frozen wiser-mini (its towers and locator).
+
+    From the clip [frame now, robot alone at the 5 later keyframes]:
+      - a robot locator (trained here on the robot-only renders) finds the candidate's TCP and
+        ground point at every keyframe; wiser-mini's own locator finds them in the frame now;
+      - a small MLP on those 12 points says which of 6 colour sources the future's colour is
+        (attention weights: the cube already in the gripper, or the current frame read under
+        the gripper at one of the keyframes, shifted by a learned offset: the cube a
+        candidate grasps is where its gripper stops and descends), where in the current frame
+        the picture under the last keyframe is, and which slot of the row it is over;
+      - wiser-mini's frozen colour and picture towers read the current frame there.
+    """
+
+    def __init__(self, mini: torch.jit.ScriptModule, locator_width: int = 8, hidden: int = 128):
+        super().__init__(mini)
+        self.robot_locator = model_lib.Locator(locator_width)
+        self.make_head(hidden)
+
+    def tokens(self, robots: torch.Tensor) -> torch.Tensor:
+        """Half-size robot-only renders (B, 3, 112, 224) -> their TCP and ground points (B, 2, 2)."""
+        return model_lib.heat_to_points(self.robot_locator(robots))
+
+    @torch.jit.export
+    def encode_clips(self, clips: torch.Tensor) -> torch.Tensor:
+        """Rendered-action clips uint8 (N, 6, 224, 448, 3) -> predicted future embeddings (N, 196)."""
+        n = clips.shape[0]
+        if clips.shape[1] != self.keyframes + 1:
+            raise ValueError("wiser-gwm: clips of " + str(clips.shape[1]) + " images; this world model "
+                             "was trained on 6 (the planner's default --keyframes)")
+        first = clips[:, 0]
+        # The planner shows every candidate the same current frame: locate it once.
+        same = bool((first == first[0:1]).all())
+        there = self.tokens(half_size(clips[:, 1:].flatten(0, 1))).reshape(n, self.keyframes, 2, 2)
+        return self.embed(half_size(first), there, same)
+
     def forward(self, clips: torch.Tensor) -> torch.Tensor:
         return self.encode_clips(clips)
+
+
+class ActionEncoder(nn.Module):
+    """GWM-MPC-AC's learned action encoder: one keyframe's raw numbers (B, 10: 9 joint positions
+    in rad and m, the gripper command in [-1, 1]) -> the TCP and ground point (B, 2, 2) in the
+    half-size frame's pixels, what the robot locator reads off that keyframe's render. An MLP on
+    standardised inputs (mean and scale of the training rows, kept as buffers)."""
+
+    def __init__(self, mean: torch.Tensor, scale: torch.Tensor, width: int = 256, layers: int = 3):
+        super().__init__()
+        self.register_buffer("mean", mean.float().clone())
+        self.register_buffer("scale", scale.float().clone())
+        body: List[nn.Module] = []
+        inputs = mean.numel()
+        for _ in range(layers):
+            body += [nn.Linear(inputs, width), nn.ReLU()]
+            inputs = width
+        body.append(nn.Linear(inputs, 4))
+        self.mlp = nn.Sequential(*body)
+
+    def forward(self, numbers: torch.Tensor) -> torch.Tensor:
+        out = self.mlp((numbers - self.mean) / self.scale).reshape(-1, 2, 2)
+        return (out + 0.5) * torch.tensor([224.0, 112.0])
+
+
+class GwmAc(GwmCore):
+    """GWM-MPC-AC: the world model with the learned action encoder in the robot locator's place.
+
+    The same head, towers and current frame as Gwm; each later keyframe's TCP and ground point
+    come from its joint positions and gripper command through ActionEncoder instead of from its
+    robot-only render."""
+
+    def __init__(self, mini: torch.jit.ScriptModule, mean: torch.Tensor, scale: torch.Tensor,
+                 encoder_width: int = 256, encoder_layers: int = 3, hidden: int = 128):
+        super().__init__(mini)
+        self.action_encoder = ActionEncoder(mean, scale, encoder_width, encoder_layers)
+        self.make_head(hidden)
+
+    def tokens(self, numbers: torch.Tensor) -> torch.Tensor:
+        """Keyframe numbers (B, 10) -> their TCP and ground points (B, 2, 2)."""
+        return self.action_encoder(numbers)
+
+    @torch.jit.export
+    def encode_actions(self, now: torch.Tensor, joints: torch.Tensor, gripper: torch.Tensor) -> torch.Tensor:
+        """The current frame uint8 (224, 448, 3), every candidate's keyframe joints float32
+        (N, 6, 9) and gripper commands (N, 6) (ScoringCandidate's keyframe_joints and
+        keyframe_gripper; keyframe 0 is the current state and is not read, as a clip shows the
+        frame there) -> predicted future embeddings (N, 196)."""
+        n = joints.shape[0]
+        k = self.keyframes
+        if now.dim() != 3 or now.shape[0] != 224 or now.shape[1] != 448 or now.shape[2] != 3:
+            raise ValueError("wiser-gwm-ac: the current frame must be uint8 (224, 448, 3)")
+        if joints.dim() != 3 or joints.shape[1] != k + 1 or joints.shape[2] != 9:
+            raise ValueError("wiser-gwm-ac: keyframe joints of shape " + str(joints.shape) + "; this world "
+                             "model was trained on (N, 6, 9) (the planner's default --keyframes)")
+        if gripper.dim() != 2 or gripper.shape[0] != n or gripper.shape[1] != k + 1:
+            raise ValueError("wiser-gwm-ac: keyframe gripper commands of shape " + str(gripper.shape) +
+                             "; expected (N, 6) beside the joints")
+        numbers = torch.cat([joints[:, 1:].float(), gripper[:, 1:].float().unsqueeze(2)], dim=2)
+        there = self.tokens(numbers.reshape(n * k, 10)).reshape(n, k, 2, 2)
+        frame = half_size(now.unsqueeze(0)).expand(n, 3, 112, 224)
+        return self.embed(frame, there, True)
+
+    def forward(self, now: torch.Tensor, joints: torch.Tensor, gripper: torch.Tensor) -> torch.Tensor:
+        return self.encode_actions(now, joints, gripper)
 
 
 def main(argv: List[str]) -> int:
@@ -218,9 +327,14 @@ def main(argv: List[str]) -> int:
     p.add_argument("--mini", default=os.path.join(HERE, "weights", "wiser-mini.pt"))
     p.add_argument("--out", required=True)
     p.add_argument("--half", action="store_true", help="1/2 D: half the categories, one demo per task")
+    p.add_argument("--action-encoder", action="store_true",
+                   help="GWM-MPC-AC: a learned encoder of the keyframes' raw joint positions and gripper "
+                        "commands in place of the robot locator on rendered actions")
+    p.add_argument("--encoder-width", type=int, default=256, help="--action-encoder: MLP width")
+    p.add_argument("--encoder-layers", type=int, default=3, help="--action-encoder: hidden layers")
     p.add_argument("--steps", type=int, default=1500, help="steps of the head (second stage)")
     p.add_argument("--locator-steps", type=int, default=1000,
-                   help="steps of the robot locator (first stage)")
+                   help="steps of the robot locator, or of the action encoder (first stage)")
     p.add_argument("--batch", type=int, default=64)
     p.add_argument("--lr", type=float, default=2e-3)
     p.add_argument("--seed", type=int, default=0)
@@ -235,15 +349,33 @@ def main(argv: List[str]) -> int:
     mini = torch.jit.load(args.mini).eval()
     for q in mini.parameters():
         q.requires_grad_(False)
+    if args.half and args.action_encoder:
+        raise SystemExit("--half and --action-encoder: one ablation at a time")
+    ac = args.action_encoder
     now, robots, target, labels, names, demos_digest, n_files = load_demos(
-        args.demos, list(range(0, 61, 5)), args.half, mini)
+        args.demos, list(range(0, 61, 5)), args.half, mini, action_numbers=ac)
     categories = sorted(set(n.split("_train.h5")[0] for n in names))
     val_cats = set(categories[-args.val_categories:]) if args.val_categories else set()
     is_val = np.array([n.split("_train.h5")[0] in val_cats for n in names])
     train_rows, val_rows = np.where(~is_val)[0], np.where(is_val)[0]
     print(f"gwm: {len(names)} samples from {n_files} files ({len(train_rows)} train, {len(val_rows)} "
           f"validation: {sorted(val_cats)}), loaded in {time.time() - started:.0f} s", file=sys.stderr)
-    gwm = Gwm(mini)
+    if ac:
+        # robots: (samples, K, 10) numbers; standardised by the training rows' statistics.
+        flat = torch.from_numpy(robots[train_rows]).reshape(-1, robots.shape[-1]).double()
+        spread = flat.std(0, unbiased=False)
+        gwm = GwmAc(mini, flat.mean(0), torch.where(spread > 1e-9, spread, torch.ones_like(spread)),
+                    args.encoder_width, args.encoder_layers)
+        tokenizer, stage1 = gwm.action_encoder, "action_encoder"
+    else:
+        gwm = Gwm(mini)
+        tokenizer, stage1 = gwm.robot_locator, "locator"
+
+    def keyframe_inputs(rows: np.ndarray, keys: np.ndarray) -> torch.Tensor:
+        """Stage 1's inputs: the keyframes' raw numbers, or their robot-only renders."""
+        chosen = robots[rows, keys]
+        return torch.from_numpy(chosen) if ac else floats(chosen)
+
     k = gwm.keyframes
     lab = torch.from_numpy(labels).reshape(-1, k, 2, 2)
     log: List[dict] = []
@@ -260,21 +392,21 @@ def main(argv: List[str]) -> int:
         except ImportError:
             return range(steps)
 
-    # Stage 1: the robot locator, on robot-only renders at every keyframe, against the projected
-    # TCP and ground points (training only; at planning time it sees pixels alone).
+    # Stage 1: the robot locator, on robot-only renders at every keyframe (or the action encoder,
+    # on the keyframe's numbers), against the projected TCP and ground points (training only; at
+    # planning time it sees pixels, or numbers, alone).
     pairs = np.stack(np.meshgrid(train_rows, np.arange(k), indexing="ij"), -1).reshape(-1, 2)
     val_pairs = np.stack(np.meshgrid(val_rows, np.arange(k), indexing="ij"), -1).reshape(-1, 2)
-    opt = torch.optim.AdamW(gwm.robot_locator.parameters(), lr=args.lr, weight_decay=1e-4)
+    opt = torch.optim.AdamW(tokenizer.parameters(), lr=args.lr, weight_decay=1e-4)
     schedule = cosine_schedule(opt, args.locator_steps)
 
     def locator_px(chosen: np.ndarray) -> torch.Tensor:
-        heat = gwm.robot_locator(floats(robots[chosen[:, 0], chosen[:, 1]]))
-        points = model_lib.heat_to_points(heat)
+        points = gwm.tokens(keyframe_inputs(chosen[:, 0], chosen[:, 1]))
         return (points - lab[chosen[:, 0], chosen[:, 1]]).norm(dim=2).mean()
 
     smooth = None
-    gwm.robot_locator.train()
-    for s in progress(args.locator_steps, "gwm robot locator"):
+    tokenizer.train()
+    for s in progress(args.locator_steps, "gwm " + stage1.replace("_", " ")):
         loss = locator_px(pairs[rng.choice(len(pairs), args.batch)])
         opt.zero_grad()
         loss.backward()
@@ -282,27 +414,28 @@ def main(argv: List[str]) -> int:
         schedule.step()
         smooth = float(loss) if smooth is None else 0.95 * smooth + 0.05 * float(loss)
         if (s + 1) % 25 == 0:
-            log.append({"stage": "locator", "step": s + 1, "locator_px": round(smooth, 4)})
+            log.append({"stage": stage1, "step": s + 1, "locator_px": round(smooth, 4)})
         if ((s + 1) % 250 == 0 or s + 1 == args.locator_steps) and len(val_pairs):
-            gwm.robot_locator.eval()
+            tokenizer.eval()
             with torch.no_grad():
                 chosen = val_pairs[np.random.default_rng(1).choice(len(val_pairs), min(2048, len(val_pairs)),
                                                                    replace=False)]
                 v = float(np.mean([float(locator_px(chosen[i:i + 256])) for i in range(0, len(chosen), 256)]))
-            gwm.robot_locator.train()
-            log.append({"stage": "locator", "step": s + 1, "val_locator_px": round(v, 4)})
+            tokenizer.train()
+            log.append({"stage": stage1, "step": s + 1, "val_locator_px": round(v, 4)})
             print(json.dumps(log[-1]), file=sys.stderr)
-    gwm.robot_locator.eval()
-    for q in gwm.robot_locator.parameters():
+    tokenizer.eval()
+    for q in tokenizer.parameters():
         q.requires_grad_(False)
 
     # The points of every sample, once: the locators are fixed from here on.
     with torch.no_grad():
         here = torch.cat([model_lib.heat_to_points(mini.locator(floats(now[i:i + 128])))
                           for i in range(0, len(names), 128)])
-        there = torch.cat([model_lib.heat_to_points(gwm.robot_locator(floats(robots[i:i + 24]).flatten(0, 1)))
+        there = torch.cat([gwm.tokens(keyframe_inputs(np.arange(i, min(i + 24, len(names)))[:, None],
+                                                      np.arange(k)[None, :]).flatten(0, 1))
                            .reshape(-1, k, 2, 2) for i in range(0, len(names), 24)])
-    print(f"gwm: robot locator done; median error {float((there - lab).norm(dim=3).median()):.2f} px over "
+    print(f"gwm: {stage1.replace('_', ' ')} done; median error {float((there - lab).norm(dim=3).median()):.2f} px over "
           f"all samples, at {time.time() - train_started:.0f} s", file=sys.stderr)
     robots = None  # 8 GB for the full set: not needed past this point
 
@@ -351,13 +484,13 @@ def main(argv: List[str]) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    loc = [e for e in log if e.get("stage") == "locator"]
+    loc = [e for e in log if e.get("stage") == stage1]
     for key in ("locator_px", "val_locator_px"):
         rows = [e for e in loc if key in e]
         ax[0].plot([e["step"] for e in rows], [e[key] for e in rows], "o--" if key.startswith("val") else "-",
                    label=key)
     ax[0].set_yscale("log"), ax[0].set_xlabel("step"), ax[0].legend(fontsize=7)
-    ax[0].set_title("stage 1: robot locator (px)")
+    ax[0].set_title(f"stage 1: {stage1.replace('_', ' ')} (px)")
     tr = [e for e in log if "total" in e]
     for key in ("colour", "picture", "slots"):
         ax[1].plot([e["step"] for e in tr], [e[key] for e in tr], label=key)
@@ -370,7 +503,7 @@ def main(argv: List[str]) -> int:
     fig.savefig(os.path.join(args.out, "loss.tmp.png"), dpi=90)
     os.replace(os.path.join(args.out, "loss.tmp.png"), os.path.join(args.out, "loss.png"))
     manifest = {
-        "model": "wiser-mini GWM (z-direct)",
+        "model": "wiser-mini GWM-AC (z-direct, learned action encoder)" if ac else "wiser-mini GWM (z-direct)",
         "weights": "wiser-gwm.pt",
         "weights_sha256": sha256_file(pt),
         "state_sha256": state_sha256(gwm),
@@ -379,6 +512,12 @@ def main(argv: List[str]) -> int:
         "demos_files": n_files,
         "samples": len(names),
         "half": args.half,
+        # What reaches the world model of a candidate's actions, and the paper's row it stands for
+        # (the leaderboard's group, reports/paper_reference.json); the first two exports predate
+        # these keys and are rendered-action GWMs of the "GWM-MPC" group.
+        "action_input": ("keyframe joint positions and gripper commands (encode_actions)" if ac
+                         else "rendered-action clip (encode_clips)"),
+        **({"compares_with": "GWM ablation", "paper_row": "GWM-MPC-AC"} if ac else {}),
         "seed": args.seed,
         "revision": revision(),
         "command": command("mini.gwm", argv),
