@@ -202,9 +202,15 @@ PolicyInfo GwmMpcPolicy::Start() {
       {"backend", backend},
       {"privileged", backend.value("privileged", false)}};
   // A scorer trained here (mini) stands for the paper's model: the leaderboard
-  // lists such a run beside the paper's row of its variant (its Table 1 group).
+  // lists such a run beside the paper's row of its variant (its Table 1 group),
+  // or of the group the scorer names itself (an ablation's world model, e.g.
+  // GWM-MPC-AC's, is a "GWM ablation" under the gwm-mpc planner).
   if (backend.value("trained_here", false)) {
-    info.parameters["compares_with"] = variant_ == MpcVariant::kGwmMpc ? "GWM-MPC" : "GWM ablation";
+    const auto named = backend.find("compares_with");
+    info.parameters["compares_with"] =
+        named != backend.end() && named->is_string()
+            ? named->get<std::string>()
+            : std::string(variant_ == MpcVariant::kGwmMpc ? "GWM-MPC" : "GWM ablation");
   }
   // A learned scorer's weights are part of the policy's identity.
   if (backend.contains("weights") && backend.contains("weights_sha256")) {

@@ -150,7 +150,9 @@ class GwmMpcPolicy : public Policy {
   // name = the variant, replan_steps = options.replan_steps, observations:
   // the first image, no wrist image. parameters: {"policy", "variant",
   // "planner": MpcOptions::ToJson() plus "keyframe_offsets", "library",
-  // "backend": the backend's Describe(), "privileged": the backend's}.
+  // "backend": the backend's Describe(), "privileged": the backend's}, and for
+  // a backend trained here "compares_with": the one its Describe() names, else
+  // "GWM-MPC" for gwm-mpc and "GWM ablation" for the other variants.
   PolicyInfo Start() override;
   // Gets the episode's library (and, when it changes, makes the clip
   // renderer for its world) and decomposes the instruction; seeds the

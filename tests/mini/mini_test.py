@@ -21,7 +21,9 @@ test_support's checks.) Checks:
   4. the grounded world model (mini/gwm.py) trains on a few training-split
      demonstrations on top of it, its loss falls, its manifest holds both
      digests, and `wiser eval --policy gwm-mpc --backend mini` runs an episode
-     with it, recording the GWM's digest in run.json.
+     with it, recording the GWM's digest in run.json; with --action-encoder (GWM-MPC-AC) it
+     trains on the joints instead, its export has encode_actions and no encode_clips, and an
+     episode with it renders no clips and sits beside the paper's GWM ablation rows.
 """
 
 import hashlib
@@ -253,6 +255,37 @@ def main():
           and backend["weights_sha256"].endswith(manifest["weights_sha256"])
           and header["context"]["policy"]["parameters"]["compares_with"] == "GWM-MPC",
           "gwm-mpc ran an episode with the world model; run.json names its digest", str(backend))
+
+    # GWM-MPC-AC: the learned action encoder on the same demonstrations.
+    ac_out = os.path.join(work, "gwm-ac")
+    run([PY, "-m", "mini.gwm", "--mini", os.path.join(weights, "wiser-mini.pt"), "--out", ac_out,
+         "--steps", "50", "--batch", "16", "--locator-steps", "300", "--val-categories", "0",
+         "--action-encoder", "--demos", demos], env=env, timeout=300)
+    log = [json.loads(line) for line in open(os.path.join(ac_out, "train_log.jsonl"))]
+    px = [e["locator_px"] for e in log if e.get("stage") == "action_encoder" and "locator_px" in e]
+    check(len(px) >= 2 and px[-1] < 0.5 * px[0], "the action encoder's keyframe error falls", str(px))
+    manifest = json.load(open(os.path.join(ac_out, "manifest.json")))
+    check(manifest["compares_with"] == "GWM ablation" and "GWM-AC" in manifest["model"],
+          "the GWM-AC manifest names its paper group", json.dumps(manifest)[:500])
+    code, out, err = attempt([PY, "-c", "import sys,torch\nm=torch.jit.load(sys.argv[1])\n"
+                              "print(m._c._has_method('encode_actions'), m._c._has_method('encode_clips'))",
+                              os.path.join(ac_out, "wiser-gwm.pt")], env=env)
+    check(code == 0 and out.split() == ["True", "False"], "the GWM-AC export has encode_actions, no encode_clips",
+          out + err[-500:])
+    run_dir = os.path.join(work, "gwm-ac-run")
+    run([wiser, "eval", "--policy", "gwm-mpc", "--backend", "mini", "--backend-weights",
+         os.path.join(ac_out, "wiser-gwm.pt"), "--split", "test", "--filter", "animal/4$",
+         "--run-dir", run_dir, "--frames=false", "--picture-cache", os.path.join(work, "pictures")],
+        env=env, timeout=300)
+    parameters = json.load(open(os.path.join(run_dir, "run.json")))["context"]["policy"]["parameters"]
+    episodes = [json.loads(line) for line in open(os.path.join(run_dir, "episodes.jsonl"))]
+    check(len(episodes) == 1 and episodes[0]["outcome"] in ("success", "failure") and episodes[0]["queries"] > 0,
+          "gwm-mpc with the GWM-AC planned an episode without an error", json.dumps(episodes)[:800])
+    check(parameters["clips_rendered"] is False and parameters["compares_with"] == "GWM ablation"
+          and parameters["backend"]["action_input"] == "keyframe joints and gripper"
+          and parameters["backend"]["weights_sha256"].endswith(manifest["weights_sha256"]),
+          "gwm-mpc with the GWM-AC renders no clips and sits beside the GWM ablation rows",
+          json.dumps(parameters)[:800])
     check.finish()
 
 

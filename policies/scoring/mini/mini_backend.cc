@@ -105,6 +105,105 @@ at::Tensor CheckEmbeddings(const c10::IValue& output, const std::string& method,
   return t;
 }
 
+// Throws PolicyError(kPolicyFailed, fail(...)) unless `image` is 448 x 224 RGB.
+template <typename FailFn>
+void CheckImage(const scenes::ImageRgb8& image, const std::string& who, const FailFn& fail) {
+  const std::size_t image_bytes = static_cast<std::size_t>(kClipWidth) * kClipHeight * 3;
+  if (image.width != kClipWidth || image.height != kClipHeight ||
+      image.data.size() != image_bytes) {
+    throw PolicyError(ErrorReason::kPolicyFailed,
+                      fail(who + " is " + std::to_string(image.width) + " x " +
+                           std::to_string(image.height) + " with " +
+                           std::to_string(image.data.size()) + " bytes; expected " +
+                           std::to_string(kClipWidth) + " x " + std::to_string(kClipHeight) +
+                           " RGB (" + std::to_string(image_bytes) + " bytes)"));
+  }
+}
+
+// encode_clips' argument: the candidates' clips, uint8 [N, K, 224, 448, 3].
+// Throws PolicyError for a candidate without a clip, clips of different
+// lengths or an image that is not 448 x 224 RGB.
+template <typename FailFn>
+std::vector<c10::IValue> ClipInputs(const ScoringRequest& request, const FailFn& fail) {
+  const int64_t n = static_cast<int64_t>(request.candidates.size());
+  const int64_t k = static_cast<int64_t>(request.candidates[0].clip.size());
+  for (int64_t i = 0; i < n; ++i) {
+    const std::vector<scenes::ImageRgb8>& clip = request.candidates[i].clip;
+    const std::string who = "candidate " + std::to_string(i);
+    if (clip.empty()) {
+      throw PolicyError(ErrorReason::kPolicyFailed,
+                        fail(who + " has no clip (the planner must render clips for this "
+                                   "backend)"));
+    }
+    if (static_cast<int64_t>(clip.size()) != k) {
+      throw PolicyError(ErrorReason::kPolicyFailed,
+                        fail(who + " has " + std::to_string(clip.size()) + " clip images, " +
+                             "candidate 0 has " + std::to_string(k) + "; all must have the same"));
+    }
+    for (std::size_t j = 0; j < clip.size(); ++j) {
+      CheckImage(clip[j], who + " clip image " + std::to_string(j), fail);
+    }
+  }
+  const std::size_t image_bytes = static_cast<std::size_t>(kClipWidth) * kClipHeight * 3;
+  at::Tensor clips = torch::empty({n, k, kClipHeight, kClipWidth, 3}, torch::kUInt8);
+  std::uint8_t* data = clips.data_ptr<std::uint8_t>();
+  for (int64_t i = 0; i < n; ++i) {
+    for (int64_t j = 0; j < k; ++j) {
+      std::memcpy(data + (i * k + j) * image_bytes, request.candidates[i].clip[j].data.data(),
+                  image_bytes);
+    }
+  }
+  return {clips};
+}
+
+// encode_actions' arguments: the current frame uint8 [224, 448, 3], the
+// candidates' keyframe joints float32 [N, K, 9] and gripper commands [N, K].
+// Throws PolicyError for a current frame that is not 448 x 224 RGB, a
+// candidate without keyframe joints, keyframe counts that differ between
+// candidates, or gripper commands that are not one per keyframe.
+template <typename FailFn>
+std::vector<c10::IValue> ActionInputs(const ScoringRequest& request, const FailFn& fail) {
+  CheckImage(request.current_rgb, "the current frame", fail);
+  const int64_t n = static_cast<int64_t>(request.candidates.size());
+  const int64_t k = static_cast<int64_t>(request.candidates[0].keyframe_joints.size());
+  for (int64_t i = 0; i < n; ++i) {
+    const ScoringCandidate& c = request.candidates[i];
+    const std::string who = "candidate " + std::to_string(i);
+    if (c.keyframe_joints.empty()) {
+      throw PolicyError(ErrorReason::kPolicyFailed, fail(who + " has no keyframe joints"));
+    }
+    if (static_cast<int64_t>(c.keyframe_joints.size()) != k) {
+      throw PolicyError(ErrorReason::kPolicyFailed,
+                        fail(who + " has " + std::to_string(c.keyframe_joints.size()) +
+                             " keyframes, candidate 0 has " + std::to_string(k) +
+                             "; all must have the same"));
+    }
+    if (c.keyframe_gripper.size() != c.keyframe_joints.size()) {
+      throw PolicyError(ErrorReason::kPolicyFailed,
+                        fail(who + " has " + std::to_string(c.keyframe_gripper.size()) +
+                             " gripper commands for " + std::to_string(c.keyframe_joints.size()) +
+                             " keyframes; expected one per keyframe"));
+    }
+  }
+  at::Tensor now = torch::empty({kClipHeight, kClipWidth, 3}, torch::kUInt8);
+  std::memcpy(now.data_ptr<std::uint8_t>(), request.current_rgb.data.data(),
+              request.current_rgb.data.size());
+  at::Tensor joints = torch::empty({n, k, scenes::kNumJoints}, torch::kFloat);
+  at::Tensor gripper = torch::empty({n, k}, torch::kFloat);
+  float* q = joints.data_ptr<float>();
+  float* g = gripper.data_ptr<float>();
+  for (int64_t i = 0; i < n; ++i) {
+    const ScoringCandidate& c = request.candidates[i];
+    for (int64_t j = 0; j < k; ++j) {
+      for (int d = 0; d < scenes::kNumJoints; ++d) {
+        *q++ = static_cast<float>(c.keyframe_joints[j][d]);
+      }
+      *g++ = static_cast<float>(c.keyframe_gripper[j]);
+    }
+  }
+  return {now, joints, gripper};
+}
+
 }  // namespace
 
 struct MiniBackend::Model {
@@ -150,12 +249,18 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
     throw std::invalid_argument("mini backend: " + path +
                                 " is not a TorchScript module: " + Shorten(e.what()));
   }
-  for (const char* method : {"encode_text", "encode_clips"}) {
+  // An action-conditioned world model (GWM-MPC-AC) has encode_actions in
+  // place of encode_clips.
+  action_conditioned_ = model_->module.find_method("encode_actions").has_value();
+  const std::vector<std::string> methods = {
+      "encode_text", action_conditioned_ ? "encode_actions" : "encode_clips"};
+  for (const std::string& method : methods) {
     if (!model_->module.find_method(method)) {
       throw std::invalid_argument("mini backend: the TorchScript module " + path +
                                   " has no method " + method +
                                   "; expected encode_text(texts: List[str]) and "
-                                  "encode_clips(clips: Tensor) (docs/scoring.md)");
+                                  "encode_clips(clips: Tensor), or encode_actions(now: Tensor, "
+                                  "joints: Tensor, gripper: Tensor) (docs/scoring.md)");
     }
   }
   model_->module.eval();
@@ -172,7 +277,13 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
                   {"privileged", false},
                   {"trained_here", true},
                   {"threads", options_.threads},
-                  {"score", "dot(encode_clips(clip), encode_text([phase prompt]))"}};
+                  {"score", action_conditioned_
+                                ? "dot(encode_actions(current frame, keyframe joints, keyframe "
+                                  "gripper), encode_text([phase prompt]))"
+                                : "dot(encode_clips(clip), encode_text([phase prompt]))"}};
+  // Only an action-conditioned module says so: a clip module's description
+  // (and so the identity of the runs made with one) is as it was.
+  if (action_conditioned_) description_["action_input"] = "keyframe joints and gripper";
   const std::string manifest_path = FindManifest(path);
   if (!manifest_path.empty()) {
     const json manifest = ReadManifest(manifest_path);
@@ -181,7 +292,10 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
                                    : manifest_path;
     // zero_shot: mini/probe.py's retrieval figures on the catalog, where the
     // manifest has them (the leaderboard shows them with the run).
-    for (const char* key : {"revision", "seed", "zero_shot", "mini_weights_sha256", "demos_sha256"}) {
+    // compares_with: the paper's group a world model stands for (mini/gwm.py writes it for
+    // an ablation); the planner declares it.
+    for (const char* key : {"revision", "seed", "zero_shot", "mini_weights_sha256", "demos_sha256",
+                            "compares_with"}) {
       if (manifest.contains(key)) description_[key] = manifest[key];
     }
     // A GWM export names itself ("wiser-mini GWM (z-direct)").
@@ -208,35 +322,10 @@ ScoringResult MiniBackend::Score(const ScoringRequest& request) {
                            " prompt is empty"));
   }
   const int64_t n = static_cast<int64_t>(request.candidates.size());
-  const int64_t k = static_cast<int64_t>(request.candidates[0].clip.size());
-  const std::size_t image_bytes = static_cast<std::size_t>(kClipWidth) * kClipHeight * 3;
-  for (int64_t i = 0; i < n; ++i) {
-    const std::vector<scenes::ImageRgb8>& clip = request.candidates[i].clip;
-    const std::string who = "candidate " + std::to_string(i);
-    if (clip.empty()) {
-      throw PolicyError(ErrorReason::kPolicyFailed,
-                        Fail(who + " has no clip (the planner must render clips for this "
-                                   "backend)"));
-    }
-    if (static_cast<int64_t>(clip.size()) != k) {
-      throw PolicyError(ErrorReason::kPolicyFailed,
-                        Fail(who + " has " + std::to_string(clip.size()) + " clip images, " +
-                             "candidate 0 has " + std::to_string(k) + "; all must have the same"));
-    }
-    for (std::size_t j = 0; j < clip.size(); ++j) {
-      const scenes::ImageRgb8& image = clip[j];
-      if (image.width != kClipWidth || image.height != kClipHeight ||
-          image.data.size() != image_bytes) {
-        throw PolicyError(ErrorReason::kPolicyFailed,
-                          Fail(who + " clip image " + std::to_string(j) + " is " +
-                               std::to_string(image.width) + " x " +
-                               std::to_string(image.height) + " with " +
-                               std::to_string(image.data.size()) + " bytes; expected " +
-                               std::to_string(kClipWidth) + " x " + std::to_string(kClipHeight) +
-                               " RGB (" + std::to_string(image_bytes) + " bytes)"));
-      }
-    }
-  }
+  const auto fail = [this](const std::string& detail) { return Fail(detail); };
+  const char* method = action_conditioned_ ? "encode_actions" : "encode_clips";
+  std::vector<c10::IValue> inputs =
+      action_conditioned_ ? ActionInputs(request, fail) : ClipInputs(request, fail);
 
   if (thread_intra_op_threads != options_.threads) {
     at::set_num_threads(options_.threads);
@@ -266,16 +355,9 @@ ScoringResult MiniBackend::Score(const ScoringRequest& request) {
     text_ms = stopwatch.milliseconds();
 
     stopwatch.Restart();
-    at::Tensor clips = torch::empty({n, k, kClipHeight, kClipWidth, 3}, torch::kUInt8);
-    std::uint8_t* data = clips.data_ptr<std::uint8_t>();
-    for (int64_t i = 0; i < n; ++i) {
-      for (int64_t j = 0; j < k; ++j) {
-        std::memcpy(data + (i * k + j) * image_bytes, request.candidates[i].clip[j].data.data(),
-                    image_bytes);
-      }
-    }
-    const at::Tensor z = CheckEmbeddings(model_->module.run_method("encode_clips", clips),
-                                         "encode_clips", n, model_->dim);
+    const at::Tensor z =
+        CheckEmbeddings(model_->module.get_method(method)(std::move(inputs)), method, n,
+                        model_->dim);
     model_->dim = z.size(1);
     const at::Tensor scores = z.matmul(text).contiguous();
     const float* values = scores.data_ptr<float>();
@@ -291,7 +373,7 @@ ScoringResult MiniBackend::Score(const ScoringRequest& request) {
                       Fail("the module failed: " + Shorten(e.what())));
   }
   result.diagnostics = {{"text_ms", text_ms},
-                        {"clip_ms", clip_ms},
+                        {action_conditioned_ ? "actions_ms" : "clip_ms", clip_ms},
                         {"text_cache_hit", cache_hit},
                         {"embedding_dim", model_->dim}};
   return result;

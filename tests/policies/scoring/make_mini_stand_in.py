@@ -13,11 +13,19 @@ backend") with semantics a test can predict, D = 8:
 So a candidate whose last keyframe is red scores 1 / |text vector| for a
 prompt with one "red", and exactly 0 for a prompt without a colour word.
 
+The action-conditioned stand-in (actions.pt, a GWM-MPC-AC export's contract)
+has encode_text and, in place of encode_clips,
+  encode_actions(now, joints, gripper): the first three joints of each
+    candidate's last keyframe in dimensions 0..2, 1 - its last gripper command
+    in dimension 7, zeros elsewhere, rows L2-normalised; it raises unless now
+    is uint8 [224, 448, 3], joints float32 [N, K, 9] and gripper [N, K].
+
 Files: stand_in.pt with stand_in.manifest.json (revision, seed);
 plain/stand_in.pt with plain/manifest.json; faulty modules nan.pt (encode_clips
 returns NaN), wrong_dim.pt (encode_clips returns [N, 4]), raises.pt
 (encode_clips raises); not_torchscript.pt (bytes that are no module);
-no_clips.pt (only encode_text).
+no_clips.pt (only encode_text); actions.pt with actions.manifest.json
+(compares_with "GWM ablation").
 """
 
 import json
@@ -91,6 +99,25 @@ class Raises(StandIn):
         raise RuntimeError("stand-in: deliberate failure")
 
 
+class Actions(torch.nn.Module):
+    @torch.jit.export
+    def encode_text(self, texts: List[str]) -> torch.Tensor:
+        return embed_texts(texts)
+
+    @torch.jit.export
+    def encode_actions(self, now: torch.Tensor, joints: torch.Tensor, gripper: torch.Tensor) -> torch.Tensor:
+        if now.dtype != torch.uint8 or now.dim() != 3 or now.size(0) != 224 or now.size(1) != 448:
+            raise RuntimeError("stand-in: now must be uint8 [224, 448, 3]")
+        if joints.dtype != torch.float32 or joints.dim() != 3 or joints.size(2) != 9:
+            raise RuntimeError("stand-in: joints must be float32 [N, K, 9]")
+        if gripper.dtype != torch.float32 or gripper.dim() != 2 or gripper.size(1) != joints.size(1):
+            raise RuntimeError("stand-in: gripper must be float32 [N, K]")
+        out = torch.zeros(joints.size(0), 8)
+        out[:, 0:3] = joints[:, -1, 0:3]
+        out[:, 7] = 1.0 - gripper[:, -1]
+        return F.normalize(out, dim=1)
+
+
 class NoClips(torch.nn.Module):
     @torch.jit.export
     def encode_text(self, texts: List[str]) -> torch.Tensor:
@@ -114,6 +141,10 @@ def main() -> None:
     save(WrongDim(), os.path.join(out, "wrong_dim.pt"))
     save(Raises(), os.path.join(out, "raises.pt"))
     save(NoClips(), os.path.join(out, "no_clips.pt"))
+    save(Actions(), os.path.join(out, "actions.pt"))
+    with open(os.path.join(out, "actions.manifest.json"), "w") as f:
+        json.dump({"revision": "ac-revision", "model": "stand-in GWM-AC",
+                   "compares_with": "GWM ablation"}, f)
     with open(os.path.join(out, "not_torchscript.pt"), "wb") as f:
         f.write(b"not a zip archive")
 

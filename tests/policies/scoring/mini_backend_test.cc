@@ -3,7 +3,9 @@
 // run (the CTest fixture scoring_mini_fixtures; WISER_MINI_FIXTURES names the
 // folder). The stand-in's text embedding counts colour words, its clip
 // embedding is the mean colour of the last keyframe (see the script), so the
-// scores below are exact up to float32 rounding.
+// scores below are exact up to float32 rounding. The action-conditioned
+// stand-in (GWM-MPC-AC's contract) embeds the last keyframe's joints and
+// gripper command instead, and the planner renders no clips for it.
 #include "policies/scoring/mini/mini_backend.h"
 
 #include <cmath>
@@ -22,6 +24,8 @@
 
 #include "common/digest.h"
 #include "policies/builtin/builtin_registry.h"
+#include "policies/builtin/demo_library.h"
+#include "policies/builtin/gwm_mpc_policy.h"
 
 namespace wiser::policies {
 namespace {
@@ -265,6 +269,135 @@ TEST(MiniBackendTest, RejectsModulesThatBreakTheContract) {
   EXPECT_THAT(message, HasSubstr("the module failed"));
   EXPECT_THAT(message, HasSubstr("stand-in: deliberate failure"));
   EXPECT_THAT(message, Not(HasSubstr("Exception raised from")));  // no C++ backtrace
+}
+
+scenes::JointVector Joints(double a, double b, double c) {
+  scenes::JointVector q{};
+  q[0] = a;
+  q[1] = b;
+  q[2] = c;
+  return q;
+}
+
+// Candidates without clips whose last keyframe has the given first joints and
+// gripper command (earlier keyframes: other joints, which do not count).
+ScoringRequest ActionRequest(const std::vector<std::pair<scenes::JointVector, double>>& last) {
+  ScoringRequest request = MakeRequest({});
+  request.current_rgb = Solid(448, 224, 90, 90, 90);
+  for (const auto& [q, gripper] : last) {
+    ScoringCandidate candidate;
+    candidate.keyframe_offsets = {0, 11, 23};
+    candidate.keyframe_joints = {Joints(0, 0, 5), Joints(0, 7, 0), q};
+    candidate.keyframe_gripper = {-1.0, -1.0, gripper};
+    request.candidates.push_back(candidate);
+  }
+  return request;
+}
+
+TEST(MiniBackendTest, AnActionConditionedModuleScoresKeyframeJointsWithoutClips) {
+  MiniBackend backend = Load("actions.pt");
+  EXPECT_TRUE(backend.action_conditioned());
+  EXPECT_FALSE(backend.ReadsClips());
+  ScoringRequest request =
+      ActionRequest({{Joints(1, 0, 0), 1.0}, {Joints(0, 1, 0), 1.0}, {Joints(1, 0, 0), -1.0}});
+  request.pick_prompt = "Red";
+  const ScoringResult result = backend.Score(request);
+  ASSERT_EQ(result.scores.size(), 3u);
+  EXPECT_NEAR(result.scores[0], 1.0, 1e-6);
+  EXPECT_EQ(result.scores[1], 0.0);
+  EXPECT_NEAR(result.scores[2], 1.0 / std::sqrt(5.0), 1e-6);  // closed: (1, 0, .., 2) / sqrt(5)
+  EXPECT_TRUE(result.diagnostics["actions_ms"].is_number());
+  EXPECT_FALSE(result.diagnostics.contains("clip_ms"));
+
+  const nlohmann::json d = backend.Describe();
+  EXPECT_EQ(d["action_input"], "keyframe joints and gripper");
+  EXPECT_THAT(d["score"].get<std::string>(), HasSubstr("encode_actions(current frame"));
+  EXPECT_EQ(d["model"], "stand-in GWM-AC");
+  EXPECT_EQ(d["compares_with"], "GWM ablation");
+  EXPECT_EQ(d["revision"], "ac-revision");
+  EXPECT_FALSE(Load("stand_in.pt").Describe().contains("action_input"));
+  EXPECT_FALSE(Load("stand_in.pt").Describe().contains("compares_with"));
+}
+
+TEST(MiniBackendTest, AnActionConditionedModuleRejectsBadKeyframes) {
+  MiniBackend backend = Load("actions.pt");
+  ScoringRequest request = ActionRequest({{Joints(1, 0, 0), 1.0}, {Joints(0, 1, 0), 1.0}});
+  request.current_rgb = {};
+  std::string message = PolicyFailure([&] { backend.Score(request); });
+  EXPECT_THAT(message, HasSubstr("mini backend (" + Fixture("actions.pt") + ")"));
+  EXPECT_THAT(message, HasSubstr("the current frame is 0 x 0 with 0 bytes; expected 448 x 224"));
+
+  request = ActionRequest({{Joints(1, 0, 0), 1.0}, {Joints(0, 1, 0), 1.0}});
+  request.candidates[1].keyframe_joints.pop_back();
+  request.candidates[1].keyframe_gripper.pop_back();
+  EXPECT_THAT(PolicyFailure([&] { backend.Score(request); }),
+              HasSubstr("candidate 1 has 2 keyframes, candidate 0 has 3"));
+
+  request = ActionRequest({{Joints(1, 0, 0), 1.0}, {Joints(0, 1, 0), 1.0}});
+  request.candidates[0].keyframe_gripper.pop_back();
+  EXPECT_THAT(PolicyFailure([&] { backend.Score(request); }),
+              HasSubstr("candidate 0 has 2 gripper commands for 3 keyframes"));
+
+  request = ActionRequest({{Joints(1, 0, 0), 1.0}});
+  request.candidates[0].keyframe_joints.clear();
+  EXPECT_THAT(PolicyFailure([&] { backend.Score(request); }),
+              HasSubstr("candidate 0 has no keyframe joints"));
+  EXPECT_EQ(backend.Score(ActionRequest({{Joints(1, 0, 0), 1.0}})).scores.size(), 1u);
+}
+
+// A library episode whose every state has first joints q (and the fingers
+// open), 80 frames long, for the planner below.
+LibraryEpisode ConstantEpisode(int motion, const scenes::JointVector& q) {
+  LibraryEpisode e;
+  e.task = tasks::TaskId{tasks::Split::kTrain, "synthetic", motion};
+  e.instruction = "synthetic";
+  scenes::JointVector state = q;
+  state[scenes::kNumJoints - 2] = state[scenes::kNumJoints - 1] = 0.04;
+  e.joints.assign(81, state);
+  e.actions.assign(80, std::vector<double>(scenes::kActionSize, 1.0));  // gripper open
+  return e;
+}
+
+TEST(MiniBackendTest, ThePlannerRendersNoClipsForAnActionConditionedModule) {
+  // The library has no world: rendering a clip would fail, so a plan shows
+  // that none was rendered; the stand-in scores the "red" direction, which
+  // only episode 1's joints point along.
+  auto library = std::make_shared<const DemoLibrary>(
+      std::vector<LibraryEpisode>{ConstantEpisode(0, Joints(0, 1, 0)),
+                                  ConstantEpisode(1, Joints(1, 0, 0))},
+      nullptr, "synthetic");
+  const LibraryProvider provider{[library](const tasks::Task&) { return library; }, "synthetic"};
+  MiniOptions options;
+  options.weights = Fixture("actions.pt");
+  MpcOptions planner;
+  planner.max_distance = 100;  // keep both episodes as candidates
+  GwmMpcPolicy policy(MpcVariant::kGwmMpc, planner, provider,
+                      std::make_unique<MiniBackend>(options));
+  const PolicyInfo info = policy.Start();
+  EXPECT_EQ(info.parameters["clips_rendered"], false);
+  EXPECT_EQ(info.parameters["compares_with"], "GWM ablation");
+  EXPECT_EQ(info.parameters["backend"]["action_input"], "keyframe joints and gripper");
+
+  tasks::Task task;
+  task.id = tasks::TaskId{tasks::Split::kTest, "synthetic", 0};
+  task.instruction = "Pick up the red cube and place it onto the blue picture.";
+  EpisodeContext context;
+  context.task = &task;
+  context.seed = 3;
+  policy.BeginEpisode(context);
+  Observation observation;
+  observation.episode = &context;
+  observation.main_rgb = Solid(448, 224, 90, 90, 90);
+  observation.joint_positions = library->episodes()[0].joints[0];
+  const MpcPlan plan = policy.Plan(observation);
+  ASSERT_EQ(plan.request.candidates.size(), 2u);
+  for (const ScoringCandidate& c : plan.request.candidates) {
+    EXPECT_TRUE(c.clip.empty());
+    EXPECT_EQ(c.keyframe_joints.size(), 6u);
+  }
+  EXPECT_EQ(plan.phase, Phase::kPick);
+  EXPECT_EQ(plan.matches[plan.chosen].episode, 1);
+  EXPECT_EQ(plan.result.scores[plan.chosen == 0 ? 1 : 0], 0.0);
 }
 
 TEST(MiniBackendTest, IsRegisteredWithItsWeightsFlag) {
