@@ -279,8 +279,11 @@ def main():
         env=env, timeout=300)
     parameters = json.load(open(os.path.join(run_dir, "run.json")))["context"]["policy"]["parameters"]
     episodes = [json.loads(line) for line in open(os.path.join(run_dir, "episodes.jsonl"))]
-    check(len(episodes) == 1 and episodes[0]["outcome"] in ("success", "failure") and episodes[0]["queries"] > 0,
-          "gwm-mpc with the GWM-AC planned an episode without an error", json.dumps(episodes)[:800])
+    queries = episodes[0]["queries"] if len(episodes) == 1 else []
+    check(len(episodes) == 1 and episodes[0]["outcome"] in ("success", "failure") and len(queries) > 0
+          and all("actions_ms" in q["timing"]["backend"] for q in queries),
+          "gwm-mpc with the GWM-AC planned an episode without an error, every replan through "
+          "encode_actions", json.dumps(episodes)[:800])
     check(parameters["clips_rendered"] is False and parameters["compares_with"] == "GWM ablation"
           and parameters["backend"]["action_input"] == "keyframe joints and gripper"
           and parameters["backend"]["weights_sha256"].endswith(manifest["weights_sha256"]),

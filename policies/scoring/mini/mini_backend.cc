@@ -111,12 +111,12 @@ void CheckImage(const scenes::ImageRgb8& image, const std::string& who, const Fa
   const std::size_t image_bytes = static_cast<std::size_t>(kClipWidth) * kClipHeight * 3;
   if (image.width != kClipWidth || image.height != kClipHeight ||
       image.data.size() != image_bytes) {
-    throw PolicyError(ErrorReason::kPolicyFailed,
-                      fail(who + " is " + std::to_string(image.width) + " x " +
-                           std::to_string(image.height) + " with " +
-                           std::to_string(image.data.size()) + " bytes; expected " +
-                           std::to_string(kClipWidth) + " x " + std::to_string(kClipHeight) +
-                           " RGB (" + std::to_string(image_bytes) + " bytes)"));
+    throw PolicyError(
+        ErrorReason::kPolicyFailed,
+        fail(who + " is " + std::to_string(image.width) + " x " + std::to_string(image.height) +
+             " with " + std::to_string(image.data.size()) + " bytes; expected " +
+             std::to_string(kClipWidth) + " x " + std::to_string(kClipHeight) + " RGB (" +
+             std::to_string(image_bytes) + " bytes)"));
   }
 }
 
@@ -173,10 +173,10 @@ std::vector<c10::IValue> ActionInputs(const ScoringRequest& request, const FailF
       throw PolicyError(ErrorReason::kPolicyFailed, fail(who + " has no keyframe joints"));
     }
     if (static_cast<int64_t>(c.keyframe_joints.size()) != k) {
-      throw PolicyError(ErrorReason::kPolicyFailed,
-                        fail(who + " has " + std::to_string(c.keyframe_joints.size()) +
-                             " keyframes, candidate 0 has " + std::to_string(k) +
-                             "; all must have the same"));
+      throw PolicyError(
+          ErrorReason::kPolicyFailed,
+          fail(who + " has " + std::to_string(c.keyframe_joints.size()) +
+               " keyframes, candidate 0 has " + std::to_string(k) + "; all must have the same"));
     }
     if (c.keyframe_gripper.size() != c.keyframe_joints.size()) {
       throw PolicyError(ErrorReason::kPolicyFailed,
@@ -270,17 +270,17 @@ MiniBackend::MiniBackend(MiniOptions options) : options_(std::move(options)) {
   const std::string source_dir = std::string(WISER_SOURCE_DIR) + "/";
   const std::string recorded =
       path.rfind(source_dir, 0) == 0 ? path.substr(source_dir.size()) : path;
-  description_ = {{"backend", "mini"},
-                  {"model", "wiser-mini"},
-                  {"weights", recorded},
-                  {"weights_sha256", common::FileSha256Digest(path)},
-                  {"privileged", false},
-                  {"trained_here", true},
-                  {"threads", options_.threads},
-                  {"score", action_conditioned_
-                                ? "dot(encode_actions(current frame, keyframe joints, keyframe "
-                                  "gripper), encode_text([phase prompt]))"
-                                : "dot(encode_clips(clip), encode_text([phase prompt]))"}};
+  description_ = {
+      {"backend", "mini"},
+      {"model", "wiser-mini"},
+      {"weights", recorded},
+      {"weights_sha256", common::FileSha256Digest(path)},
+      {"privileged", false},
+      {"trained_here", true},
+      {"threads", options_.threads},
+      {"score", action_conditioned_ ? "dot(encode_actions(current frame, keyframe joints, keyframe "
+                                      "gripper), encode_text([phase prompt]))"
+                                    : "dot(encode_clips(clip), encode_text([phase prompt]))"}};
   // Only an action-conditioned module says so: a clip module's description
   // (and so the identity of the runs made with one) is as it was.
   if (action_conditioned_) description_["action_input"] = "keyframe joints and gripper";
@@ -355,9 +355,8 @@ ScoringResult MiniBackend::Score(const ScoringRequest& request) {
     text_ms = stopwatch.milliseconds();
 
     stopwatch.Restart();
-    const at::Tensor z =
-        CheckEmbeddings(model_->module.get_method(method)(std::move(inputs)), method, n,
-                        model_->dim);
+    const at::Tensor z = CheckEmbeddings(model_->module.get_method(method)(std::move(inputs)),
+                                         method, n, model_->dim);
     model_->dim = z.size(1);
     const at::Tensor scores = z.matmul(text).contiguous();
     const float* values = scores.data_ptr<float>();
