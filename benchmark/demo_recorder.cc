@@ -115,7 +115,9 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   t.episode = episode;
   t.seed = seed;
   t.instruction = task.instruction;
-  const scenes::JointVector start = tasks::DemoStart(task.id, episode, seed);
+  t.robot = world->robot().name;
+  t.action_size = world->robot().action_size();
+  const scenes::JointVector start = tasks::DemoStart(task.id, episode, seed, world->robot());
   t.start_joint_positions.assign(start.begin(), start.end());
   const int cube = task.id.cube_slot(), picture = task.id.picture_slot();
   const tasks::ExpertOptions expert;

@@ -180,7 +180,8 @@ std::vector<std::vector<double>> PolicyActions::Next(int step, int max_rows,
   q.latency_ms = chunk.latency_ms;
   if (!chunk.timing.empty()) q.timing = chunk.timing;
   record_.queries.push_back(std::move(q));
-  const size_t width = static_cast<size_t>(tasks::ActionSize(options_.control_mode));
+  const size_t width =
+      static_cast<size_t>(tasks::ActionSize(options_.control_mode, world_.robot()));
   for (int r = 0; r < n; ++r) {
     if (chunk.actions[r].size() != width) {
       throw PolicyError(
@@ -286,6 +287,7 @@ void EpisodeRunner::UseScene(const tasks::Task& task) {
   world_options.picture_cache = impl_->options.picture_cache;
   world_options.physics = scenes::PhysicsOptions::ForVersion(impl_->options.physics_version);
   world_options.wrist_size = impl_->options.wrist_size;
+  world_options.robot = impl_->options.robot;
   impl_->world = tasks::BuildWorld(scene, world_options);
   impl_->sim = std::make_unique<scenes::Simulation>(impl_->world);
   impl_->renderer = std::make_unique<scenes::Renderer>(impl_->world->visuals());
@@ -299,7 +301,7 @@ std::string EpisodeRunner::ClampText(const runs::ClampCounts& clamped, int rows)
   const char* separator = " ";
   const tasks::ControlMode mode = impl_->options.control_mode;
   const auto mode_bounds = tasks::ActionBounds(mode, *impl_->world);
-  for (int c = 0; c < tasks::ActionSize(mode); ++c) {
+  for (int c = 0; c < tasks::ActionSize(mode, impl_->world->robot()); ++c) {
     const int n = clamped.entries[static_cast<size_t>(c)];
     if (n == 0) continue;
     const std::array<double, 2> range = mode_bounds[static_cast<size_t>(c)];
@@ -309,7 +311,7 @@ std::string EpisodeRunner::ClampText(const runs::ClampCounts& clamped, int rows)
     if (mode != tasks::ControlMode::kPdJointPos) {
       text += std::string(tasks::ControlModeName(mode)) + " entry " +
               tasks::ActionEntryName(mode, *impl_->world, c) + " (valid " + bounds + ")";
-    } else if (c == scenes::kNumArmJoints) {
+    } else if (c == impl_->world->robot().arm_joints) {
       text += std::string("gripper (valid ") + bounds + ")";
     } else {
       text += "joint " + std::to_string(c + 1) + " (" +
@@ -335,7 +337,7 @@ runs::EpisodeRecord EpisodeRunner::Run(policies::Policy& policy, const policies:
   const scenes::World& world = *impl_->world;
 
   const Stopwatch episode_time;
-  const scenes::JointVector start(scenes::kResetJoints);
+  const scenes::JointVector start = world.robot().reset;
   policies::EpisodeContext context;
   context.task = &task;
   context.episode = job.episode;
@@ -403,9 +405,10 @@ class JointActionCheck : public tasks::RolloutObserver {
   void AfterStep(int step, const std::vector<double>& action, const scenes::Simulation&,
                  const tasks::StepMetrics&) override {
     if (!mismatch.empty() || step >= static_cast<int>(record_.actions.size())) return;
+    // A recorded row is the action padded with zeros (runs/episode_record.h).
     const auto& recorded = record_.actions[static_cast<size_t>(step)];
     for (size_t c = 0; c < recorded.size(); ++c) {
-      if (c >= action.size() || action[c] != recorded[c]) {
+      if (c >= action.size() ? recorded[c] != 0.0 : action[c] != recorded[c]) {
         mismatch = "actions: step " + std::to_string(step) + " entry " + std::to_string(c) + ": " +
                    (c < action.size() ? ExactNumber(action[c]) : "none") + " (replayed) vs " +
                    ExactNumber(recorded[c]) + " (recorded)";
@@ -433,7 +436,8 @@ ReplayedEpisode ReplayRecord(scenes::Simulation& sim, const tasks::Task& task,
   std::vector<std::vector<double>> actions;
   actions.reserve(record.actions.size());
   if (mode == tasks::ControlMode::kPdJointPos) {
-    for (const auto& a : record.actions) actions.emplace_back(a.begin(), a.end());
+    const int width = sim.world().robot().action_size();
+    for (const auto& a : record.actions) actions.emplace_back(a.begin(), a.begin() + width);
   } else {
     if (record.mode_actions.size() != record.actions.size()) {
       throw std::runtime_error("episode " + task.id.ToString() + ": the run's control mode is " +

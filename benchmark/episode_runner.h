@@ -39,6 +39,7 @@ struct RunnerOptions {
   int episode_steps = scenes::kEpisodeSteps;
   int wrist_size = 128;  // wrist camera width = height (px)
   int physics_version = scenes::kLatestPhysicsVersion;
+  std::string robot = "panda";  // scenes::RobotByName name
   std::string picture_cache = tasks::DefaultPictureCache();
   std::string video_dir;   // if set: write split_category_index_epN.mp4 here
   std::string frames_dir;  // if set: write the first and last main-camera frames (JPEG)

@@ -16,6 +16,7 @@
 #include "benchmark/progress.h"
 #include "benchmark/stop_rule.h"
 #include "benchmark/work_selection.h"
+#include "common/digest.h"
 #include "common/interrupts.h"
 #include "common/parallel_for.h"
 #include "common/revision.h"
@@ -60,6 +61,7 @@ runs::RunConfig RunConfigOf(const tasks::Catalog& catalog, const EvaluationConfi
   r.main_camera = {scenes::kMainCameraWidth, scenes::kMainCameraHeight};
   r.wrist_camera = {c.wrist_size, c.wrist_size};
   r.physics_version = c.physics_version;
+  r.robot = c.robot;
   r.shard = c.shard.ToString();
   r.adapter_flags = c.adapter_flags.ToJson();
   return r;
@@ -229,6 +231,7 @@ void Evaluation::StartPolicy(Worker& w, const EpisodeJob& job, Progress& progres
   options.control_mode = ResolveControlMode(&w.info);
   options.wrist_size = config_.wrist_size;
   options.physics_version = config_.physics_version;
+  options.robot = config_.robot;
   options.picture_cache = config_.picture_cache;
   if (config_.videos) options.video_dir = runs::VideosDir(config_.run_dir);
   if (config_.frames) options.frames_dir = runs::FramesDir(config_.run_dir);
@@ -514,6 +517,8 @@ EvaluationResult RunEvaluation(const tasks::Catalog& catalog, const EvaluationCo
   }
   header.operational = RunOperationalOf(config);
   header.context = BuildContext(config.command_line);
+  header.context.robot_urdf_sha256 =
+      common::FileSha256Digest(scenes::RobotByName(config.robot).urdf_path);
   header.context.planned_episodes = static_cast<int>(plan.size());
   Evaluation evaluation(catalog, config, factory, std::move(plan), std::move(header), interrupts);
   return evaluation.Run();

@@ -59,6 +59,7 @@ struct EvaluationConfig {
   std::string control_mode;
   int wrist_size = 128;
   int physics_version = scenes::kLatestPhysicsVersion;
+  std::string robot = "panda";  // --robot (scenes/robot.h)
   Shard shard;
   // Socket policies: the adapter flags (over the metadata's choice).
   policies::AdapterChoice adapter_flags;

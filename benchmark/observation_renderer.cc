@@ -37,6 +37,10 @@ policies::Observation ObservationRenderer::Observe(int step,
   const scenes::RobotObservation robot = sim.Robot();
   obs.joint_positions = robot.q;
   obs.X_WTcp = robot.X_WTcp;
+  const scenes::RobotSpec& spec = sim.world().robot();
+  obs.robot = spec.name;
+  obs.arm_joints = spec.arm_joints;
+  obs.p_WBase = spec.p_WBase;
   obs.main_rgb = std::move(main.rgb);
   obs.main_depth = std::move(main.depth);
   obs.main_segmentation = std::move(main.segmentation);

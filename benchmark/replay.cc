@@ -9,6 +9,7 @@
 #include "benchmark/episode_runner.h"
 #include "benchmark/evaluation.h"
 #include "benchmark/progress.h"
+#include "common/digest.h"
 #include "common/file_io.h"
 #include "common/parallel_for.h"
 #include "runs/json_fields.h"
@@ -22,12 +23,12 @@ nlohmann::json ReplayVerdict::ToJson() const {
           {"episodes", episodes},         {"verified", verified},
           {"unverifiable", unverifiable}, {"mismatches", mismatches},
           {"problems", problems},         {"physics_version", physics_version},
-          {"control_mode", control_mode}};
+          {"control_mode", control_mode}, {"robot", robot}};
 }
 
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
                         const std::string& picture_cache, int jobs,
-                        std::vector<std::string> command) {
+                        std::vector<std::string> command, const std::string& expected_robot) {
   const runs::RunFolder run = runs::ReadRunFolder(run_dir);
   ReplayVerdict verdict;
   verdict.run_dir = run_dir;
@@ -47,6 +48,27 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
                              std::to_string(scenes::kLatestPhysicsVersion));
   }
   verdict.physics_version = physics_version;
+  const std::string& robot = run.header.config.robot;
+  scenes::RobotSpec robot_spec;
+  try {
+    robot_spec = scenes::RobotByName(robot);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("run '" + run_dir + "': config.robot: " + e.what());
+  }
+  if (!expected_robot.empty() && expected_robot != robot) {
+    throw std::runtime_error("replay: run '" + run_dir + "' is a log of robot '" + robot +
+                             "', not of --robot " + expected_robot + "; replay it with --robot " +
+                             robot + " or without --robot");
+  }
+  verdict.robot = robot;
+  const std::string& recorded_urdf = run.header.context.robot_urdf_sha256;
+  if (!recorded_urdf.empty()) {
+    const std::string current = common::FileSha256Digest(robot_spec.urdf_path);
+    if (current != recorded_urdf) {
+      verdict.problems.push_back("the run's " + robot + " URDF had SHA-256 " + recorded_urdf +
+                                 ", " + robot_spec.urdf_path + " now has " + current);
+    }
+  }
   tasks::ControlMode mode = tasks::ControlMode::kPdJointPos;
   try {
     mode = tasks::ParseControlMode(run.header.ControlMode());
@@ -82,6 +104,7 @@ ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_di
             tasks::WorldOptions options;
             options.picture_cache = picture_cache;
             options.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+            options.robot = robot;
             world = tasks::BuildWorld(scene, options);
             sim = std::make_unique<scenes::Simulation>(world);
           }

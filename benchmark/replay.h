@@ -20,6 +20,7 @@ struct ReplayVerdict {
   int unverifiable = 0;     // records with nothing to simulate (the policy never started)
   int physics_version = 0;  // the version the run was made with, and replayed with
   std::string control_mode = "pd_joint_pos";  // the run's, whose rows replay converts again
+  std::string robot = "panda";                // the run's (config.robot), replayed with
   std::vector<std::string> mismatches;  // "test/animal/4#0: final_state_hash a vs b"
   std::vector<std::string> problems;    // run-level: catalog version, torn lines
   bool ok() const { return mismatches.empty() && problems.empty() && episodes > 0; }
@@ -33,9 +34,13 @@ struct ReplayVerdict {
 // and writes RUN/replay.json. Throws std::runtime_error if the folder is not
 // a readable run or names a physics version this build does not have.
 // `command` is the command line recorded in replay.json's context; empty:
-// `wiser replay RUN --jobs JOBS`.
+// `wiser replay RUN --jobs JOBS`. The run's robot (config.robot) replays it;
+// `expected_robot`, when not empty, must be that robot (std::runtime_error
+// naming both otherwise), and a URDF whose SHA-256 differs from the run's
+// (context.robot_urdf_sha256) is a problem of the verdict.
 ReplayVerdict ReplayRun(const tasks::Catalog& catalog, const std::string& run_dir,
                         const std::string& picture_cache, int jobs,
-                        std::vector<std::string> command = {});
+                        std::vector<std::string> command = {},
+                        const std::string& expected_robot = "");
 
 }  // namespace wiser::benchmark

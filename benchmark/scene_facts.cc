@@ -25,16 +25,15 @@ nlohmann::json Camera(const scenes::CameraSpec& spec, const Eigen::Isometry3d& X
 
 nlohmann::json SceneFacts(const std::shared_ptr<const scenes::World>& world) {
   scenes::RobotKinematics kinematics(world);
-  scenes::JointVector reset;
-  std::copy(scenes::kResetJoints.begin(), scenes::kResetJoints.end(), reset.begin());
-  kinematics.SetJoints(reset);
+  const scenes::RobotSpec& robot = world->robot();
+  kinematics.SetJoints(robot.reset);
   nlohmann::json wrist = Camera(world->wrist_camera(), kinematics.WristCameraPose());
-  wrist["mounted_on"] = "panda_wrist_camera";
+  wrist["mounted_on"] = robot.wrist_camera_link;
   std::vector<std::string> shapes = tasks::internal::ShapeNames();
   std::sort(shapes.begin(), shapes.end());
   return {{"schema_version", 1},
-          {"cameras", {{"main", Camera(world->main_camera(), world->X_WMainCamera())},
-                       {"wrist", wrist}}},
+          {"cameras",
+           {{"main", Camera(world->main_camera(), world->X_WMainCamera())}, {"wrist", wrist}}},
           {"layout",
            {{"cube_edge", scenes::kCubeEdge},
             {"cube_x", scenes::kCubeX},
@@ -45,16 +44,25 @@ nlohmann::json SceneFacts(const std::shared_ptr<const scenes::World>& world) {
             {"picture_y", scenes::kPictureY},
             {"picture_z", scenes::kPictureZ},
             {"goal_z", scenes::kGoalZ}}},
-          {"picture_shapes", shapes}};
+          {"picture_shapes", shapes},
+          {"robot",
+           {{"name", robot.name},
+            {"arm_joints", robot.arm_joints},
+            {"state_size", robot.state_size()},
+            {"action_size", robot.action_size()},
+            {"base", Vector(robot.p_WBase)},
+            {"reset_state", scenes::StateFromJoints(robot, robot.reset)}}}};
 }
 
 void WriteSceneFacts(const std::shared_ptr<const scenes::World>& world, const std::string& path) {
   common::WriteFileAtomically(path, SceneFacts(world).dump(2) + "\n");
 }
 
-void WriteSceneFacts(const std::string& cards_dir, int wrist_size, const std::string& path) {
+void WriteSceneFacts(const std::string& cards_dir, int wrist_size, const std::string& path,
+                     const std::string& robot) {
   scenes::SceneDescription d = scenes::DefaultSceneDescription(cards_dir);
   d.wrist_width = d.wrist_height = wrist_size;
+  d.robot = robot;
   WriteSceneFacts(scenes::World::Build(d), path);
 }
 

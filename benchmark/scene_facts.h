@@ -37,6 +37,7 @@ void WriteSceneFacts(const std::shared_ptr<const scenes::World>& world, const st
 // The same for the test-card scene with a `wrist_size` square wrist camera,
 // its pictures generated in `cards_dir`: for commands that build no world of
 // their own before they write (`wiser facts`, `wiser corpus`).
-void WriteSceneFacts(const std::string& cards_dir, int wrist_size, const std::string& path);
+void WriteSceneFacts(const std::string& cards_dir, int wrist_size, const std::string& path,
+                     const std::string& robot = "panda");
 
 }  // namespace wiser::benchmark

@@ -3,7 +3,7 @@
 #include <array>
 
 #include "policies/adapters.h"
-#include "scenes/layout.h"
+#include "scenes/robot.h"
 
 namespace wiser::policies {
 namespace {
@@ -27,6 +27,16 @@ ObservationField Owned(const char* key, const char* dtype, const std::array<T, N
   f.dtype = dtype;
   f.shape = {static_cast<std::int64_t>(N)};
   f.owned.assign(reinterpret_cast<const char*>(values.data()), N * sizeof(T));
+  f.bytes = f.owned.size();
+  return f;
+}
+
+ObservationField OwnedVector(const char* key, const char* dtype, const std::vector<float>& values) {
+  ObservationField f;
+  f.key = key;
+  f.dtype = dtype;
+  f.shape = {static_cast<std::int64_t>(values.size())};
+  f.owned.assign(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
   f.bytes = f.owned.size();
   return f;
 }
@@ -78,11 +88,14 @@ std::vector<ObservationField> ObservationFields(const Observation& o, const Poli
       if (r.wrist_image) {
         fields.push_back(AdaptedImage("observation/wrist_image", o.wrist_rgb, size));
       }
-      std::array<float, scenes::kNumJoints> state{};
-      for (int i = 0; i < scenes::kNumJoints; ++i) {
-        state[i] = static_cast<float>(o.joint_positions[i]);
-      }
-      fields.push_back(Owned("observation/state", "<f4", state));
+      // The robot's state: its arm joints (rad), then the two fingers (m):
+      // 9 numbers on the Panda, 8 on the xArm6.
+      std::vector<float> state;
+      for (int i = 0; i < o.arm_joints; ++i)
+        state.push_back(static_cast<float>(o.joint_positions[i]));
+      state.push_back(static_cast<float>(o.joint_positions[scenes::kFingerSlot]));
+      state.push_back(static_cast<float>(o.joint_positions[scenes::kFingerSlot + 1]));
+      fields.push_back(OwnedVector("observation/state", "<f4", state));
       break;
     }
     case ObservationKeys::kDroid: {
@@ -92,13 +105,12 @@ std::vector<ObservationField> ObservationFields(const Observation& o, const Poli
       if (r.wrist_image) {
         fields.push_back(AdaptedImage("observation/wrist_image_left", o.wrist_rgb, size));
       }
-      std::array<float, scenes::kNumArmJoints> joints{};
-      for (int i = 0; i < scenes::kNumArmJoints; ++i) {
-        joints[i] = static_cast<float>(o.joint_positions[i]);
-      }
-      fields.push_back(Owned("observation/joint_position", "<f4", joints));
+      std::vector<float> joints;
+      for (int i = 0; i < o.arm_joints; ++i)
+        joints.push_back(static_cast<float>(o.joint_positions[i]));
+      fields.push_back(OwnedVector("observation/joint_position", "<f4", joints));
       const std::array<float, 1> gripper{
-          static_cast<float>(DroidGripperPosition(o.joint_positions[scenes::kNumArmJoints]))};
+          static_cast<float>(DroidGripperPosition(o.joint_positions[scenes::kFingerSlot]))};
       fields.push_back(Owned("observation/gripper_position", "<f4", gripper));
       break;
     }
@@ -111,7 +123,7 @@ std::vector<ObservationField> ObservationFields(const Observation& o, const Poli
       if (r.wrist_image) {
         fields.push_back(AdaptedImage("observation/wrist_image", o.wrist_rgb, size));
       }
-      const Eigen::Vector3d p = o.X_WTcp.translation() - scenes::kRobotBase;
+      const Eigen::Vector3d p = o.X_WTcp.translation() - o.p_WBase;
       const Eigen::AngleAxisd aa(o.X_WTcp.linear());
       const Eigen::Vector3d rotation = aa.axis() * aa.angle();
       const std::array<float, 8> state{float(p.x()),
@@ -120,8 +132,8 @@ std::vector<ObservationField> ObservationFields(const Observation& o, const Poli
                                        float(rotation.x()),
                                        float(rotation.y()),
                                        float(rotation.z()),
-                                       float(o.joint_positions[scenes::kNumArmJoints]),
-                                       float(-o.joint_positions[scenes::kNumArmJoints + 1])};
+                                       float(o.joint_positions[scenes::kFingerSlot]),
+                                       float(-o.joint_positions[scenes::kFingerSlot + 1])};
       fields.push_back(Owned("observation/state", "<f4", state));
       break;
     }
@@ -152,6 +164,7 @@ std::vector<ObservationField> ObservationFields(const Observation& o, const Poli
   }
   fields.push_back(Text("prompt", o.episode->task->instruction));
   fields.push_back(Text("wiser/task_id", o.episode->task->id.ToString()));
+  fields.push_back(Text("wiser/robot", o.robot));
   fields.push_back(Integer("wiser/episode", o.episode->episode));
   fields.push_back(Integer("wiser/step", o.step));
   return fields;

@@ -8,6 +8,7 @@
 #include "policies/transport/ndarray.h"
 #include "policies/transport/value_json.h"
 #include "scenes/layout.h"
+#include "scenes/world.h"
 #include "tasks/control_modes.h"
 
 namespace wiser::policies {
@@ -87,6 +88,13 @@ Value EncodeResetEvent(const EpisodeContext& c) {
   m.Set("prompt", Value::Str(c.task->instruction));
   m.Set("wiser/task_id", Value::Str(c.task->id.ToString()));
   m.Set("wiser/episode", Value::Int(c.episode));
+  if (c.world) {
+    // The robot and its sizes: the state and pd_joint_pos action widths.
+    const scenes::RobotSpec& robot = c.world->robot();
+    m.Set("wiser/robot", Value::Str(robot.name));
+    m.Set("wiser/state_size", Value::Int(robot.state_size()));
+    m.Set("wiser/action_size", Value::Int(robot.action_size()));
+  }
   return m;
 }
 

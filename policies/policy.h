@@ -140,12 +140,17 @@ struct Observation {
   scenes::ImageDepth main_depth;         // empty unless requested
   scenes::ImageLabel main_segmentation;  // empty unless requested
   scenes::PointCloud point_cloud;        // empty unless requested
-  scenes::JointVector joint_positions{};
+  scenes::JointVector joint_positions{};  // layout of scenes/robot.h
   Eigen::Isometry3d X_WTcp = Eigen::Isometry3d::Identity();
+  // The robot (not privileged: what a policy must know to read the state
+  // and size its actions): its name, arm joints and base position in W.
+  std::string robot = "panda";
+  int arm_joints = scenes::kNumArmJoints;
+  Eigen::Vector3d p_WBase = scenes::kRobotBase;
 };
 
 struct ActionChunk {
-  std::vector<std::vector<double>> actions;  // H rows of 8
+  std::vector<std::vector<double>> actions;  // H rows of the control mode's width (Panda: 8)
   double latency_ms = 0;  // measured round trip (socket) or compute time (built-in)
   nlohmann::json timing = nlohmann::json::object();  // the policy's own timing maps, if any
 };

@@ -282,7 +282,8 @@ ActionChunk SocketPolicy::Infer(const Observation& observation) {
   try {
     chunk = DecodeActionReply(
         reply,
-        tasks::ActionSize(tasks::ParseControlMode(info_->control_mode.value_or("pd_joint_pos"))),
+        tasks::ActionSize(tasks::ParseControlMode(info_->control_mode.value_or("pd_joint_pos")),
+                          scenes::RobotByName(observation.robot)),
         info_->adapter);
   } catch (const PolicyError&) {
     Drop(1003, "bad reply");

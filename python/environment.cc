@@ -46,7 +46,7 @@ ControlSpec ResolveControlMode(const std::string& name, const scenes::World& wor
     throw std::invalid_argument(std::string("wiser: ") + e.what());
   }
   spec.name = tasks::ControlModeName(spec.mode);
-  spec.action_size = tasks::ActionSize(spec.mode);
+  spec.action_size = tasks::ActionSize(spec.mode, world.robot());
   spec.bounds = tasks::ActionBounds(spec.mode, world);
   return spec;
 }
@@ -145,9 +145,9 @@ std::shared_ptr<const policies::Observation> Environment::Observe(int step) {
 }
 
 std::shared_ptr<const policies::Observation> Environment::Reset(const ResetOptions& reset) {
-  const scenes::JointVector start = reset.start_noise
-                                        ? tasks::DemoStart(task_->id, reset.episode, reset.seed)
-                                        : scenes::JointVector(scenes::kResetJoints);
+  const scenes::JointVector start =
+      reset.start_noise ? tasks::DemoStart(task_->id, reset.episode, reset.seed, world_->robot())
+                        : world_->robot().reset;
   context_.episode = reset.episode;
   context_.seed = reset.seed;
   failed_ = false;

@@ -27,7 +27,10 @@ const char* OutcomeName(Outcome outcome);  // "success", "failure", "error"
 Outcome ParseOutcome(const std::string& text);
 
 // Record sizes the format fixes: 7 arm joints + 2 fingers, 7 arm targets + 1
-// gripper command, 4 cubes.
+// gripper command, 4 cubes. A robot with fewer arm joints (the xArm6) keeps
+// the layout: start_joints is its JointVector (arm joints, unused zeros, the
+// two fingers at 7 and 8: scenes/robot.h) and an action row is its action
+// (arm targets, then the gripper) padded with zeros to 8 numbers.
 inline constexpr int kRecordJoints = 9;
 inline constexpr int kRecordActionSize = 8;
 inline constexpr int kRecordCubes = 4;

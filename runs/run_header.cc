@@ -30,6 +30,7 @@ nlohmann::json RunConfig::ToJson() const {
                       {"episode_steps", episode_steps},
                       {"cameras", {{"main", main_camera}, {"wrist", wrist_camera}}},
                       {"physics_version", physics_version},
+                      {"robot", robot},
                       {"shard", shard}};
   // Written when given, so the headers of runs made before the flags read back
   // as they were.
@@ -63,11 +64,12 @@ RunConfig RunConfig::FromJson(const nlohmann::json& json, const std::string& whe
   }
   // Runs made before the physics version was recorded used version 1.
   c.physics_version = f.Optional<int>("physics_version", 1);
+  c.robot = f.Optional<std::string>("robot", "panda");
   c.shard = f.Optional<std::string>("shard", "0/1");
   c.adapter_flags = f.Optional<nlohmann::json>("adapter_flags", nlohmann::json::object());
   c.extra = f.Rest({"policy", "label", "catalog_version", "selection", "rounds", "seed",
                     "replan_steps_flag", "control_mode_flag", "episode_steps", "cameras",
-                    "physics_version", "shard", "adapter_flags"});
+                    "physics_version", "robot", "shard", "adapter_flags"});
   return c;
 }
 
@@ -118,6 +120,7 @@ nlohmann::json RunContext::ToJson() const {
   if (planned_episodes >= 0) j["planned_episodes"] = planned_episodes;
   if (replan_steps) j["replan_steps"] = *replan_steps;
   if (control_mode) j["control_mode"] = *control_mode;
+  if (!robot_urdf_sha256.empty()) j["robot_urdf_sha256"] = robot_urdf_sha256;
   if (!policy.is_null()) j["policy"] = policy;
   if (!gl_renderer.empty()) j["gl_renderer"] = gl_renderer;
   if (!protocol.empty()) j["protocol"] = protocol;
@@ -144,6 +147,7 @@ RunContext RunContext::FromJson(const nlohmann::json& json, const std::string& w
   c.planned_episodes = f.Optional<int>("planned_episodes", -1);
   c.replan_steps = f.Maybe<int>("replan_steps");
   c.control_mode = f.Maybe<std::string>("control_mode");
+  c.robot_urdf_sha256 = f.Optional<std::string>("robot_urdf_sha256", "");
   if (f.Has("policy")) c.policy = f.Raw("policy");
   c.gl_renderer = f.Optional<std::string>("gl_renderer", "");
   c.protocol = f.Optional<std::string>("protocol", "");
@@ -152,8 +156,8 @@ RunContext RunContext::FromJson(const nlohmann::json& json, const std::string& w
   c.upgraded_from_schema_version = f.Optional<int>("upgraded_from_schema_version", 0);
   c.extra = f.Rest({"wiser_version", "git_revision", "build_type", "compiler", "libraries", "date",
                     "host", "command_line", "planned_episodes", "replan_steps", "control_mode",
-                    "policy", "gl_renderer", "protocol", "resumed_at", "merged_from",
-                    "upgraded_from_schema_version"});
+                    "robot_urdf_sha256", "policy", "gl_renderer", "protocol", "resumed_at",
+                    "merged_from", "upgraded_from_schema_version"});
   return c;
 }
 

@@ -54,6 +54,9 @@ struct RunConfig {
   // The simulator's physics version (scenes/world.h); replay re-simulates
   // with it. Runs made before it was recorded: 1.
   int physics_version = 1;
+  // The robot (scenes/robot.h); replay and resume keep it. Runs made before
+  // it was recorded: the Panda.
+  std::string robot = "panda";
   std::string shard = "0/1";
   // The --adapter, --image-size and --gripper flags given
   // (policies::AdapterChoice::ToJson; written only when some were).
@@ -98,6 +101,9 @@ struct RunContext {
   // `control_mode` metadata, else pd_joint_pos. Absent in runs made before
   // control modes (pd_joint_pos).
   std::optional<std::string> control_mode;
+  // SHA-256 of the robot's URDF file when the run started (common/digest.h);
+  // replay reports a URDF that changed since. Empty in runs made before it.
+  std::string robot_urdf_sha256;
   nlohmann::json policy;            // the policy's declaration (null before it started)
   std::string gl_renderer;
   std::string protocol;

@@ -6,6 +6,7 @@ add_library(wiser_scenes
   urdf_model.cc
   multibody_builder.cc
   contact_force.cc
+  robot.cc
   world.cc
   test_cards.cc
   simulation.cc

@@ -1,17 +1,23 @@
 #include "scenes/inverse_kinematics.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 namespace wiser::scenes {
+namespace {
 
-IkResult SolveTcpPose(RobotKinematics& kinematics, const std::array<JointInfo, kNumJoints>& joints,
-                      const Eigen::Isometry3d& X_WTarget, const JointVector& seed,
-                      const IkOptions& options) {
+// The solver for a robot with N arm joints. Fixed-size Eigen types per N keep
+// every robot's arithmetic what it was for the 7-joint Panda alone.
+template <int N>
+IkResult Solve(RobotKinematics& kinematics, const std::array<JointInfo, kNumJoints>& joints,
+               const Eigen::Isometry3d& X_WTarget, const JointVector& seed,
+               const IkOptions& options) {
   IkResult result;
   result.q = seed;
-  using Vector7 = Eigen::Matrix<double, kNumArmJoints, 1>;
-  Vector7 q_seed;
-  for (int i = 0; i < kNumArmJoints; ++i) q_seed[i] = seed[i];
+  using VectorN = Eigen::Matrix<double, N, 1>;
+  VectorN q_seed;
+  for (int i = 0; i < N; ++i) q_seed[i] = seed[i];
   for (int it = 0; it <= options.max_iterations; ++it) {
     kinematics.SetJoints(result.q);
     const Eigen::Isometry3d X_WTcp = kinematics.TcpPose();
@@ -30,25 +36,41 @@ IkResult SolveTcpPose(RobotKinematics& kinematics, const std::array<JointInfo, k
       return result;
     }
     if (it == options.max_iterations) break;
-    Eigen::Matrix<double, 6, kNumArmJoints> J = kinematics.TcpJacobian();
-    if (options.position_only) J.topRows<3>().setZero();
+    Eigen::Matrix<double, 6, N> J = kinematics.TcpJacobian().template leftCols<N>();
+    if (options.position_only) J.template topRows<3>().setZero();
     const Eigen::Matrix<double, 6, 6> JJt =
         J * J.transpose() +
         options.damping * options.damping * Eigen::Matrix<double, 6, 6>::Identity();
-    const Eigen::Matrix<double, kNumArmJoints, 6> J_pinv =
+    const Eigen::Matrix<double, N, 6> J_pinv =
         J.transpose() * JJt.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
-    Vector7 q;
-    for (int i = 0; i < kNumArmJoints; ++i) q[i] = result.q[i];
-    const Vector7 nullspace = (Vector7::Ones().asDiagonal().toDenseMatrix() - J_pinv * J) *
+    VectorN q;
+    for (int i = 0; i < N; ++i) q[i] = result.q[i];
+    const VectorN nullspace = (VectorN::Ones().asDiagonal().toDenseMatrix() - J_pinv * J) *
                               (options.nullspace_gain * (q_seed - q));
-    Vector7 dq = J_pinv * error + nullspace;
+    VectorN dq = J_pinv * error + nullspace;
     const double largest = dq.cwiseAbs().maxCoeff();
     if (largest > options.max_step_rad) dq *= options.max_step_rad / largest;
-    for (int i = 0; i < kNumArmJoints; ++i) {
+    for (int i = 0; i < N; ++i) {
       result.q[i] = std::clamp(q[i] + dq[i], joints[i].lower, joints[i].upper);
     }
   }
   return result;
+}
+
+}  // namespace
+
+IkResult SolveTcpPose(RobotKinematics& kinematics, const std::array<JointInfo, kNumJoints>& joints,
+                      const Eigen::Isometry3d& X_WTarget, const JointVector& seed,
+                      const IkOptions& options) {
+  switch (kinematics.arm_joints()) {
+    case 7:
+      return Solve<7>(kinematics, joints, X_WTarget, seed, options);
+    case 6:
+      return Solve<6>(kinematics, joints, X_WTarget, seed, options);
+    default:
+      throw std::invalid_argument("ik: robots with " + std::to_string(kinematics.arm_joints()) +
+                                  " arm joints are not supported; valid: 6 or 7");
+  }
 }
 
 }  // namespace wiser::scenes

@@ -1,7 +1,8 @@
 // Damped-least-squares inverse kinematics of the TCP on the robot model.
 //
 // Pure function of the kinematics scratch object it is given (no physics):
-// iterates q <- q + J^T (J J^T + lambda^2 I)^-1 e on the 7 arm joints, with a
+// iterates q <- q + J^T (J J^T + lambda^2 I)^-1 e on the robot's arm joints (6x7
+// for the Panda, 6x6 for the xArm6), with a
 // small null-space pull towards the seed and joint limits enforced, until the
 // TCP pose error is within tolerance. Finger joints are carried through
 // unchanged.
@@ -31,7 +32,8 @@ struct IkResult {
   int iterations = 0;
 };
 
-// Solves for the TCP frame reaching X_WTarget, starting from `seed`.
+// Solves for the TCP frame reaching X_WTarget, starting from `seed`. Throws
+// std::invalid_argument for a robot with other than 6 or 7 arm joints.
 IkResult SolveTcpPose(RobotKinematics& kinematics, const std::array<JointInfo, kNumJoints>& joints,
                       const Eigen::Isometry3d& X_WTarget, const JointVector& seed,
                       const IkOptions& options = {});

@@ -31,10 +31,14 @@ bool AllFinite(const SimTK::Vector& v) {
 }  // namespace
 
 JointVector ActionToJointTargets(const World& world, const std::vector<double>& action) {
-  if (action.size() != kActionSize) {
+  const RobotSpec& robot = world.robot();
+  const int arm = robot.arm_joints;
+  if (static_cast<int>(action.size()) != robot.action_size()) {
     throw std::invalid_argument("action: got " + std::to_string(action.size()) +
-                                " numbers; valid: 8 (7 arm joint targets in rad, then the "
-                                "gripper in [-1, 1])");
+                                " numbers; valid: " + std::to_string(robot.action_size()) + " (" +
+                                std::to_string(arm) + " arm joint targets in rad, then the " +
+                                "gripper in [-1, 1])" +
+                                (robot.name == "panda" ? "" : " for robot " + robot.name));
   }
   for (size_t i = 0; i < action.size(); ++i) {
     if (!std::isfinite(action[i])) {
@@ -45,19 +49,20 @@ JointVector ActionToJointTargets(const World& world, const std::vector<double>& 
     }
   }
   JointVector targets{};
-  for (int i = 0; i < kNumArmJoints; ++i) targets[i] = action[i];
-  const double gripper = std::clamp(action[kNumArmJoints], -1.0, 1.0);
+  for (int i = 0; i < arm; ++i) targets[i] = action[i];
+  const double gripper = std::clamp(action[arm], -1.0, 1.0);
   const double finger =
-      kFingerTargetClosed + 0.5 * (gripper + 1.0) * (kFingerTargetOpen - kFingerTargetClosed);
-  targets[7] = targets[8] = finger;
+      robot.finger_closed + 0.5 * (gripper + 1.0) * (robot.finger_open - robot.finger_closed);
+  targets[kFingerSlot] = targets[kFingerSlot + 1] = finger;
   return world.ClampToLimits(targets);
 }
 
 std::array<double, 2> ActionEntryRange(const World& world, int entry) {
-  if (entry == kNumArmJoints) return {-1.0, 1.0};
-  if (entry < 0 || entry > kNumArmJoints) {
+  const int arm = world.robot().arm_joints;
+  if (entry == arm) return {-1.0, 1.0};
+  if (entry < 0 || entry > arm) {
     throw std::out_of_range("action entry " + std::to_string(entry) + " is not valid; valid: 0.." +
-                            std::to_string(kNumArmJoints));
+                            std::to_string(arm));
   }
   const JointInfo& joint = world.joints()[static_cast<size_t>(entry)];
   return {joint.lower, joint.upper};
@@ -65,7 +70,7 @@ std::array<double, 2> ActionEntryRange(const World& world, int entry) {
 
 std::vector<int> ClampedActionEntries(const World& world, const std::vector<double>& action) {
   std::vector<int> entries;
-  const int n = std::min(static_cast<int>(action.size()), kActionSize);
+  const int n = std::min(static_cast<int>(action.size()), world.robot().action_size());
   for (int i = 0; i < n; ++i) {
     const std::array<double, 2> range = ActionEntryRange(world, i);
     if (action[i] < range[0] || action[i] > range[1]) entries.push_back(i);
@@ -143,7 +148,7 @@ void Simulation::Reset(const JointVector& q) {
   }
   SimTK::Vector& targets = w.controller->UpdTargets(state);
   const JointVector q_clamped = impl_->world->ClampToLimits(q);
-  for (int i = 0; i < kNumJoints; ++i) targets[i] = q_clamped[i];
+  for (size_t i = 0; i < w.slots.size(); ++i) targets[static_cast<int>(i)] = q_clamped[w.slots[i]];
   if (impl_->stepper) {
     impl_->stepper_state = state;
     impl_->stepper->Reset(impl_->stepper_state);
@@ -160,8 +165,9 @@ void Simulation::Step(const std::vector<double>& action) {
   const JointVector targets = ActionToJointTargets(*impl_->world, action);
   SimTK::State& state =
       impl_->stepper ? impl_->stepper_state : impl_->integrator->updAdvancedState();
+  const std::vector<int>& slots = impl_->w().slots;
   SimTK::Vector& t = impl_->w().controller->UpdTargets(state);
-  for (int i = 0; i < kNumJoints; ++i) t[i] = targets[i];
+  for (size_t i = 0; i < slots.size(); ++i) t[static_cast<int>(i)] = targets[slots[i]];
   if (impl_->integrator) impl_->integrator->reinitialize(SimTK::Stage::Dynamics, false);
   Advance();
 }
@@ -210,9 +216,10 @@ RobotObservation Simulation::Robot() const {
 }
 
 JointVector Simulation::Targets() const {
+  const std::vector<int>& slots = impl_->w().slots;
   const SimTK::Vector& t = impl_->w().controller->Targets(impl_->state());
   JointVector out{};
-  for (int i = 0; i < kNumJoints; ++i) out[i] = t[i];
+  for (size_t i = 0; i < slots.size(); ++i) out[slots[i]] = t[static_cast<int>(i)];
   return out;
 }
 

@@ -20,7 +20,7 @@
 namespace wiser::scenes {
 
 struct RobotObservation {
-  JointVector q{};   // 7 arm (rad) + 2 fingers (m)
+  JointVector q{};   // arm (rad), unused zeros, 2 fingers (m): scenes/robot.h
   JointVector qd{};  // rad/s, m/s
   Eigen::Isometry3d X_WTcp = Eigen::Isometry3d::Identity();
 };
@@ -41,22 +41,24 @@ struct ContactReport {
   std::array<Eigen::Vector3d, 2> finger_closing_W{};
 };
 
-// Validates an 8-number pd_joint_pos action and maps it to 9 joint targets.
-// Throws std::invalid_argument naming the index and value for a wrong length
-// or a NaN/Inf entry. The gripper value is clamped to [-1, 1] and mapped
-// linearly to a finger target in [-0.01, 0.04] m; then every target is clamped
-// into the URDF joint limits (so the closed target -0.01 becomes 0.0 m).
+// Validates a pd_joint_pos action (the robot's action_size() numbers: 8 for
+// the Panda, 7 for the xArm6) and maps it to joint targets. Throws
+// std::invalid_argument naming the index and value for a wrong length or a
+// NaN/Inf entry. The gripper value is clamped to [-1, 1] and mapped linearly
+// to a finger target in [finger_closed, finger_open] (the Panda's
+// [-0.01, 0.04] m); then every target is clamped into the URDF joint limits
+// (so the closed target -0.01 becomes 0.0 m).
 JointVector ActionToJointTargets(const World& world, const std::vector<double>& action);
 
-// The entries of an 8-number action that ActionToJointTargets clamps: arm
-// joint i (0..6) whose target lies outside that joint's URDF limits, and 7
-// when the gripper value lies outside [-1, 1] (the closed finger target's own
+// The entries of an action that ActionToJointTargets clamps: arm joint i
+// whose target lies outside that joint's URDF limits, and arm_joints (7 on
+// the Panda) when the gripper value lies outside [-1, 1] (the closed finger target's own
 // clamp to 0 m is by design and not reported). Ascending; empty for an
 // in-range action. Non-finite entries are not reported (ActionToJointTargets
 // refuses them).
 std::vector<int> ClampedActionEntries(const World& world, const std::vector<double>& action);
-// The valid range of action entry 0..7, as [lower, upper]: the URDF limits of
-// arm joint `entry` (rad), [-1, 1] for the gripper (7). Throws
+// The valid range of action entry 0..arm_joints, as [lower, upper]: the URDF
+// limits of arm joint `entry` (rad), [-1, 1] for the gripper (arm_joints). Throws
 // std::out_of_range for another index.
 std::array<double, 2> ActionEntryRange(const World& world, int entry);
 
@@ -74,7 +76,7 @@ class Simulation {
   // and the cubes at rest in their slots. Throws std::invalid_argument for a
   // non-finite q.
   void Reset(const JointVector& q);
-  void Reset() { Reset(JointVector(kResetJoints)); }
+  void Reset() { Reset(world().robot().reset); }
 
   // Applies `action` (see ActionToJointTargets) and advances 1/20 s.
   // Throws std::invalid_argument for a bad action (state unchanged) and

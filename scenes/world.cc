@@ -108,14 +108,15 @@ void JointPdController::calcForce(const SimTK::State& state,
 }
 
 void WorldImpl::SetJointPositions(SimTK::State& state, const JointVector& q) const {
-  for (int i = 0; i < kNumJoints; ++i) {
+  const int n = static_cast<int>(actuated.size());
+  for (int i = 0; i < n; ++i) {
     const BuiltCoordinate& coordinate = robot.coordinates[actuated[i]];
-    double value = q[i];
+    double value = q[slots[i]];
     if (coordinate.mimic_of >= 0) {
       const UrdfJoint& joint = urdf.Joint(coordinate.joint);
-      for (int j = 0; j < kNumJoints; ++j) {
+      for (int j = 0; j < n; ++j) {
         if (actuated[j] == coordinate.mimic_of) {
-          value = joint.mimic->multiplier * q[j] + joint.mimic->offset;
+          value = joint.mimic->multiplier * q[slots[j]] + joint.mimic->offset;
         }
       }
     }
@@ -125,8 +126,8 @@ void WorldImpl::SetJointPositions(SimTK::State& state, const JointVector& q) con
 
 JointVector WorldImpl::JointPositions(const SimTK::State& state) const {
   JointVector q{};
-  for (int i = 0; i < kNumJoints; ++i) {
-    q[i] = matter.getMobilizedBody(robot.coordinates[actuated[i]].body).getOneQ(state, 0);
+  for (size_t i = 0; i < actuated.size(); ++i) {
+    q[slots[i]] = matter.getMobilizedBody(robot.coordinates[actuated[i]].body).getOneQ(state, 0);
   }
   return q;
 }
@@ -155,8 +156,8 @@ std::vector<JointGains> WorldImpl::StopGains(const SimTK::State& state) const {
 
 JointVector WorldImpl::JointVelocities(const SimTK::State& state) const {
   JointVector u{};
-  for (int i = 0; i < kNumJoints; ++i) {
-    u[i] = matter.getMobilizedBody(robot.coordinates[actuated[i]].body).getOneU(state, 0);
+  for (size_t i = 0; i < actuated.size(); ++i) {
+    u[slots[i]] = matter.getMobilizedBody(robot.coordinates[actuated[i]].body).getOneU(state, 0);
   }
   return u;
 }
@@ -336,8 +337,10 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
   std::shared_ptr<World> world(new World());
   internal::WorldImpl& w = *world->impl_;
   w.description = description;
+  w.robot_spec = RobotByName(description.robot);
+  const RobotSpec& spec = w.robot_spec;
   const std::string urdf_path =
-      description.robot_urdf.empty() ? BundledPandaUrdf() : description.robot_urdf;
+      description.robot_urdf.empty() ? spec.urdf_path : description.robot_urdf;
   w.urdf = LoadUrdf(urdf_path);
 
   // Textures first: a bad picture fails before any physics is built.
@@ -355,13 +358,13 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
   SimTK::Force::Gravity(w.forces, w.matter, -SimTK::ZAxis, 9.81);
   MultibodyBuildOptions build_options;
   build_options.X_WRoot =
-      SimTK::Transform(SimTK::Vec3(kRobotBase.x(), kRobotBase.y(), kRobotBase.z()));
+      SimTK::Transform(SimTK::Vec3(spec.p_WBase.x(), spec.p_WBase.y(), spec.p_WBase.z()));
   {
-    // Arm joints in URDF order are the first 7 revolute joints.
+    // Arm joints in URDF order are the first revolute joints.
     int arm_index = 0;
     for (const auto& joint : w.urdf.joints) {
       if (joint.type == JointType::kRevolute || joint.type == JointType::kContinuous) {
-        if (arm_index < kNumArmJoints) {
+        if (arm_index < spec.arm_joints) {
           build_options.armature[joint.name] = description.physics.armature[arm_index];
         }
         ++arm_index;
@@ -372,22 +375,26 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
   build_options.mimic_constraints = description.physics.mimic_constraint;
   w.robot = AddUrdfRobot(w.urdf, w.matter, w.forces, build_options);
 
-  // Actuated joints: 7 revolute arm joints then 2 prismatic fingers.
+  // Actuated joints: the revolute arm joints then 2 prismatic fingers.
   std::vector<int> arm, fingers;
   for (size_t i = 0; i < w.robot.coordinates.size(); ++i) {
     (w.robot.coordinates[i].type == JointType::kPrismatic ? fingers : arm)
         .push_back(static_cast<int>(i));
   }
-  if (arm.size() != kNumArmJoints || fingers.size() != 2) {
-    throw std::runtime_error("urdf: " + urdf_path + ": has " + std::to_string(arm.size()) +
-                             " revolute and " + std::to_string(fingers.size()) +
-                             " prismatic joints; valid: 7 arm joints and 2 finger joints");
+  if (static_cast<int>(arm.size()) != spec.arm_joints || fingers.size() != 2) {
+    throw std::runtime_error(
+        "urdf: " + urdf_path + ": has " + std::to_string(arm.size()) + " revolute and " +
+        std::to_string(fingers.size()) + " prismatic joints; valid for robot '" + spec.name +
+        "': " + std::to_string(spec.arm_joints) + " arm joints and 2 finger joints");
   }
   w.actuated = arm;
   w.actuated.insert(w.actuated.end(), fingers.begin(), fingers.end());
-  for (int i = 0; i < kNumJoints; ++i) {
+  for (int i = 0; i < spec.arm_joints; ++i) w.slots.push_back(i);
+  w.slots.push_back(kFingerSlot);
+  w.slots.push_back(kFingerSlot + 1);
+  for (size_t i = 0; i < w.actuated.size(); ++i) {
     const auto& c = w.robot.coordinates[w.actuated[i]];
-    w.joints[i] = JointInfo{c.joint, c.lower, c.upper};
+    w.joints[w.slots[i]] = JointInfo{c.joint, c.lower, c.upper};
   }
   const auto required_link = [&](const std::string& name, const std::string& role) {
     try {
@@ -397,8 +404,8 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
                               role + "); " + e.what());
     }
   };
-  w.tcp = required_link("panda_hand_tcp", "the TCP frame");
-  w.wrist_camera = required_link("panda_wrist_camera", "the wrist camera frame");
+  w.tcp = required_link(spec.tcp_link, "the TCP frame");
+  w.wrist_camera = required_link(spec.wrist_camera_link, "the wrist camera frame");
 
   // Cubes: free bodies.
   const double h = 0.5 * kCubeEdge;
@@ -510,7 +517,7 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
 
   w.system.realizeTopology();
   w.default_state = w.system.getDefaultState();
-  w.SetJointPositions(w.default_state, JointVector(kResetJoints));
+  w.SetJointPositions(w.default_state, spec.reset);
   for (int c = 0; c < kNumCubes; ++c) {
     const Eigen::Vector3d p = CubeRestPosition(c);
     w.matter.getMobilizedBody(w.cubes[c])
@@ -521,11 +528,13 @@ std::shared_ptr<const World> World::Build(const SceneDescription& description) {
 }
 
 const SceneDescription& World::description() const { return impl_->description; }
+const RobotSpec& World::robot() const { return impl_->robot_spec; }
 const SceneVisuals& World::visuals() const { return impl_->visuals; }
 const std::vector<SegmentInfo>& World::segments() const { return impl_->segments; }
 const std::array<JointInfo, kNumJoints>& World::joints() const { return impl_->joints; }
 
 JointVector World::ClampToLimits(const JointVector& q) const {
+  // Unused slots have the limits [0, 0]: they clamp to zero.
   JointVector out = q;
   for (int i = 0; i < kNumJoints; ++i) {
     out[i] = std::clamp(q[i], impl_->joints[i].lower, impl_->joints[i].upper);
@@ -597,14 +606,16 @@ Eigen::Matrix<double, 6, kNumArmJoints> RobotKinematics::TcpJacobian() const {
   const auto& w = impl_->world->impl();
   SimTK::Matrix J;
   w.matter.calcFrameJacobian(impl_->state, w.tcp.body, w.tcp.X_BL.p(), J);
-  Eigen::Matrix<double, 6, kNumArmJoints> out;
-  for (int i = 0; i < kNumArmJoints; ++i) {
+  Eigen::Matrix<double, 6, kNumArmJoints> out = Eigen::Matrix<double, 6, kNumArmJoints>::Zero();
+  for (int i = 0; i < w.robot_spec.arm_joints; ++i) {
     const auto& mobod = w.matter.getMobilizedBody(w.robot.coordinates[w.actuated[i]].body);
     const int u = mobod.getFirstUIndex(impl_->state);
     for (int r = 0; r < 6; ++r) out(r, i) = J(r, u);
   }
   return out;
 }
+
+int RobotKinematics::arm_joints() const { return impl_->world->robot().arm_joints; }
 
 std::vector<Eigen::Isometry3d> RobotKinematics::VisualPoses() const {
   return impl_->world->impl().VisualPoses(impl_->state);

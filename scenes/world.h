@@ -16,11 +16,10 @@
 #include <Eigen/Geometry>
 
 #include "scenes/layout.h"
+#include "scenes/robot.h"
 #include "scenes/visual.h"
 
 namespace wiser::scenes {
-
-using JointVector = std::array<double, kNumJoints>;  // 7 arm (rad) + 2 fingers (m)
 
 struct CubeSpec {
   std::string name;              // e.g. "red"; used in messages and segment names
@@ -81,7 +80,8 @@ struct PhysicsOptions {
   double sleep_speed_m_s = 0.002;  // "at rest": centre speed below this
   double sleep_spin_rad_s = 0.05;  // and angular speed below this
   // Reflected rotor inertia of arm joints 1..7, kg m^2: the values Franka
-  // publishes for its FR3 drives (docs/simulation.md).
+  // publishes for its FR3 drives (docs/simulation.md). A robot with fewer arm
+  // joints takes the first ones (the xArm6: scenes/robots/xarm6/README.md).
   std::array<double, kNumArmJoints> armature = {0.605721456, 0.605721456, 0.462474144, 0.462474144,
                                                 0.205544064, 0.205544064, 0.205544064};
   double finger_armature = 0.2;  // kg per finger, reflected mass of the gripper drive
@@ -100,7 +100,8 @@ struct PhysicsOptions {
 };
 
 struct SceneDescription {
-  std::string robot_urdf;             // empty = the bundled Panda
+  std::string robot = "panda";        // a RobotByName name (scenes/robot.h)
+  std::string robot_urdf;             // empty = the robot's bundled URDF
   std::vector<CubeSpec> cubes;        // exactly kNumCubes, slot order (image-left first)
   std::vector<PictureSpec> pictures;  // exactly kNumPictures, slot order
   int wrist_width = 128;
@@ -145,6 +146,8 @@ class World {
   World& operator=(const World&) = delete;
 
   const SceneDescription& description() const;
+  // The robot this world was built with (description().robot).
+  const RobotSpec& robot() const;
   const SceneVisuals& visuals() const;
   const std::vector<SegmentInfo>& segments() const;
   const std::array<JointInfo, kNumJoints>& joints() const;
@@ -170,19 +173,22 @@ class RobotKinematics {
   explicit RobotKinematics(std::shared_ptr<const World> world);
   ~RobotKinematics();
 
-  // Sets the 9 joint positions (fingers: the mimic follower is set from the
-  // leader) and computes positions.
+  // Sets the joint positions (unused slots ignored; fingers: the mimic
+  // follower is set from the leader) and computes positions.
   void SetJoints(const JointVector& q);
 
   // Pose of a URDF link frame in W. Throws std::out_of_range for an unknown
   // link, listing the valid names.
   Eigen::Isometry3d LinkPose(const std::string& link) const;
-  Eigen::Isometry3d TcpPose() const;          // panda_hand_tcp (the TCP frame)
+  Eigen::Isometry3d TcpPose() const;          // the robot's TCP frame (RobotSpec::tcp_link)
   Eigen::Isometry3d WristCameraPose() const;  // camera frame, OpenCV convention
 
-  // Jacobian of the TCP frame w.r.t. the 7 arm joints, in W: rows 0-2 angular
-  // velocity, rows 3-5 linear velocity of the TCP origin.
+  // Jacobian of the TCP frame w.r.t. the arm joints, in W: rows 0-2 angular
+  // velocity, rows 3-5 linear velocity of the TCP origin; column i is arm
+  // joint i, columns from robot().arm_joints on are zero.
   Eigen::Matrix<double, 6, kNumArmJoints> TcpJacobian() const;
+  // The robot's number of arm joints (world robot().arm_joints).
+  int arm_joints() const;
 
   // One pose per SceneVisuals body: robot links at this configuration, every
   // other body at its reset pose. For robot-only renders.

@@ -67,7 +67,9 @@ struct WorldImpl {
   SimTK::GeneralForceSubsystem forces{system};
   BuiltRobot robot;
   std::vector<SimTK::MobilizedBodyIndex> cubes;
-  std::vector<int> actuated;  // indices into robot.coordinates: 7 arm + 2 fingers
+  RobotSpec robot_spec;
+  std::vector<int> actuated;  // indices into robot.coordinates: the arm joints, then 2 fingers
+  std::vector<int> slots;     // the JointVector slot of each actuated entry
   const JointPdController* controller = nullptr;  // owned by `forces`
   const PenaltyContact* contact = nullptr;        // owned by `forces`
   SceneVisuals visuals;
@@ -81,7 +83,7 @@ struct WorldImpl {
   // bottom points carry its weight): where sleeping cubes start.
   double cube_rest_z = kCubeZ;
 
-  // Writes q (9) into `state` (mimic follower set from its leader).
+  // Writes q's used slots into `state` (mimic follower set from its leader).
   void SetJointPositions(SimTK::State& state, const JointVector& q) const;
   JointVector JointPositions(const SimTK::State& state) const;
   // The gains of the joint-limit stops that are engaged at `state`

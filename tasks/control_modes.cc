@@ -10,8 +10,6 @@
 namespace wiser::tasks {
 namespace {
 
-using scenes::kNumArmJoints;
-
 // ManiSkill 3's Panda defaults (mani_skill/agents/robots/panda/panda.py).
 constexpr double kJointDeltaRad = 0.1;  // pd_joint_delta_pos: lower -0.1, upper 0.1
 constexpr double kEeDeltaM = 0.1;       // pd_ee_delta_pose: pos_lower -0.1, pos_upper 0.1
@@ -41,10 +39,6 @@ double Clip(double v, double low, double high, int entry, std::vector<int>* clip
   }
   return v;
 }
-
-// The robot base frame B is the world frame translated to the robot's base
-// (the Panda is mounted unrotated), so rotations are the same in B and W.
-Eigen::Vector3d ToBase(const Eigen::Vector3d& p_W) { return p_W - scenes::kRobotBase; }
 
 }  // namespace
 
@@ -86,13 +80,19 @@ ControlMode ParseControlMode(const std::string& name) {
                               "' is not valid; valid: " + ControlModeNames() + " (or OSC_POSE)");
 }
 
-int ActionSize(ControlMode mode) { return IsEndEffectorMode(mode) ? 7 : scenes::kActionSize; }
+int ActionSize(ControlMode mode, const scenes::RobotSpec& robot) {
+  return IsEndEffectorMode(mode) ? 7 : robot.action_size();
+}
+
+int ActionSize(ControlMode mode) { return ActionSize(mode, scenes::PandaRobot()); }
 
 std::vector<std::array<double, 2>> ActionBounds(ControlMode mode, const scenes::World& world) {
-  std::vector<std::array<double, 2>> bounds(static_cast<size_t>(ActionSize(mode)),
+  std::vector<std::array<double, 2>> bounds(static_cast<size_t>(ActionSize(mode, world.robot())),
                                             std::array<double, 2>{-1.0, 1.0});
   if (mode == ControlMode::kPdJointPos) {
-    for (int i = 0; i < kNumArmJoints; ++i) bounds[i] = scenes::ActionEntryRange(world, i);
+    for (int i = 0; i < world.robot().arm_joints; ++i) {
+      bounds[i] = scenes::ActionEntryRange(world, i);
+    }
   } else if (mode == ControlMode::kPdEePose) {
     for (int i = 0; i < 3; ++i) bounds[i] = {-kEePoseBoxM, kEePoseBoxM};
     for (int i = 3; i < 6; ++i) bounds[i] = {-scenes::kPi, scenes::kPi};
@@ -101,12 +101,13 @@ std::vector<std::array<double, 2>> ActionBounds(ControlMode mode, const scenes::
 }
 
 std::string ActionEntryName(ControlMode mode, const scenes::World& world, int entry) {
-  if (entry < 0 || entry >= ActionSize(mode)) {
+  const int size = ActionSize(mode, world.robot());
+  if (entry < 0 || entry >= size) {
     throw std::out_of_range("control mode " + std::string(ControlModeName(mode)) + ": entry " +
                             std::to_string(entry) + " is not valid; valid: 0.." +
-                            std::to_string(ActionSize(mode) - 1));
+                            std::to_string(size - 1));
   }
-  if (entry == ActionSize(mode) - 1) return "gripper";
+  if (entry == size - 1) return "gripper";
   if (!IsEndEffectorMode(mode)) {
     return "joint " + std::to_string(entry + 1) + " (" +
            world.joints()[static_cast<size_t>(entry)].name + ")";
@@ -145,12 +146,12 @@ ConvertedAction ActionController::Convert(const std::vector<double>& action,
   ConvertedAction out;
   if (mode_ == ControlMode::kPdJointPos) {
     out.joint_action = action;
-    if (action.size() == static_cast<size_t>(scenes::kActionSize)) {
+    if (action.size() == static_cast<size_t>(world_->robot().action_size())) {
       out.clipped = scenes::ClampedActionEntries(*world_, action);
     }
     return out;
   }
-  const int n = ActionSize(mode_);
+  const int n = ActionSize(mode_, world_->robot());
   if (static_cast<int>(action.size()) != n) {
     std::string entries;
     for (int i = 0; i < n; ++i) entries += (i ? ", " : "") + ActionEntryName(mode_, *world_, i);
@@ -169,17 +170,18 @@ ConvertedAction ActionController::Convert(const std::vector<double>& action,
   const std::vector<std::array<double, 2>> bounds = ActionBounds(mode_, *world_);
   std::vector<int>& clipped = out.clipped;
   const scenes::JointVector q = sim.Robot().q;
-  out.joint_action.assign(scenes::kActionSize, 0.0);
+  const int arm = world_->robot().arm_joints;
+  out.joint_action.assign(static_cast<size_t>(world_->robot().action_size()), 0.0);
   double gripper = Clip(action[n - 1], -1, 1, n - 1, &clipped);
   if (mode_ == ControlMode::kPdJointDeltaPos) {
     scenes::JointVector target = q;
-    for (int i = 0; i < kNumArmJoints; ++i) {
+    for (int i = 0; i < arm; ++i) {
       target[i] = q[i] + kJointDeltaRad * Clip(action[i], -1, 1, i, &clipped);
     }
     std::sort(clipped.begin(), clipped.end());
     target = world_->ClampToLimits(target);
-    for (int i = 0; i < kNumArmJoints; ++i) out.joint_action[i] = target[i];
-    out.joint_action[kNumArmJoints] = gripper;
+    for (int i = 0; i < arm; ++i) out.joint_action[i] = target[i];
+    out.joint_action[arm] = gripper;
     return out;
   }
 
@@ -214,15 +216,16 @@ ConvertedAction ActionController::Convert(const std::vector<double>& action,
       angles[i] = Clip(action[3 + i], bounds[3 + i][0], bounds[3 + i][1], 3 + i, &clipped);
     }
     X_WTarget.linear() = EulerXyzToMatrix(angles);
-    X_WTarget.translation() = p_B + scenes::kRobotBase;
+    // The base frame B is W translated to the robot's base (mounted unrotated).
+    X_WTarget.translation() = p_B + world_->robot().p_WBase;
   }
   std::sort(clipped.begin(), clipped.end());
   const scenes::IkResult ik =
       scenes::SolveTcpPose(*kinematics_, world_->joints(), X_WTarget, q, options_.ik);
   const scenes::JointVector held = sim.Targets();
   out.ik_failed = !ik.converged;
-  for (int i = 0; i < kNumArmJoints; ++i) out.joint_action[i] = ik.converged ? ik.q[i] : held[i];
-  out.joint_action[kNumArmJoints] = gripper;
+  for (int i = 0; i < arm; ++i) out.joint_action[i] = ik.converged ? ik.q[i] : held[i];
+  out.joint_action[arm] = gripper;
   return out;
 }
 
@@ -236,18 +239,20 @@ std::vector<double> ActionController::ToJointAction(const std::vector<double>& a
 
 std::vector<double> ActionController::ActionTowards(const std::vector<double>& joint_action,
                                                     const scenes::Simulation& sim) {
-  if (joint_action.size() != static_cast<size_t>(scenes::kActionSize)) {
-    throw std::invalid_argument("control mode: ActionTowards needs an 8-number joint action, got " +
-                                std::to_string(joint_action.size()) + " numbers");
+  const int arm = world_->robot().arm_joints;
+  if (joint_action.size() != static_cast<size_t>(world_->robot().action_size())) {
+    throw std::invalid_argument(
+        "control mode: ActionTowards needs a " + std::to_string(world_->robot().action_size()) +
+        "-number joint action, got " + std::to_string(joint_action.size()) + " numbers");
   }
   if (mode_ == ControlMode::kPdJointPos) return joint_action;
-  const int n = ActionSize(mode_);
+  const int n = ActionSize(mode_, world_->robot());
   std::vector<double> out(static_cast<size_t>(n), 0.0);
-  const double gripper = std::clamp(joint_action[kNumArmJoints], -1.0, 1.0);
+  const double gripper = std::clamp(joint_action[arm], -1.0, 1.0);
   out[n - 1] = gripper;
   const scenes::JointVector q = sim.Robot().q;
   if (mode_ == ControlMode::kPdJointDeltaPos) {
-    for (int i = 0; i < kNumArmJoints; ++i) {
+    for (int i = 0; i < arm; ++i) {
       out[i] = std::clamp((joint_action[i] - q[i]) / kJointDeltaRad, -1.0, 1.0);
     }
     return out;
@@ -255,7 +260,7 @@ std::vector<double> ActionController::ActionTowards(const std::vector<double>& j
   kinematics_->SetJoints(q);
   const Eigen::Isometry3d X_WTcp = kinematics_->TcpPose();
   scenes::JointVector q_goal = q;
-  for (int i = 0; i < kNumArmJoints; ++i) q_goal[i] = joint_action[i];
+  for (int i = 0; i < arm; ++i) q_goal[i] = joint_action[i];
   kinematics_->SetJoints(q_goal);
   const Eigen::Isometry3d X_WGoal = kinematics_->TcpPose();
   const Eigen::Vector3d dp = X_WGoal.translation() - X_WTcp.translation();
@@ -271,7 +276,7 @@ std::vector<double> ActionController::ActionTowards(const std::vector<double>& j
     const Eigen::Vector3d rot = aa.axis() * aa.angle() / kOscDeltaRad;
     for (int i = 0; i < 3; ++i) out[3 + i] = std::clamp(rot[i], -1.0, 1.0);
   } else {  // kPdEePose
-    const Eigen::Vector3d p_B = ToBase(X_WGoal.translation());
+    const Eigen::Vector3d p_B = X_WGoal.translation() - world_->robot().p_WBase;
     const Eigen::Vector3d angles = MatrixToEulerXyz(X_WGoal.linear());
     for (int i = 0; i < 3; ++i) out[i] = std::clamp(p_B[i], -kEePoseBoxM, kEePoseBoxM);
     for (int i = 0; i < 3; ++i) out[3 + i] = angles[i];

@@ -64,7 +64,10 @@ ControlMode ParseControlMode(const std::string& name);
 // "pd_joint_pos, pd_joint_delta_pos, pd_ee_delta_pose, pd_ee_pose, osc_pose".
 std::string ControlModeNames();
 
-// Numbers per action row: 8 for the joint modes, 7 for the end-effector ones.
+// Numbers per action row: the robot's action_size() for the joint modes (8 on
+// the Panda, 7 on the xArm6), 7 for the end-effector ones.
+int ActionSize(ControlMode mode, const scenes::RobotSpec& robot);
+// The Panda's (8 numbers in the joint modes).
 int ActionSize(ControlMode mode);
 // The valid range [low, high] of each input entry (what a gymnasium Box's
 // low / high would be): joint limits (rad) and [-1, 1] for pd_joint_pos,

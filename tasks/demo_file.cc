@@ -284,6 +284,7 @@ void DemoFileWriter::Add(const DemoTrajectory& t, const CompressedDemoImages& im
   WriteNumberAttribute(g, "seed", H5T_NATIVE_UINT64, &t.seed, 1, where);
   WriteNumberAttribute(g, "episode", H5T_NATIVE_INT, &t.episode, 1, where);
   WriteNumberAttribute(g, "physics_version", H5T_NATIVE_INT, &t.physics_version, 1, where);
+  if (t.robot != "panda") WriteStringAttribute(g, "robot", t.robot, where);
   WriteNumberAttribute(g, "start_joint_positions", H5T_NATIVE_DOUBLE,
                        t.start_joint_positions.data(), t.start_joint_positions.size(), where);
   WriteCompressedDataset(g, "main_rgb", H5T_NATIVE_UINT8, 1, images.main_rgb, {T, mh, mw, 3},
@@ -296,7 +297,8 @@ void DemoFileWriter::Add(const DemoTrajectory& t, const CompressedDemoImages& im
                          images.main_segmentation, {T, mh, mw}, where);
   WriteDataset(g, "joint_positions", H5T_NATIVE_DOUBLE, t.joint_positions, {T, 9}, where);
   WriteDataset(g, "joint_velocities", H5T_NATIVE_DOUBLE, t.joint_velocities, {T, 9}, where);
-  WriteDataset(g, "actions", H5T_NATIVE_DOUBLE, t.actions, {T, 8}, where);
+  WriteDataset(g, "actions", H5T_NATIVE_DOUBLE, t.actions, {T, static_cast<hsize_t>(t.action_size)},
+               where);
   WriteDataset(g, "tcp_pose", H5T_NATIVE_DOUBLE, t.tcp_pose, {T, 7}, where);
   WriteDataset(g, "grasp", H5T_NATIVE_UINT8, t.grasp, {T}, where);
   WriteDataset(g, "reach", H5T_NATIVE_UINT8, t.reach, {T}, where);
@@ -363,6 +365,8 @@ DemoTrajectory ReadDemoTrajectory(const std::string& path, const std::string& gr
   std::vector<hsize_t> dims;
   t.actions = ReadDataset<double>(g, "actions", H5T_NATIVE_DOUBLE, &dims, where);
   t.frames = dims.empty() ? 0 : static_cast<int>(dims[0]);
+  if (dims.size() == 2) t.action_size = static_cast<int>(dims[1]);
+  if (H5Aexists(g, "robot") > 0) t.robot = ReadStringAttribute(g, "robot", where);
   t.joint_positions = ReadDataset<double>(g, "joint_positions", H5T_NATIVE_DOUBLE, nullptr, where);
   t.joint_velocities =
       ReadDataset<double>(g, "joint_velocities", H5T_NATIVE_DOUBLE, nullptr, where);

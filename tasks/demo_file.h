@@ -10,7 +10,8 @@
 //   main_segmentation   uint16  [T, 224, 448]     ids as in segments (file attribute)
 //   joint_positions     float64 [T, 9]
 //   joint_velocities    float64 [T, 9]
-//   actions             float64 [T, 8]            exactly what was executed
+//   actions             float64 [T, A]            exactly what was executed (A = 8 on the
+//                                                 Panda, 7 on the xArm6)
 //   tcp_pose            float64 [T, 7]            x, y, z, qw, qx, qy, qz (before the step:
 //                                                 the TCP of joint_positions[t], shown in frame t)
 //   grasp, reach, success  uint8 [T]              metrics after each step
@@ -46,6 +47,11 @@ struct DemoTrajectory {
   std::vector<double> start_joint_positions;  // 9
   std::string final_state_hash;               // 16 hex digits
   int physics_version = 0;                    // the simulator's (scenes/world.h)
+  // The robot that demonstrated (scenes/robot.h) and its action width: 8 on
+  // the Panda, 7 on the xArm6. Files store a "robot" attribute only for a
+  // robot other than the Panda (files from before it are the Panda's).
+  std::string robot = "panda";
+  int action_size = 8;
   int frames = 0;
   int main_width = 0, main_height = 0, wrist_width = 0, wrist_height = 0;
   std::vector<std::uint8_t> main_rgb, wrist_rgb, main_robot_only_rgb;

@@ -20,7 +20,7 @@ std::vector<GraspCheckStep> PlanGraspCheck(std::shared_ptr<const scenes::World> 
                                 " is invalid; valid: 0..3");
   }
   scenes::RobotKinematics kinematics(world);
-  const JointVector q_reset(scenes::kResetJoints);
+  const JointVector q_reset = world->robot().reset;
   const Eigen::Matrix3d R_down = TopDownGraspRotation(kinematics, q_reset);
   const Eigen::Vector3d p_cube0 = scenes::CubeRestPosition(options.cube_slot);
   const Eigen::Vector3d up(0, 0, 1), side(0, 1, 0);
@@ -75,7 +75,7 @@ GraspCheckResult RunGraspCheck(scenes::Simulation& sim, std::shared_ptr<const sc
       const auto contacts = sim.Contacts();
       grip_sum += 0.5 * (contacts.finger_cube_normal_N[0][options.cube_slot] +
                          contacts.finger_cube_normal_N[1][options.cube_slot]);
-      gap_sum += robot.q[7] + robot.q[8];
+      gap_sum += robot.q[scenes::kFingerSlot] + robot.q[scenes::kFingerSlot + 1];
       ++grip_samples;
     }
     if (w == 5) {

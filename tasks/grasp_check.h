@@ -47,7 +47,7 @@ enum class GraspPhase { kAbove, kDown, kClose, kLift, kCarry, kHold, kLower, kOp
 
 struct GraspCheckStep {
   GraspPhase phase = GraspPhase::kAbove;
-  std::vector<double> action;  // 8 numbers, pd_joint_pos
+  std::vector<double> action;  // pd_joint_pos (the robot's action_size() numbers)
 };
 
 // The check's action sequence, from IK at the waypoints and smooth joint-space

@@ -18,6 +18,7 @@ scenes::SceneDescription DescribeScene(const Scene& scene, const std::string& pi
 
 std::shared_ptr<const scenes::World> BuildWorld(const Scene& scene, const WorldOptions& options) {
   scenes::SceneDescription description = DescribeScene(scene, options.picture_cache);
+  description.robot = options.robot;
   description.wrist_width = description.wrist_height = options.wrist_size;
   description.physics = options.physics;
   return scenes::World::Build(description);
@@ -38,18 +39,20 @@ std::uint64_t MixSeed(std::uint64_t seed, const std::string& text, std::uint64_t
   return splitmix(splitmix(splitmix(seed) ^ h) ^ index);
 }
 
-scenes::JointVector DemoStart(const TaskId& task, int episode, std::uint64_t seed) {
-  scenes::JointVector q(scenes::kResetJoints);
+scenes::JointVector DemoStart(const TaskId& task, int episode, std::uint64_t seed,
+                              const scenes::RobotSpec& robot) {
+  scenes::JointVector q = robot.reset;
   if (episode == 0) return q;
   std::mt19937_64 rng(MixSeed(seed, task.ToString(), static_cast<std::uint64_t>(episode)));
   // Box-Muller on the raw generator: std::normal_distribution's algorithm is
   // left to the standard library, this is the same everywhere.
-  for (int i = 0; i < scenes::kNumArmJoints; i += 2) {
+  const int arm = robot.arm_joints;
+  for (int i = 0; i < arm; i += 2) {
     const double u1 = (static_cast<double>(rng() >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
     const double u2 = static_cast<double>(rng() >> 11) * 0x1.0p-53;          // [0, 1)
     const double r = std::sqrt(-2.0 * std::log(u1));
     q[i] += kDemoStartNoiseRad * r * std::cos(2.0 * scenes::kPi * u2);
-    if (i + 1 < scenes::kNumArmJoints) {
+    if (i + 1 < arm) {
       q[i + 1] += kDemoStartNoiseRad * r * std::sin(2.0 * scenes::kPi * u2);
     }
   }

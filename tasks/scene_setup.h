@@ -20,6 +20,7 @@ struct WorldOptions {
   std::string picture_cache;       // folder for generated pictures (pictures.h)
   scenes::PhysicsOptions physics;  // a run's: PhysicsOptions::ForVersion(version)
   int wrist_size = scenes::SceneDescription{}.wrist_width;  // wrist camera width = height (px)
+  std::string robot = scenes::SceneDescription{}.robot;     // a scenes::RobotByName name
 };
 
 // The one way to build the world of a catalog scene: DescribeScene, then the
@@ -33,7 +34,10 @@ inline constexpr double kDemoStartNoiseRad = 0.05;
 // exact reset pose; others add N(0, 0.05 rad) to each arm joint (fingers
 // open), from a generator seeded by (seed, task id, episode) alone, so a start
 // depends on neither order nor sharding.
-scenes::JointVector DemoStart(const TaskId& task, int episode, std::uint64_t seed);
+// `robot`'s arm joints and reset pose (the Panda's noise draws are what they
+// always were: the pairs of draws run over its 7 joints).
+scenes::JointVector DemoStart(const TaskId& task, int episode, std::uint64_t seed,
+                              const scenes::RobotSpec& robot);
 
 // A 64-bit seed from (seed, text, index): FNV-1a of the text mixed with
 // SplitMix64. Same inputs, same seed, on every platform.

@@ -49,7 +49,7 @@ std::vector<PlannedStep> PlanThroughWaypoints(
       const double s = 0.5 - 0.5 * std::cos(scenes::kPi * k / wp.steps);
       PlannedStep step;
       step.waypoint = static_cast<int>(w);
-      for (int i = 0; i < scenes::kNumArmJoints; ++i) {
+      for (int i = 0; i < kinematics.arm_joints(); ++i) {
         step.action.push_back(q_prev[i] + s * (ik.q[i] - q_prev[i]));
       }
       step.action.push_back(wp.gripper);

@@ -25,7 +25,7 @@ struct TcpWaypoint {
 
 struct PlannedStep {
   int waypoint = 0;            // index of the waypoint this step moves towards
-  std::vector<double> action;  // 8 numbers, pd_joint_pos
+  std::vector<double> action;  // pd_joint_pos: arm targets, then the gripper
 };
 
 // Gripper pointing straight down with the fingers closing along world x (so an

@@ -14,6 +14,7 @@
 
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
+#include "benchmark/cli/scene_flags.h"
 #include "benchmark/cli/task_flags.h"
 #include "benchmark/demo_recorder.h"
 #include "benchmark/progress.h"
@@ -42,11 +43,12 @@ std::string SegmentsJson(const scenes::World& world) {
 }
 
 void WriteIndex(const std::string& dir, const std::vector<FileJob>& files,
-                const tasks::Catalog& catalog, std::uint64_t seed) {
+                const tasks::Catalog& catalog, std::uint64_t seed, const std::string& robot) {
   nlohmann::ordered_json index;
   index["schema_version"] = 1;
   index["catalog_version"] = catalog.version;
   index["physics_version"] = scenes::kLatestPhysicsVersion;
+  index["robot"] = robot;
   index["seed"] = seed;
   nlohmann::ordered_json entries = nlohmann::ordered_json::array();
   for (const FileJob& f : files) {
@@ -72,14 +74,16 @@ void WriteIndex(const std::string& dir, const std::vector<FileJob>& files,
 }
 
 // Is `path` a finished file holding exactly `groups`, recorded with the
-// latest physics version? (A file of another version is recorded again.)
-bool IsComplete(const std::string& path, const std::vector<std::string>& groups) {
+// latest physics version by `robot`? (A file of another version or robot is
+// recorded again.)
+bool IsComplete(const std::string& path, const std::vector<std::string>& groups,
+                const std::string& robot) {
   if (!std::filesystem::exists(path)) return false;
   try {
-    return tasks::ListDemoTrajectories(path) == groups &&
-           (groups.empty() ||
-            tasks::ReadDemoTrajectory(path, groups.front(), false).physics_version ==
-                scenes::kLatestPhysicsVersion);
+    if (tasks::ListDemoTrajectories(path) != groups) return false;
+    if (groups.empty()) return true;
+    const tasks::DemoTrajectory first = tasks::ReadDemoTrajectory(path, groups.front(), false);
+    return first.physics_version == scenes::kLatestPhysicsVersion && first.robot == robot;
   } catch (const std::exception&) {
     return false;
   }
@@ -103,6 +107,8 @@ int DemosCommand(const std::vector<std::string>& args) {
   flags.AddInt("jobs", &jobs, "worker processes, each with its own simulator and renderer", 1, 64);
   flags.AddInt("seed", &seed, "seed of the start noise", 0, 1 << 30);
   flags.AddInt("wrist-size", &wrist_size, "wrist camera width and height", 16, 2048);
+  std::string robot = "panda";
+  AddRobotFlag(flags, &robot);
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
     return 0;
@@ -112,7 +118,7 @@ int DemosCommand(const std::vector<std::string>& args) {
   const auto selected = task_flags.SelectOrExplain(catalog);
   std::filesystem::create_directories(out_dir);
   WriteSceneFacts(task_flags.picture_cache, wrist_size,
-                  (std::filesystem::path(out_dir) / "scene_facts.json").string());
+                  (std::filesystem::path(out_dir) / "scene_facts.json").string(), robot);
 
   std::vector<FileJob> files;
   for (const tasks::Scene& scene : catalog.scenes) {
@@ -140,7 +146,7 @@ int DemosCommand(const std::vector<std::string>& args) {
   std::vector<size_t> todo;
   for (size_t i = 0; i < files.size(); ++i) {
     total += files[i].groups.size();
-    if (IsComplete(files[i].path, files[i].groups)) {
+    if (IsComplete(files[i].path, files[i].groups, robot)) {
       kept += files[i].groups.size();
     } else {
       todo.push_back(i);
@@ -172,6 +178,7 @@ int DemosCommand(const std::vector<std::string>& args) {
     tasks::WorldOptions options;
     options.picture_cache = task_flags.picture_cache;
     options.wrist_size = wrist_size;
+    options.robot = robot;
     const auto world = tasks::BuildWorld(*job.scene, options);
     scenes::Simulation sim(world);
     scenes::Renderer renderer(world->visuals());
@@ -191,7 +198,7 @@ int DemosCommand(const std::vector<std::string>& args) {
   };
   const auto on_message = [&](int, const std::string& message) {
     if (message == "f") {
-      WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
+      WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed), robot);
       return;
     }
     char success = '0';
@@ -209,7 +216,7 @@ int DemosCommand(const std::vector<std::string>& args) {
     progress.Update(done, failures > 0 ? std::to_string(failures) + " not successful" : "");
   };
   common::ProcessParallelFor(todo.size(), jobs, record_file, on_message);
-  WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed));
+  WriteIndex(out_dir, files, catalog, static_cast<std::uint64_t>(seed), robot);
   const double wall_s = wall.seconds();
   progress.Finish();
   std::printf(

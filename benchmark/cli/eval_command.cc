@@ -47,6 +47,7 @@ int EvalCommand(const std::vector<std::string>& args) {
     c.policy = policy;
     if (c.replan_steps > 0) builtin.options.mpc.replan_steps = c.replan_steps;
     builtin.options.physics_version = c.physics_version;
+    builtin.options.robot = c.robot;
     factory = builtin.Factory(policy, catalog, c.picture_cache);
     if (c.label.empty()) c.label = builtin.DefaultLabel(policy);
   } else if (policy.rfind("ws://", 0) == 0 || policy.rfind("wss://", 0) == 0) {

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "benchmark/cli/scene_flags.h"
 #include "tasks/control_modes.h"
 
 namespace wiser::benchmark {
@@ -30,6 +31,7 @@ void EvalFlags::Register(FlagParser& flags) {
   flags.AddInt("physics-version", &config.physics_version,
                "physics version to simulate with (recorded in run.json; replay uses the run's)",
                scenes::kOldestPhysicsVersion, scenes::kLatestPhysicsVersion);
+  AddRobotFlag(flags, &config.robot);
   flags.AddString("shard", &shard,
                   "evaluate slice i/n of the plan (default: SLURM_ARRAY_TASK_ID / "
                   "SLURM_ARRAY_TASK_COUNT if set, else 0/1)");

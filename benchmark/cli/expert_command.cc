@@ -17,6 +17,7 @@
 
 #include "benchmark/cli/cli_flags.h"
 #include "benchmark/cli/commands.h"
+#include "benchmark/cli/scene_flags.h"
 #include "benchmark/cli/task_flags.h"
 #include "benchmark/episode_runner.h"
 #include "benchmark/progress.h"
@@ -73,10 +74,13 @@ int ExpertCommand(const std::vector<std::string>& args) {
   int physics_version = scenes::kLatestPhysicsVersion;
   flags.AddInt("physics-version", &physics_version, "physics version to simulate with",
                scenes::kOldestPhysicsVersion, scenes::kLatestPhysicsVersion);
+  std::string robot = "panda";
+  AddRobotFlag(flags, &robot);
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
     return 0;
   }
+  const scenes::RobotSpec robot_spec = scenes::RobotByName(robot);
   const tasks::ControlMode control_mode = tasks::ParseControlMode(control_mode_name);
   const tasks::Catalog catalog = task_flags.Load();
   const std::vector<const tasks::Task*> selected = task_flags.SelectOrExplain(catalog);
@@ -114,6 +118,7 @@ int ExpertCommand(const std::vector<std::string>& args) {
       tasks::WorldOptions options;
       options.picture_cache = task_flags.picture_cache;
       options.physics = scenes::PhysicsOptions::ForVersion(physics_version);
+      options.robot = robot;
       world = tasks::BuildWorld(scene, options);
     } catch (const std::exception& e) {
       scene_error = e.what();
@@ -126,8 +131,8 @@ int ExpertCommand(const std::vector<std::string>& args) {
         outcomes[i].error = scene_error;
       } else {
         try {
-          const scenes::JointVector q =
-              tasks::DemoStart(job.task->id, job.episode, static_cast<std::uint64_t>(seed));
+          const scenes::JointVector q = tasks::DemoStart(
+              job.task->id, job.episode, static_cast<std::uint64_t>(seed), robot_spec);
           tasks::ExpertEpisode episode =
               tasks::RunExpertEpisode(*sim, world, job.task->id.cube_slot(),
                                       job.task->id.picture_slot(), q, {}, control_mode);
@@ -172,10 +177,10 @@ int ExpertCommand(const std::vector<std::string>& args) {
                 std::to_string(ik_failures) + " IK failures";
   }
   std::printf(
-      "wiser expert  (catalog %s, physics v%d, starts %s%s, %zu episodes, %.1f s wall, %d "
-      "jobs)\n%s",
-      catalog.version.c_str(), physics_version, starts.c_str(), mode_text.c_str(), work.size(),
-      wall_s, jobs, runs::SplitTable(totals, true).c_str());
+      "wiser expert  (catalog %s, robot %s, physics v%d, starts %s%s, %zu episodes, %.1f s wall, "
+      "%d jobs)\n%s",
+      catalog.version.c_str(), robot.c_str(), physics_version, starts.c_str(), mode_text.c_str(),
+      work.size(), wall_s, jobs, runs::SplitTable(totals, true).c_str());
   return failures == 0 ? 0 : 1;
 }
 

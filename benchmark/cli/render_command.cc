@@ -47,6 +47,7 @@ int RenderCommand(const std::vector<std::string>& args) {
     options.picture_cache = task_flags.picture_cache;
     options.physics = scene.Physics();
     options.wrist_size = scene.wrist_size;
+    options.robot = scene.robot;
     world = tasks::BuildWorld(s, options);
     std::cout << "scene " << task_flags.split << "/" << category << ":";
     for (const auto& p : s.pictures) std::cout << " " << p.id;

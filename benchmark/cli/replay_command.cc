@@ -6,16 +6,17 @@
 #include "benchmark/cli/commands.h"
 #include "benchmark/cli/task_flags.h"
 #include "benchmark/replay.h"
+#include "scenes/robot.h"
 
 namespace wiser::benchmark {
 namespace {
 
 void PrintReplayVerdict(const ReplayVerdict& v) {
   std::printf(
-      "wiser replay  %s: %d episodes, %d verified, %zu mismatched, %d unverifiable (physics "
+      "wiser replay  %s: %d episodes, %d verified, %zu mismatched, %d unverifiable (%s, physics "
       "v%d) -> %s\n",
       v.run_dir.c_str(), v.episodes, v.verified, v.mismatches.size(), v.unverifiable,
-      v.physics_version, v.ok() ? "VERIFIED" : "NOT VERIFIED");
+      v.robot.c_str(), v.physics_version, v.ok() ? "VERIFIED" : "NOT VERIFIED");
   for (const auto& p : v.problems) std::printf("  problem: %s\n", p.c_str());
   for (const auto& m : v.mismatches) std::printf("  mismatch: %s\n", m.c_str());
 }
@@ -34,6 +35,10 @@ int ReplayCommand(const std::vector<std::string>& args) {
   flags.AddString("assets", &tasks.assets, "original WISER asset pack instead of the catalog");
   flags.AddString("picture-cache", &tasks.picture_cache, "folder for generated pictures");
   flags.AddInt("jobs", &jobs, "parallel workers", 1, 64);
+  std::string robot;
+  flags.AddChoice("robot", &robot,
+                  "the robot the run must be a log of (default: the run's own, config.robot)",
+                  scenes::RobotNames());
   std::vector<std::string> positionals;
   if (!flags.ParseWithPositionals(args, &positionals)) return 0;
   if (positionals.size() != 1) throw UsageError("give one run folder: wiser replay RUN");
@@ -42,7 +47,8 @@ int ReplayCommand(const std::vector<std::string>& args) {
   // The command as given, so replay.json records every flag (--jobs too).
   std::vector<std::string> command{"wiser", "replay"};
   command.insert(command.end(), args.begin(), args.end());
-  const ReplayVerdict verdict = ReplayRun(catalog, run_dir, tasks.picture_cache, jobs, command);
+  const ReplayVerdict verdict =
+      ReplayRun(catalog, run_dir, tasks.picture_cache, jobs, command, robot);
   PrintReplayVerdict(verdict);
   return verdict.ok() ? 0 : 1;
 }

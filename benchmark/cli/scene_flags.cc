@@ -27,9 +27,17 @@ int PhysicsVersionFlag(const std::vector<std::string>& args) {
   return scenes::kLatestPhysicsVersion;
 }
 
+void AddRobotFlag(FlagParser& flags, std::string* robot) {
+  flags.AddChoice("robot", robot,
+                  "the robot: panda (Franka Panda, the benchmark's) or xarm6 (UFACTORY xArm6; "
+                  "scenes/robots/*/README.md)",
+                  scenes::RobotNames());
+}
+
 void SceneFlags::Register(FlagParser& flags, const std::vector<std::string>& args) {
   physics_version = PhysicsVersionFlag(args);
   physics = scenes::PhysicsOptions::ForVersion(physics_version);
+  AddRobotFlag(flags, &robot);
   flags.AddString("cards-dir", &cards_dir,
                   "folder for the test-card scene's generated pictures (per user: "
                   "$XDG_CACHE_HOME/wiser/cards, else ~/.cache/wiser/cards)");
@@ -76,6 +84,7 @@ bool SceneFlags::IsPlainVersion() const {
 std::shared_ptr<const scenes::World> SceneFlags::Build() const {
   scenes::SceneDescription d = scenes::DefaultSceneDescription(cards_dir);
   d.wrist_width = d.wrist_height = wrist_size;
+  d.robot = robot;
   d.physics = Physics();
   return scenes::World::Build(d);
 }

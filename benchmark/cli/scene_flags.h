@@ -1,6 +1,6 @@
 // The flags of the commands that build the test-card scene (`wiser render`,
 // `wiser grasp-check`, `wiser bench sim`): its pictures' folder, the wrist
-// camera size and the physics. --physics-version picks a version; the other
+// camera size, the robot and the physics. --physics-version picks a version; the other
 // physics flags change single parameters of it, for experiments (evaluations
 // always use a version unchanged).
 #pragma once
@@ -20,7 +20,11 @@ namespace wiser::benchmark {
 // flag is absent or unusable (FlagParser then reports the bad value).
 int PhysicsVersionFlag(const std::vector<std::string>& args);
 
+// Registers --robot (panda | xarm6, scenes/robot.h) on `flags`, into `robot`.
+void AddRobotFlag(FlagParser& flags, std::string* robot);
+
 struct SceneFlags {
+  std::string robot = "panda";
   std::string cards_dir = tasks::UserCacheDir() + "/cards";
   int wrist_size = 128;
   int physics_version = scenes::kLatestPhysicsVersion;

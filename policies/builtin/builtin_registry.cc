@@ -199,7 +199,12 @@ PolicyFactory MakeBuiltinPolicy(const std::string& name, const BuiltinOptions& o
                                 "' is not a built-in policy; valid: " + BuiltinPolicyNames());
   }
   if (!libraries) {
-    libraries = std::make_shared<DemoLibraryCache>(catalog, picture_cache, options.physics_version);
+    libraries = std::make_shared<DemoLibraryCache>(catalog, picture_cache, options.physics_version,
+                                                   tasks::ExpertOptions{}, options.robot);
+  } else if (libraries->robot() != options.robot) {
+    throw std::invalid_argument("policy '" + name +
+                                "': the shared demo libraries are demonstrated by robot '" +
+                                libraries->robot() + "', the run's is '" + options.robot + "'");
   } else if (libraries->physics_version() != options.physics_version) {
     throw std::invalid_argument(
         "policy '" + name + "': the shared demo libraries are recorded with physics version " +

@@ -45,6 +45,8 @@ struct BuiltinOptions {
   // The run's physics version (--physics-version): the libraries are recorded
   // with it.
   int physics_version = scenes::kLatestPhysicsVersion;
+  // The run's robot (--robot): the libraries are demonstrated by it.
+  std::string robot = "panda";
   // k, max_distance, horizon, keyframes, temperature, render_clips, and the
   // replan_steps the planner declares (the run's --replan-steps, if given).
   MpcOptions mpc;

@@ -39,9 +39,11 @@ class FrameRecorder : public tasks::RolloutObserver {
 std::shared_ptr<const DemoLibrary> DemoLibrary::Record(const tasks::Scene& scene,
                                                        const std::string& picture_cache,
                                                        int physics_version,
-                                                       const tasks::ExpertOptions& expert) {
+                                                       const tasks::ExpertOptions& expert,
+                                                       const std::string& robot) {
   tasks::WorldOptions options;
   options.picture_cache = picture_cache;
+  options.robot = robot;
   options.physics = scenes::PhysicsOptions::ForVersion(physics_version);
   const std::shared_ptr<const scenes::World> world = tasks::BuildWorld(scene, options);
   scenes::Simulation sim(world);
@@ -54,8 +56,7 @@ std::shared_ptr<const DemoLibrary> DemoLibrary::Record(const tasks::Scene& scene
     tasks::ExpertActions planned(world, cube, picture, expert);
     FrameRecorder frames(&e);
     tasks::Rollout rollout(sim, cube, picture);
-    rollout.Run(scenes::JointVector(scenes::kResetJoints), expert.episode_steps, planned,
-                {&frames});
+    rollout.Run(world->robot().reset, expert.episode_steps, planned, {&frames});
     frames.Keep(sim);  // the state after the last action
     e.actions = planned.plan();
     if (!rollout.metrics().success) {
@@ -76,6 +77,8 @@ DemoLibrary::DemoLibrary(std::vector<LibraryEpisode> episodes,
   if (episodes_.empty()) {
     throw std::invalid_argument("demo library '" + name_ + "': no episodes");
   }
+  const scenes::RobotSpec robot = world_ ? world_->robot() : scenes::PandaRobot();
+  used_joints_ = robot.state_size();
   for (const LibraryEpisode& e : episodes_) {
     const std::string who = "demo library '" + name_ + "', episode " + e.task.ToString();
     if (e.frames() < 1) throw std::invalid_argument(who + ": no frames");
@@ -89,9 +92,10 @@ DemoLibrary::DemoLibrary(std::vector<LibraryEpisode> episodes,
                                   " visual pose sets; valid: 0 or one per joint state");
     }
     for (const auto& a : e.actions) {
-      if (a.size() != scenes::kActionSize) {
+      if (static_cast<int>(a.size()) != robot.action_size()) {
         throw std::invalid_argument(who + ": an action has " + std::to_string(a.size()) +
-                                    " numbers; valid: 8");
+                                    " numbers; valid: " + std::to_string(robot.action_size()) +
+                                    " (robot " + robot.name + ")");
       }
     }
   }
@@ -134,7 +138,9 @@ double DemoLibrary::Distance(const scenes::JointVector& a, const scenes::JointVe
     const double d = (a[j] - b[j]) / scale_[j];
     sum += d * d;
   }
-  return sum / scenes::kNumJoints;
+  // Unused slots (scenes/robot.h) are zero in both and add nothing; the mean
+  // is over the robot's joints (all 9 on the Panda).
+  return sum / used_joints_;
 }
 
 LibraryMatch DemoLibrary::NearestInEpisode(const scenes::JointVector& q, int episode) const {
@@ -189,11 +195,13 @@ int DemoLibrary::FindMotion(int motion) const {
 }
 
 DemoLibraryCache::DemoLibraryCache(const tasks::Catalog& catalog, std::string picture_cache,
-                                   int physics_version, tasks::ExpertOptions expert)
+                                   int physics_version, tasks::ExpertOptions expert,
+                                   std::string robot)
     : catalog_(catalog),
       picture_cache_(std::move(picture_cache)),
       physics_version_(physics_version),
-      expert_(expert) {}
+      expert_(expert),
+      robot_(std::move(robot)) {}
 
 std::shared_ptr<const DemoLibrary> DemoLibraryCache::Get(tasks::Split split,
                                                          const std::string& category) {
@@ -207,7 +215,7 @@ std::shared_ptr<const DemoLibrary> DemoLibraryCache::Get(tasks::Split split,
   }
   std::lock_guard<std::mutex> lock(entry->mutex);
   if (!entry->library) {
-    entry->library = DemoLibrary::Record(scene, picture_cache_, physics_version_, expert_);
+    entry->library = DemoLibrary::Record(scene, picture_cache_, physics_version_, expert_, robot_);
   }
   return entry->library;
 }

@@ -74,11 +74,13 @@ class DemoLibrary {
   // scene's World for rendering. Takes about 0.4 s per demonstration. Throws
   // std::runtime_error if a demonstration fails (the library must hold all 12
   // motions), std::invalid_argument for an unknown physics version, and
-  // whatever building the scene throws.
+  // whatever building the scene throws. `robot` (scenes::RobotByName) is the
+  // robot that demonstrates; its world renders the candidates.
   static std::shared_ptr<const DemoLibrary> Record(const tasks::Scene& scene,
                                                    const std::string& picture_cache,
                                                    int physics_version,
-                                                   const tasks::ExpertOptions& expert = {});
+                                                   const tasks::ExpertOptions& expert = {},
+                                                   const std::string& robot = "panda");
 
   // A library of given episodes (`world` may be null: no rendering). `name`
   // identifies it in provenance (e.g. "train/country"). Throws
@@ -115,6 +117,7 @@ class DemoLibrary {
   std::vector<LibraryEpisode> episodes_;
   std::shared_ptr<const scenes::World> world_;
   scenes::JointVector mean_{}, scale_{};
+  int used_joints_ = scenes::kNumJoints;  // the robot's state_size()
   // Scaled states of the matchable frames, per episode.
   std::vector<std::vector<scenes::JointVector>> scaled_;
 };
@@ -126,8 +129,9 @@ class DemoLibrary {
 class DemoLibraryCache {
  public:
   DemoLibraryCache(const tasks::Catalog& catalog, std::string picture_cache, int physics_version,
-                   tasks::ExpertOptions expert = {});
+                   tasks::ExpertOptions expert = {}, std::string robot = "panda");
   int physics_version() const { return physics_version_; }
+  const std::string& robot() const { return robot_; }
   // Throws std::out_of_range for an unknown category (listing valid ones) and
   // what DemoLibrary::Record throws.
   std::shared_ptr<const DemoLibrary> Get(tasks::Split split, const std::string& category);
@@ -141,6 +145,7 @@ class DemoLibraryCache {
   std::string picture_cache_;
   int physics_version_;
   tasks::ExpertOptions expert_;
+  std::string robot_;  // the robot the demonstrations are recorded with
   std::mutex mutex_;  // guards entries_ (not the entries' contents)
   std::map<std::string, std::shared_ptr<Entry>> entries_;
 };

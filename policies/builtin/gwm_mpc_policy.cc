@@ -341,7 +341,7 @@ MpcPlan GwmMpcPolicy::Plan(const Observation& observation) {
     c.keyframe_offsets = offsets_;
     for (int o : offsets_) {
       c.keyframe_joints.push_back(e.JointsAt(m.frame + o));
-      c.keyframe_gripper.push_back(e.ActionAt(m.frame + o)[scenes::kActionSize - 1]);
+      c.keyframe_gripper.push_back(e.ActionAt(m.frame + o).back());
     }
     request.candidates.push_back(std::move(c));
   }

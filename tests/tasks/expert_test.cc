@@ -71,7 +71,7 @@ TEST(Expert, OpenLoopReplayReproducesTheEpisodeBitwise) {
   const auto world = scenes::World::Build(description);
   scenes::Simulation sim(world);
   const TaskId id{Split::kTrain, "animal", 5};
-  const scenes::JointVector start = DemoStart(id, 3, 42);
+  const scenes::JointVector start = DemoStart(id, 3, 42, scenes::PandaRobot());
   const ExpertEpisode recorded = RunExpertEpisode(sim, world, 1, 2, start);
   const std::string final_state = sim.StateBytes();
 
@@ -94,19 +94,20 @@ TEST(Expert, OpenLoopReplayReproducesTheEpisodeBitwise) {
 
 TEST(DemoStart, IsResetForEpisodeZeroAndSeededNoiseOtherwise) {
   const TaskId id{Split::kTrain, "fruit", 7};
-  EXPECT_EQ(DemoStart(id, 0, 1), scenes::JointVector(scenes::kResetJoints));
-  const scenes::JointVector a = DemoStart(id, 2, 1);
-  EXPECT_EQ(a, DemoStart(id, 2, 1));                           // same inputs, same start
-  EXPECT_NE(a, DemoStart(id, 3, 1));                           // another episode
-  EXPECT_NE(a, DemoStart(id, 2, 2));                           // another seed
-  EXPECT_NE(a, DemoStart({Split::kTrain, "fruit", 8}, 2, 1));  // another task
+  EXPECT_EQ(DemoStart(id, 0, 1, scenes::PandaRobot()), scenes::JointVector(scenes::kResetJoints));
+  const scenes::RobotSpec panda = scenes::PandaRobot();
+  const scenes::JointVector a = DemoStart(id, 2, 1, panda);
+  EXPECT_EQ(a, DemoStart(id, 2, 1, panda));                           // same inputs, same start
+  EXPECT_NE(a, DemoStart(id, 3, 1, panda));                           // another episode
+  EXPECT_NE(a, DemoStart(id, 2, 2, panda));                           // another seed
+  EXPECT_NE(a, DemoStart({Split::kTrain, "fruit", 8}, 2, 1, panda));  // another task
   EXPECT_EQ(a[7], 0.04);                                       // fingers open, untouched
   EXPECT_EQ(a[8], 0.04);
   // The noise has the documented scale: over many starts, std ~ 0.05 rad.
   double sum2 = 0;
   int n = 0;
   for (int e = 1; e <= 200; ++e) {
-    const scenes::JointVector q = DemoStart(id, e, 9);
+    const scenes::JointVector q = DemoStart(id, e, 9, scenes::PandaRobot());
     for (int i = 0; i < scenes::kNumArmJoints; ++i, ++n) {
       const double d = q[i] - scenes::kResetJoints[i];
       sum2 += d * d;
