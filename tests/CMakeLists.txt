@@ -26,6 +26,7 @@ gtest_discover_tests(common_test TEST_PREFIX "common." DISCOVERY_TIMEOUT 60 PROP
 add_executable(scenes_test
   scenes/urdf_model_test.cc
   scenes/world_test.cc
+  scenes/xarm6_test.cc
 )
 target_link_libraries(scenes_test PRIVATE wiser_tasks wiser_render GTest::gtest_main GTest::gmock)
 gtest_discover_tests(scenes_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -186,7 +186,7 @@ class RunFolderTest(unittest.TestCase):
         d = os.path.join(WORK, "replay-v2")
         shutil.copytree(self.full, d)
         p = run(["replay", d, "--picture-cache", os.path.join(WORK, "pictures")])
-        self.assertIn("6 verified, 0 mismatched, 0 unverifiable (physics v2) -> VERIFIED", p.stdout)
+        self.assertIn("6 verified, 0 mismatched, 0 unverifiable (panda, physics v2) -> VERIFIED", p.stdout)
         self.assertEqual(read_json(os.path.join(d, "replay.json"))["physics_version"], 2)
         # The same log claiming version 1 does not verify: the version matters.
         header["config"]["physics_version"] = 1
@@ -208,7 +208,7 @@ class RunFolderTest(unittest.TestCase):
         shutil.copytree(os.path.join(FIXTURES, "physics-v1-run"), d)
         self.assertNotIn("physics_version", read_json(os.path.join(d, "run.json"))["config"])
         p = run(["replay", d, "--picture-cache", os.path.join(WORK, "pictures")])
-        self.assertIn("4 episodes, 4 verified, 0 mismatched, 0 unverifiable (physics v1) -> "
+        self.assertIn("4 episodes, 4 verified, 0 mismatched, 0 unverifiable (panda, physics v1) -> "
                       "VERIFIED", p.stdout)
 
     def test_resume_keeps_the_physics_version(self):

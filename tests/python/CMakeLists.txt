@@ -87,3 +87,7 @@ if(TARGET _wiser AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
                          ENVIRONMENT "${wiser_module_environment}")
   endforeach()
 endif()
+
+# The second robot over the socket: an xArm6 run of an external policy (two tasks), replay, the
+# robot guard of replay and resume, --robot bogus (tests/python/xarm6_socket_test.py).
+wiser_python_test(python_xarm6_socket python/xarm6_socket_test.py xarm6_socket_work 600)

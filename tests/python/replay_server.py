@@ -3,7 +3,7 @@
 
 usage: replay_server.py --episodes RUN/episodes.jsonl (--port P [--host H] | --dial URL)
                         [--observations first_image,depth,...] [--no-wrist] [--episode-events]
-                        [--log FILE] [--fail-at TASK_ID@STEP]
+                        [--log FILE] [--fail-at TASK_ID@STEP] [--robot panda|xarm6]
 
 Each query (task id, episode, step) is answered with the logged actions [step : step + 20] as a
 float64 array, so a replay through wiser is exact. Metadata declares replan_steps 20 and whatever the
@@ -11,7 +11,9 @@ flags ask for. An observation that breaks the spec (missing key, wrong shape/dty
 optional key, a prompt other than the logged instruction) raises: wiser then records server_error with
 the message as detail. --log appends one JSON line per request: endpoint, task id, episode, step, keys.
 --fail-at answers the query of that task at that step with NaN actions (wiser: non_finite_action), so
-the episode ends in error with the metrics it had reached by then.
+the episode ends in error with the metrics it had reached by then. --robot (default panda) is the
+robot wiser must say it simulates (`wiser/robot`): its state size (9 Panda, 8 xArm6) is checked and
+its action width (8, 7) is what the logged rows (padded to 8 numbers) are cut to.
 """
 import argparse
 import json
@@ -29,6 +31,7 @@ import wiser_policy  # noqa: E402
 
 REPLAN_STEPS = 20
 H, W = 224, 448
+ARM_JOINTS = {"panda": 7, "xarm6": 6}
 
 
 def expect(condition, message):
@@ -49,7 +52,7 @@ def expect_array(obs, key, dtype, shape):
 
 
 class ReplayPolicy(wiser_policy.BasePolicy):
-    def __init__(self, episodes, observations, wrist, events, fail_at=None):
+    def __init__(self, episodes, observations, wrist, events, fail_at=None, robot="panda"):
         metadata = {"replan_steps": REPLAN_STEPS}
         if observations:
             metadata["wiser/observations"] = list(observations)
@@ -61,6 +64,7 @@ class ReplayPolicy(wiser_policy.BasePolicy):
         super().__init__(metadata)
         self.episodes, self.observations, self.wrist = episodes, set(observations), wrist
         self.fail_at = fail_at  # (task id, step) answered with NaN actions, or None
+        self.robot, self.arm = robot, ARM_JOINTS[robot]
 
     def episode(self, request):
         key = (request.get("wiser/task_id"), request.get("wiser/episode"))
@@ -74,9 +78,12 @@ class ReplayPolicy(wiser_policy.BasePolicy):
 
     def infer(self, obs):
         expect_array(obs, "observation/image", np.uint8, (H, W, 3))
-        state = expect_array(obs, "observation/state", np.float32, (9,))
+        expect(obs.get("wiser/robot") == self.robot,
+               f"wiser/robot {obs.get('wiser/robot')!r}, expected {self.robot!r}")
+        state = expect_array(obs, "observation/state", np.float32, (self.arm + 2,))
         expect(np.isfinite(state).all(), f"observation/state not finite: {state}")
-        expect(((state[7:] > -0.005) & (state[7:] < 0.045)).all(), f"finger positions {state[7:]}")
+        fingers = state[self.arm:]
+        expect(((fingers > -0.005) & (fingers < 0.045)).all(), f"finger positions {fingers}")
         if self.wrist:
             expect_array(obs, "observation/wrist_image", np.uint8, (128, 128, 3))
         else:
@@ -117,7 +124,7 @@ class ReplayPolicy(wiser_policy.BasePolicy):
         step = obs["wiser/step"]
         rows = record["actions"][step:step + REPLAN_STEPS]
         expect(0 <= step and rows, f"query at step {step}: nothing logged there")
-        actions = np.array(rows, dtype=np.float64)
+        actions = np.array(rows, dtype=np.float64)[:, :self.arm + 1]
         if self.fail_at == (obs["wiser/task_id"], step):
             actions[:] = np.nan
         return {"actions": actions, "policy_timing": {"replay_ms": 0.0}}
@@ -154,6 +161,8 @@ def main():
     parser.add_argument("--episode-events", action="store_true", help="ask for reset events")
     parser.add_argument("--log", help="append a JSON line per request here")
     parser.add_argument("--fail-at", help="TASK_ID@STEP: answer that query with NaN actions")
+    parser.add_argument("--robot", default="panda", choices=sorted(ARM_JOINTS),
+                        help="the robot wiser simulates (state and action sizes)")
     args = parser.parse_args()
     fail_at = None
     if args.fail_at:
@@ -166,7 +175,8 @@ def main():
             record = json.loads(line)
             episodes[(record["task_id"], record["episode"])] = record
     observations = [o for o in args.observations.split(",") if o]
-    policy = ReplayPolicy(episodes, observations, not args.no_wrist, args.episode_events, fail_at)
+    policy = ReplayPolicy(episodes, observations, not args.no_wrist, args.episode_events, fail_at,
+                          args.robot)
     if args.log:
         install_request_log(args.log)
     if args.dial:
