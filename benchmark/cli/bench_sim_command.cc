@@ -153,6 +153,7 @@ int BenchSim(const std::vector<std::string>& args) {
   // Version 1, exactly, and the physics under test.
   scenes::SceneDescription base = scenes::DefaultSceneDescription(scene.cards_dir);
   base.wrist_width = base.wrist_height = scene.wrist_size;
+  base.robot = scene.robot;
   base.physics = scenes::PhysicsOptions::ForVersion(1);
   const auto world_v1 = scenes::World::Build(base);
   const auto world = scene.Build();
@@ -168,6 +169,10 @@ int BenchSim(const std::vector<std::string>& args) {
   std::unique_ptr<MujocoPeer> mujoco;
   PhysicsColumn mujoco_column;
   if (peer == "mujoco") {
+    if (scene.robot != "panda") {
+      throw UsageError("--peer mujoco: the MuJoCo peer models the Panda only; got --robot " +
+                       scene.robot);
+    }
     mujoco = std::make_unique<MujocoPeer>(*world, peer_step_s);
     mujoco_column.label = mujoco->Version();
   }

@@ -21,12 +21,13 @@ int FactsCommand(const std::vector<std::string>& args) {
   flags.AddString("cards-dir", &scene.cards_dir,
                   "folder for the test-card scene's generated pictures");
   flags.AddInt("wrist-size", &scene.wrist_size, "wrist camera width and height", 16, 2048);
+  AddRobotFlag(flags, &scene.robot);
   if (!flags.Parse(args)) {
     std::cout << flags.Help();
     return 0;
   }
   if (out.empty()) throw UsageError("--out: give the JSON file to write");
-  WriteSceneFacts(scene.cards_dir, scene.wrist_size, out);
+  WriteSceneFacts(scene.cards_dir, scene.wrist_size, out, scene.robot);
   std::cout << "wrote " << out << "\n";
   return 0;
 }

@@ -65,6 +65,10 @@ ACTION_SIZE = 8
 EPISODE_STEPS = 120
 # The reset ("retract") configuration: 7 arm joints (rad), 2 fingers (m).
 RESET_STATE = (0.0, np.pi / 8, 0.0, -5 * np.pi / 8, 0.0, 3 * np.pi / 4, np.pi / 4, 0.04, 0.04)
+# The robots (`wiser/robot` in every observation, --robot): their arm joints. The state is the arm
+# joints then 2 fingers (Panda 9, xArm6 8); a pd_joint_pos row the arm targets then the gripper
+# (Panda 8, xArm6 7). The shapes above are the Panda's.
+ARM_JOINTS = {"panda": 7, "xarm6": 6}
 OPTIONAL_OBSERVATIONS = ("first_image", "depth", "segmentation", "point_cloud", "tcp_pose")
 # Input/output adapters (docs/policies.md#adapters): the observation keys, square image size and
 # gripper sign of the policy families wiser can feed unmodified. Each preset sets all three; the
@@ -302,10 +306,12 @@ def control_mode_of(metadata) -> str:
     return "osc_pose" if mode == "OSC_POSE" else mode
 
 
-def action_size(metadata) -> int:
-    """The width of the action rows wiser expects from a policy with `metadata`: 8 in pd_joint_pos
-    and pd_joint_delta_pos, 7 in the end-effector modes."""
-    return CONTROL_MODES[control_mode_of(metadata)]
+def action_size(metadata, robot="panda") -> int:
+    """The width of the action rows wiser expects from a policy with `metadata` driving `robot`
+    (an observation's wiser/robot): the Panda's 8 (the xArm6's 7) in pd_joint_pos and
+    pd_joint_delta_pos, 7 in the end-effector modes."""
+    width = CONTROL_MODES[control_mode_of(metadata)]
+    return ARM_JOINTS[robot] + 1 if width == ACTION_SIZE else width
 
 
 def metadata_problem(metadata):

@@ -9,7 +9,8 @@ usage: xarm6_socket_test.py WISER_BINARY WORK_DIR
       the server checks every observation says wiser/robot xarm6 and carries an 8-number state
   (c) wiser replay B -> VERIFIED; wiser replay B --robot panda refuses (exit 1, names both robots)
   (d) resuming B with --robot panda is refused (config.robot differs)
-  (e) --robot bogus is a usage error (exit 2) naming the value and the valid robots
+  (e) --robot bogus is a usage error (exit 2) naming the value and the valid robots, and so is the
+      MuJoCo peer of `wiser bench sim`, which models the Panda only
 """
 import hashlib
 import json
@@ -96,5 +97,9 @@ for command in (["eval", "--policy", "expert"], ["expert"], ["grasp-check"], ["r
     code, out, err = run_out([wiser, *command, "--robot", "bogus"], 60)
     check(code == 2 and "--robot: 'bogus' is invalid; valid: panda, xarm6" in err,
           f"E: wiser {command[0]} --robot bogus is a usage error", f"exit {code}: {tail(err)}")
+
+code, out, err = run_out([wiser, "bench", "sim", "--robot", "xarm6", "--peer", "mujoco"], 120)
+check(code == 2 and "the MuJoCo peer models the Panda only; got --robot xarm6" in err,
+      "E: wiser bench sim --robot xarm6 --peer mujoco is a usage error", f"exit {code}: {tail(err)}")
 
 check.finish()
