@@ -30,10 +30,10 @@ nlohmann::json RunConfig::ToJson() const {
                       {"episode_steps", episode_steps},
                       {"cameras", {{"main", main_camera}, {"wrist", wrist_camera}}},
                       {"physics_version", physics_version},
-                      {"robot", robot},
                       {"shard", shard}};
   // Written when given, so the headers of runs made before the flags read back
-  // as they were.
+  // as they were (and so a Panda run's robot, the default).
+  if (robot != "panda") j["robot"] = robot;
   if (!control_mode_flag.empty()) j["control_mode_flag"] = control_mode_flag;
   if (!adapter_flags.empty()) j["adapter_flags"] = adapter_flags;
   AddRest(extra, &j);

@@ -54,8 +54,9 @@ struct RunConfig {
   // The simulator's physics version (scenes/world.h); replay re-simulates
   // with it. Runs made before it was recorded: 1.
   int physics_version = 1;
-  // The robot (scenes/robot.h); replay and resume keep it. Runs made before
-  // it was recorded: the Panda.
+  // The robot (scenes/robot.h); replay and resume keep it. Written for robots
+  // other than the Panda, so absent means the Panda (and runs made before it
+  // was recorded read back as they were).
   std::string robot = "panda";
   std::string shard = "0/1";
   // The --adapter, --image-size and --gripper flags given

@@ -197,6 +197,23 @@ TEST(EpisodeRecordTest, StemAndKey) {
   EXPECT_EQ(r.Key(), "test/animal/4#0");
 }
 
+// A Panda run's header says nothing of the robot (runs made before it read
+// back as they were); another robot is written, and so is the URDF digest.
+TEST(RunHeaderTest, TheRobotIsWrittenUnlessItIsThePanda) {
+  RunConfig panda;
+  EXPECT_FALSE(panda.ToJson().contains("robot"));
+  EXPECT_EQ(RunConfig::FromJson(panda.ToJson(), "panda").robot, "panda");
+  RunConfig xarm6;
+  xarm6.robot = "xarm6";
+  EXPECT_EQ(xarm6.ToJson()["robot"], "xarm6");
+  EXPECT_EQ(RunConfig::FromJson(xarm6.ToJson(), "xarm6").robot, "xarm6");
+  EXPECT_FALSE(JsonDifferences(panda.ToJson(), xarm6.ToJson(), "config").empty());
+  RunContext context;
+  EXPECT_FALSE(context.ToJson().contains("robot_urdf_sha256"));
+  context.robot_urdf_sha256 = "sha256:00";
+  EXPECT_EQ(RunContext::FromJson(context.ToJson(), "context").robot_urdf_sha256, "sha256:00");
+}
+
 TEST(RunHeaderTest, ASchemaOneBaselineHeaderRoundTrips) {
   const nlohmann::json json = nlohmann::json::parse(common::ReadFile(Baseline("run.json")));
   const RunHeader h = RunHeader::FromJson(json, "baseline");
