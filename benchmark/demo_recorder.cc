@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "common/stopwatch.h"
 #include "common/text.h"
 #include "tasks/expert.h"
 #include "tasks/rollout.h"
@@ -30,8 +31,10 @@ namespace {
 // robot state before each step, the action and the metrics after it.
 class TrajectoryWriter : public tasks::RolloutObserver {
  public:
-  TrajectoryWriter(scenes::Renderer& renderer, const scenes::World& world, DemoTrajectory* out)
+  TrajectoryWriter(scenes::Renderer& renderer, const scenes::World& world, DemoTrajectory* out,
+                   DemoRecordTimes* times)
       : renderer_(renderer),
+        times_(times),
         t_(*out),
         main_(world.main_camera()),
         wrist_(world.wrist_camera()),
@@ -67,13 +70,17 @@ class TrajectoryWriter : public tasks::RolloutObserver {
     scenes::RenderTargets main_to;
     main_to.rgb = t_.main_rgb.data() + frame * main_pixels_ * 3;
     main_to.segmentation = t_.main_segmentation.data() + frame * main_pixels_;
+    double cpu = Clock();
     renderer_.RenderInto(main_, X_WMain_, poses, main_request_, main_to);
+    Charge(&DemoRecordTimes::main_s, &cpu);
     scenes::RenderTargets robot_to;
     robot_to.rgb = t_.main_robot_only_rgb.data() + frame * main_pixels_ * 3;
     renderer_.RenderInto(main_, X_WMain_, poses, robot_request_, robot_to);
+    Charge(&DemoRecordTimes::robot_only_s, &cpu);
     scenes::RenderTargets wrist_to;
     wrist_to.rgb = t_.wrist_rgb.data() + frame * wrist_pixels_ * 3;
     renderer_.RenderInto(wrist_, sim.WristCameraPose(), poses, wrist_request_, wrist_to);
+    Charge(&DemoRecordTimes::wrist_s, &cpu);
     const scenes::RobotObservation robot = sim.Robot();
     Append(t_.joint_positions, robot.q);
     Append(t_.joint_velocities, robot.qd);
@@ -91,12 +98,22 @@ class TrajectoryWriter : public tasks::RolloutObserver {
   }
 
  private:
+  // CPU time of this thread, read only when times are wanted.
+  double Clock() const { return times_ != nullptr ? common::ThreadCpuSeconds() : 0; }
+  void Charge(double DemoRecordTimes::*part, double* since) const {
+    if (times_ == nullptr) return;
+    const double now = common::ThreadCpuSeconds();
+    times_->*part += now - *since;
+    *since = now;
+  }
+
   template <typename To, typename From>
   static void Append(To& to, const From& from) {
     to.insert(to.end(), from.begin(), from.end());
   }
 
   scenes::Renderer& renderer_;
+  DemoRecordTimes* times_;
   DemoTrajectory& t_;
   const scenes::CameraSpec main_, wrist_;
   const Eigen::Isometry3d X_WMain_;
@@ -109,7 +126,8 @@ class TrajectoryWriter : public tasks::RolloutObserver {
 
 void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
                 std::shared_ptr<const scenes::World> world, const Task& task, int episode,
-                std::uint64_t seed, DemoTrajectory* out) {
+                std::uint64_t seed, DemoTrajectory* out, DemoRecordTimes* times) {
+  const double start_cpu = times != nullptr ? common::ThreadCpuSeconds() : 0;
   DemoTrajectory& t = *out;
   t.id = task.id;
   t.episode = episode;
@@ -120,13 +138,14 @@ void RecordDemo(scenes::Simulation& sim, scenes::Renderer& renderer,
   const int cube = task.id.cube_slot(), picture = task.id.picture_slot();
   const tasks::ExpertOptions expert;
   tasks::ExpertActions planned(world, cube, picture, expert);
-  TrajectoryWriter writer(renderer, *world, &t);
+  TrajectoryWriter writer(renderer, *world, &t, times);
   writer.Prepare(expert.episode_steps);
   tasks::Rollout rollout(sim, cube, picture);
   rollout.Run(start, expert.episode_steps, planned, {&writer});
   t.success = rollout.metrics().success;
   t.final_state_hash = common::Hex64(sim.StateHash());
   t.physics_version = world->description().physics.version;
+  if (times != nullptr) times->total_s += common::ThreadCpuSeconds() - start_cpu;
 }
 
 }  // namespace wiser::benchmark

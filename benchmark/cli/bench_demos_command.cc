@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <limits>
@@ -23,6 +24,10 @@
 #include "tasks/scene_setup.h"
 
 namespace wiser::benchmark {
+
+// Per worker and run: wall s recording, compressing, writing; CPU s of the
+// recording (all), its main, robot-only and wrist rendering, compressing, writing.
+constexpr int kParts = 9;
 
 int BenchDemos(const std::vector<std::string>& args) {
   TaskFlags task_flags;
@@ -57,8 +62,12 @@ int BenchDemos(const std::vector<std::string>& args) {
   // Per run: the fastest and the slowest worker's own demos/s; far apart, the
   // cores are not equally fast (on a shared host one often is not).
   std::vector<double> rates, record_s, compress_s, write_s, fastest_rates, slowest_rates;
+  // CPU seconds per demo and worker, by part (the worker's own thread).
+  std::vector<double> cpu_total_s, cpu_main_s, cpu_robot_s, cpu_wrist_s, cpu_compress_s,
+      cpu_write_s;
   // One worker's run: `count` demos into its own file; returns its seconds
-  // recording, compressing and writing.
+  // recording, compressing and writing (wall), then its CPU seconds: the
+  // whole, main, robot-only and wrist rendering, compressing, writing.
   const auto work = [&](int j) {
     const tasks::Task& first = *selected[j % selected.size()];
     const tasks::Scene& scene = catalog.Find(first.id.split, first.id.category);
@@ -74,50 +83,64 @@ int BenchDemos(const std::vector<std::string>& args) {
       writer = std::make_unique<tasks::DemoFileWriter>(
           path, tasks::DemoFileInfo{scene.category, scene.split, catalog.version, "[]"});
     }
-    std::array<double, 3> seconds{0, 0, 0};
+    std::array<double, kParts> seconds{};
     tasks::DemoTrajectory t;
+    DemoRecordTimes times;
     for (int k = 0; k < count; ++k) {
       const tasks::Task& task = scene.tasks[k % tasks::kTasksPerScene];
       common::Stopwatch step;
-      RecordDemo(sim, renderer, world, task, k / tasks::kTasksPerScene, 0, &t);
+      RecordDemo(sim, renderer, world, task, k / tasks::kTasksPerScene, 0, &t, &times);
       seconds[0] += step.seconds();
       step.Restart();
+      double cpu = common::ThreadCpuSeconds();
       const tasks::CompressedDemoImages images = tasks::CompressDemoImages(t);
       seconds[1] += step.seconds();
+      seconds[7] += common::ThreadCpuSeconds() - cpu;
       step.Restart();
+      cpu = common::ThreadCpuSeconds();
       {
         std::lock_guard<std::mutex> lock(hdf5_mutex);
         writer->Add(t, images);
       }
       seconds[2] += step.seconds();
+      seconds[8] += common::ThreadCpuSeconds() - cpu;
     }
+    seconds[3] = times.total_s;
+    seconds[4] = times.main_s;
+    seconds[5] = times.robot_only_s;
+    seconds[6] = times.wrist_s;
     std::lock_guard<std::mutex> lock(hdf5_mutex);
     writer->Commit();
     return seconds;
   };
   for (int r = 0; r < repeats; ++r) {
-    std::vector<double> per_record(jobs, 0), per_compress(jobs, 0), per_write(jobs, 0);
-    const auto store = [&](int j, const std::array<double, 3>& seconds) {
-      per_record[j] = seconds[0];
-      per_compress[j] = seconds[1];
-      per_write[j] = seconds[2];
-    };
+    std::vector<std::array<double, kParts>> per(jobs);
+    const auto store = [&](int j, const std::array<double, kParts>& seconds) { per[j] = seconds; };
     const common::Stopwatch run_time;
     // Exactly one worker per job, all at once: the figures are per worker.
     if (in_processes) {
       common::OnEachProcess(
           jobs,
           [&](int j, const common::PostMessage& post) {
-            const std::array<double, 3> seconds = work(j);
-            char text[96];
-            std::snprintf(text, sizeof text, "%a %a %a", seconds[0], seconds[1], seconds[2]);
+            const std::array<double, kParts> seconds = work(j);
+            std::string text;
+            for (const double s : seconds) {
+              char number[40];
+              std::snprintf(number, sizeof number, "%a ", s);
+              text += number;
+            }
             post(text);
           },
           [&](int j, const std::string& text) {
-            std::array<double, 3> seconds{0, 0, 0};
-            if (std::sscanf(text.c_str(), "%la %la %la", &seconds[0], &seconds[1], &seconds[2]) !=
-                3) {
-              throw std::logic_error("bench demos: unexpected worker message '" + text + "'");
+            std::array<double, kParts> seconds{};
+            const char* at = text.c_str();
+            for (double& s : seconds) {
+              char* end = nullptr;
+              s = std::strtod(at, &end);
+              if (end == at) {
+                throw std::logic_error("bench demos: unexpected worker message '" + text + "'");
+              }
+              at = end;
             }
             store(j, seconds);
           });
@@ -126,21 +149,26 @@ int BenchDemos(const std::vector<std::string>& args) {
     }
     const double wall = run_time.seconds();
     rates.push_back(jobs * count / wall);
-    double rec = 0, comp = 0, wr = 0;
+    std::array<double, kParts> sum{};
     double fastest = 0, slowest = std::numeric_limits<double>::infinity();
     for (int j = 0; j < jobs; ++j) {
-      rec += per_record[j];
-      comp += per_compress[j];
-      wr += per_write[j];
-      const double worker_rate = count / (per_record[j] + per_compress[j] + per_write[j]);
+      for (int p = 0; p < kParts; ++p) sum[p] += per[j][p];
+      const double worker_rate = count / (per[j][0] + per[j][1] + per[j][2]);
       fastest = std::max(fastest, worker_rate);
       slowest = std::min(slowest, worker_rate);
     }
     fastest_rates.push_back(fastest);
     slowest_rates.push_back(slowest);
-    record_s.push_back(rec / (jobs * count));
-    compress_s.push_back(comp / (jobs * count));
-    write_s.push_back(wr / (jobs * count));
+    const double n = jobs * count;
+    record_s.push_back(sum[0] / n);
+    compress_s.push_back(sum[1] / n);
+    write_s.push_back(sum[2] / n);
+    cpu_total_s.push_back((sum[3] + sum[7] + sum[8]) / n);
+    cpu_main_s.push_back(sum[4] / n);
+    cpu_robot_s.push_back(sum[5] / n);
+    cpu_wrist_s.push_back(sum[6] / n);
+    cpu_compress_s.push_back(sum[7] / n);
+    cpu_write_s.push_back(sum[8] / n);
     std::fprintf(stderr, "  run %d/%d: %.2f demos/s\n", r + 1, repeats, rates.back());
   }
   std::uintmax_t bytes = 0;
@@ -164,6 +192,16 @@ int BenchDemos(const std::vector<std::string>& args) {
   row("per demo: simulate + render (s, one worker)", "%.3f", common::Median(record_s));
   row("per demo: compress images (s, one worker)", "%.3f", common::Median(compress_s));
   row("per demo: HDF5 write, incl. lock wait (s)", "%.3f", common::Median(write_s));
+  row("CPU per demo: all of it (s, one worker)", "%.3f", common::Median(cpu_total_s));
+  row("CPU per demo: physics, expert, metrics (s)", "%.3f",
+      common::Median(cpu_total_s) - common::Median(cpu_main_s) - common::Median(cpu_robot_s) -
+          common::Median(cpu_wrist_s) - common::Median(cpu_compress_s) -
+          common::Median(cpu_write_s));
+  row("CPU per demo: main RGB + segmentation render (s)", "%.3f", common::Median(cpu_main_s));
+  row("CPU per demo: robot-only render (s)", "%.3f", common::Median(cpu_robot_s));
+  row("CPU per demo: wrist render (s)", "%.3f", common::Median(cpu_wrist_s));
+  row("CPU per demo: compress images (s)", "%.3f", common::Median(cpu_compress_s));
+  row("CPU per demo: HDF5 write (s)", "%.3f", common::Median(cpu_write_s));
   row("file size per demo (MB)", "%.2f", bytes / 1e6 / (jobs * count));
   row("full set, 2016 trajectories, at this rate (min)", "%.1f", 2016 / rate / 60);
   return 0;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
@@ -69,6 +70,20 @@ void WriteIndex(const std::string& dir, const std::vector<FileJob>& files,
   index["files"] = entries;
   const std::string path = (std::filesystem::path(dir) / "index.json").string();
   common::WriteFileAtomically(path, index.dump(2) + "\n");
+}
+
+// User + system CPU seconds of this process and of its children that have
+// ended (the worker processes, once ProcessParallelFor has returned).
+double ProcessCpuSeconds() {
+  double seconds = 0;
+  for (const int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+    rusage usage{};
+    getrusage(who, &usage);
+    for (const timeval& t : {usage.ru_utime, usage.ru_stime}) {
+      seconds += static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+    }
+  }
+  return seconds;
 }
 
 // Is `path` a finished file holding exactly `groups`, recorded with the
@@ -158,6 +173,7 @@ int DemosCommand(const std::vector<std::string>& args) {
   size_t done = 0;
   int failures = 0;
   const common::Stopwatch wall;
+  const double cpu_start_s = ProcessCpuSeconds();
   Progress progress("demos", total, kept);
   // Workers are processes, not threads: llvmpipe rasterizes the OSMesa
   // contexts of one process one at a time (process_pool.h), and Debian's HDF5
@@ -216,6 +232,16 @@ int DemosCommand(const std::vector<std::string>& args) {
       "wiser demos: %zu trajectories in %zu files under %s (%zu recorded in %.1f s, %zu "
       "kept); %d not successful\n",
       total, files.size(), out_dir.c_str(), done, wall_s, kept, failures);
+  if (done > 0) {
+    // CPU time moves less than wall time on a shared host: per trajectory,
+    // and what it makes of the full set on two idle cores.
+    const double cpu_s = ProcessCpuSeconds() - cpu_start_s;
+    std::printf(
+        "wiser demos: %.1f CPU s (this process and its workers), %.3f CPU s per trajectory; "
+        "the full set (2016) at this rate on 2 idle cores: %.1f min\n",
+        cpu_s, cpu_s / static_cast<double>(done),
+        2016 * cpu_s / static_cast<double>(done) / 2 / 60);
+  }
   return failures == 0 ? 0 : 1;
 }
 
