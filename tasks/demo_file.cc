@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -103,37 +104,61 @@ void WriteDataset(hid_t group, const std::string& name, hid_t type, const std::v
   }
 }
 
-// An image dataset chunked one frame per chunk with the filters of
+// An image dataset [T, H, W(, C)] chunked in frames or tiles of
+// data.tile_rows x data.tile_cols pixels, with the filters of
 // CompressDemoImages (shuffle for multi-byte types, then deflate), written
-// from its already compressed chunks.
+// from its already compressed chunks; empty ones (tiles of zeros) are left
+// unwritten and read as the fill value 0.
 void WriteCompressedDataset(hid_t group, const std::string& name, hid_t type,
                             std::size_t element_size, const CompressedDemoImages::Dataset& data,
                             const std::vector<hsize_t>& dims, const std::string& path) {
-  if (data.chunks.size() != dims[0]) {
+  const hsize_t rows = static_cast<hsize_t>(data.tile_rows);
+  const hsize_t cols = static_cast<hsize_t>(data.tile_cols);
+  if (dims[0] > 0 && (rows == 0 || cols == 0 || dims[1] % rows != 0 || dims[2] % cols != 0)) {
+    Fail(path, "dataset '" + name + "' has tiles of " + std::to_string(rows) + "x" +
+                   std::to_string(cols) + " pixels that do not divide its frames");
+  }
+  const hsize_t tiles_down = rows == 0 ? 1 : dims[1] / rows;
+  const hsize_t tiles_across = cols == 0 ? 1 : dims[2] / cols;
+  if (data.chunks.size() != dims[0] * tiles_down * tiles_across) {
     Fail(path, "dataset '" + name + "' has " + std::to_string(data.chunks.size()) +
-                   " compressed frames for " + std::to_string(dims[0]));
+                   " compressed chunks for " + std::to_string(dims[0]) + " frames of " +
+                   std::to_string(tiles_down * tiles_across));
   }
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   const Handle properties = UntimedCreation(H5P_DATASET_CREATE);
   if (dims[0] > 0) {
     std::vector<hsize_t> chunk = dims;
     chunk[0] = 1;
+    chunk[1] = rows;
+    chunk[2] = cols;
     H5Pset_chunk(properties.get(), static_cast<int>(chunk.size()), chunk.data());
     if (element_size > 1) H5Pset_shuffle(properties.get());
     H5Pset_deflate(properties.get(), kDeflateLevel);
+    // Chunks never written read as this (HDF5's default, stated).
+    const std::uint64_t zero = 0;
+    H5Pset_fill_value(properties.get(), type, &zero);
   }
   Handle dataset(H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, properties.get(),
                             H5P_DEFAULT),
                  H5Dclose);
   if (!dataset.ok()) Fail(path, "cannot create dataset '" + name + "'");
   std::vector<hsize_t> offset(dims.size(), 0);
+  std::size_t c = 0;
   for (hsize_t t = 0; t < dims[0]; ++t) {
     offset[0] = t;
-    const std::vector<std::uint8_t>& bytes = data.chunks[t];
-    // Filter mask 0: every filter of the pipeline was applied.
-    if (H5Dwrite_chunk(dataset.get(), H5P_DEFAULT, 0, offset.data(), bytes.size(), bytes.data()) <
-        0) {
-      Fail(path, "cannot write frame " + std::to_string(t) + " of dataset '" + name + "'");
+    for (hsize_t y = 0; y < tiles_down; ++y) {
+      offset[1] = y * rows;
+      for (hsize_t x = 0; x < tiles_across; ++x, ++c) {
+        offset[2] = x * cols;
+        const std::vector<std::uint8_t>& bytes = data.chunks[c];
+        if (bytes.empty()) continue;
+        // Filter mask 0: every filter of the pipeline was applied.
+        if (H5Dwrite_chunk(dataset.get(), H5P_DEFAULT, 0, offset.data(), bytes.size(),
+                           bytes.data()) < 0) {
+          Fail(path, "cannot write frame " + std::to_string(t) + " of dataset '" + name + "'");
+        }
+      }
     }
   }
 }
@@ -142,18 +167,78 @@ struct CompressorDeleter {
   void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
 };
 
+// Whether the n > 0 bytes at p are all 0 (glibc's vectorised memcmp: p
+// equals itself shifted by one byte, and starts with 0).
+bool AllZero(const std::uint8_t* p, std::size_t n) {
+  return p[0] == 0 && std::memcmp(p, p + 1, n - 1) == 0;
+}
+
+// Frames of `height` x `width` pixels of `pixel_bytes` bytes each, cut into
+// tiles of `tile_rows` x `tile_cols` pixels, each compressed as HDF5's
+// shuffle (for element_size > 1) and deflate filters would, tiles of zeros
+// left empty.
+CompressedDemoImages::Dataset CompressTiles(libdeflate_compressor* compressor,
+                                            const std::uint8_t* data, std::size_t size, int frames,
+                                            int height, int width, std::size_t pixel_bytes,
+                                            int tile_rows, int tile_cols, const char* name) {
+  const std::size_t frame_bytes = static_cast<std::size_t>(height) * width * pixel_bytes;
+  if (size != static_cast<std::size_t>(frames) * frame_bytes) {
+    throw std::invalid_argument("demos: " + std::string(name) + " holds " + std::to_string(size) +
+                                " bytes, not " + std::to_string(frames) + " frames x " +
+                                std::to_string(frame_bytes));
+  }
+  const int down = height / tile_rows, across = width / tile_cols;
+  const std::size_t row_bytes = static_cast<std::size_t>(tile_cols) * pixel_bytes;
+  const std::size_t tile_bytes = row_bytes * tile_rows;
+  CompressedDemoImages::Dataset out;
+  out.tile_rows = tile_rows;
+  out.tile_cols = tile_cols;
+  out.chunks.resize(static_cast<std::size_t>(frames) * down * across);
+  const std::size_t bound = libdeflate_zlib_compress_bound(compressor, tile_bytes);
+  const std::unique_ptr<std::uint8_t[]> tile(new std::uint8_t[tile_bytes]);
+  const std::unique_ptr<std::uint8_t[]> scratch(new std::uint8_t[bound]);
+  std::size_t c = 0;
+  for (int t = 0; t < frames; ++t) {
+    const std::uint8_t* frame = data + static_cast<std::size_t>(t) * frame_bytes;
+    for (int y = 0; y < down; ++y) {
+      for (int x = 0; x < across; ++x, ++c) {
+        const std::uint8_t* corner = frame +
+                                     static_cast<std::size_t>(y) * tile_rows * width * pixel_bytes +
+                                     static_cast<std::size_t>(x) * row_bytes;
+        const std::size_t stride = static_cast<std::size_t>(width) * pixel_bytes;
+        bool zero = true;
+        for (int r = 0; zero && r < tile_rows; ++r) zero = AllZero(corner + r * stride, row_bytes);
+        if (zero) continue;
+        for (int r = 0; r < tile_rows; ++r) {
+          std::memcpy(tile.get() + r * row_bytes, corner + r * stride, row_bytes);
+        }
+        const std::size_t written =
+            libdeflate_zlib_compress(compressor, tile.get(), tile_bytes, scratch.get(), bound);
+        if (written == 0) {
+          throw std::runtime_error("demos: libdeflate failed on " + std::string(name));
+        }
+        out.chunks[c].assign(scratch.get(), scratch.get() + written);
+      }
+    }
+  }
+  return out;
+}
+
 // Frames of `frame_bytes` bytes each, compressed one by one as HDF5's shuffle
 // (for element_size > 1) and deflate filters would.
 CompressedDemoImages::Dataset CompressFrames(libdeflate_compressor* compressor,
                                              const std::uint8_t* data, std::size_t size, int frames,
-                                             std::size_t frame_bytes, std::size_t element_size,
-                                             const char* name) {
+                                             int height, int width, std::size_t element_size,
+                                             std::size_t pixel_bytes, const char* name) {
+  const std::size_t frame_bytes = static_cast<std::size_t>(height) * width * pixel_bytes;
   if (size != static_cast<std::size_t>(frames) * frame_bytes) {
     throw std::invalid_argument("demos: " + std::string(name) + " holds " + std::to_string(size) +
                                 " bytes, not " + std::to_string(frames) + " frames x " +
                                 std::to_string(frame_bytes));
   }
   CompressedDemoImages::Dataset out;
+  out.tile_rows = height;
+  out.tile_cols = width;
   out.chunks.resize(frames);
   std::vector<std::uint8_t> shuffled(element_size > 1 ? frame_bytes : 0);
   const std::size_t bound = libdeflate_zlib_compress_bound(compressor, frame_bytes);
@@ -224,20 +309,23 @@ CompressedDemoImages CompressDemoImages(const DemoTrajectory& t) {
   std::unique_ptr<libdeflate_compressor, CompressorDeleter> compressor(
       libdeflate_alloc_compressor(kDeflateLevel));
   if (compressor == nullptr) throw std::runtime_error("demos: cannot allocate a compressor");
-  const std::size_t main_pixels = static_cast<std::size_t>(t.main_width) * t.main_height;
-  const std::size_t wrist_pixels = static_cast<std::size_t>(t.wrist_width) * t.wrist_height;
   CompressedDemoImages images;
   images.main_rgb = CompressFrames(compressor.get(), t.main_rgb.data(), t.main_rgb.size(), t.frames,
-                                   main_pixels * 3, 1, "main_rgb");
+                                   t.main_height, t.main_width, 1, 3, "main_rgb");
   images.wrist_rgb = CompressFrames(compressor.get(), t.wrist_rgb.data(), t.wrist_rgb.size(),
-                                    t.frames, wrist_pixels * 3, 1, "wrist_rgb");
-  images.main_robot_only_rgb =
-      CompressFrames(compressor.get(), t.main_robot_only_rgb.data(), t.main_robot_only_rgb.size(),
-                     t.frames, main_pixels * 3, 1, "main_robot_only_rgb");
+                                    t.frames, t.wrist_height, t.wrist_width, 1, 3, "wrist_rgb");
+  // Black outside the robot: tiles of zeros cost a check instead of deflate's
+  // pass over them (about half the robot-only images' compression time).
+  const bool tiled =
+      t.main_height % kRobotOnlyTileRows == 0 && t.main_width % kRobotOnlyTileCols == 0;
+  images.main_robot_only_rgb = CompressTiles(
+      compressor.get(), t.main_robot_only_rgb.data(), t.main_robot_only_rgb.size(), t.frames,
+      t.main_height, t.main_width, 3, tiled ? kRobotOnlyTileRows : t.main_height,
+      tiled ? kRobotOnlyTileCols : t.main_width, "main_robot_only_rgb");
   images.main_segmentation = CompressFrames(
       compressor.get(), reinterpret_cast<const std::uint8_t*>(t.main_segmentation.data()),
-      t.main_segmentation.size() * sizeof(std::uint16_t), t.frames,
-      main_pixels * sizeof(std::uint16_t), sizeof(std::uint16_t), "main_segmentation");
+      t.main_segmentation.size() * sizeof(std::uint16_t), t.frames, t.main_height, t.main_width,
+      sizeof(std::uint16_t), sizeof(std::uint16_t), "main_segmentation");
   return images;
 }
 

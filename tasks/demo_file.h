@@ -19,9 +19,12 @@
 // physics_version (int; files without it were made with version 1).
 // Image datasets are chunked per frame and deflate-compressed (uint16 ones
 // byte-shuffled first): the standard HDF5 filters, so any HDF5 reader
-// (h5py, HDFView) decodes them. The chunks are compressed by
-// CompressDemoImages, which needs no HDF5 and so runs in parallel on the
-// workers' threads, and written as they are (H5Dwrite_chunk).
+// (h5py, HDFView) decodes them. main_robot_only_rgb, mostly black, is
+// chunked in tiles of kRobotOnlyTile pixels instead, and its all-black tiles
+// are not stored: HDF5 reads a chunk that was never written as the dataset's
+// fill value, 0. The chunks are compressed by CompressDemoImages, which needs
+// no HDF5 and so runs in parallel on the workers' threads, and written as
+// they are (H5Dwrite_chunk).
 //
 // DemoFileWriter writes to "<path>.partial" and renames to <path> only in
 // Commit(), so an interrupted write never leaves a file that looks complete.
@@ -56,16 +59,26 @@ struct DemoTrajectory {
   std::string GroupName() const;  // task_04_start_2
 };
 
+// Tile of the robot-only dataset's chunks, rows x columns of pixels (when
+// they divide the image; otherwise its chunks are whole frames). At 448 x 224
+// about a quarter of the tiles show part of the robot.
+inline constexpr int kRobotOnlyTileRows = 56;
+inline constexpr int kRobotOnlyTileCols = 64;
+
 // A trajectory's image frames as the file stores them: one zlib stream per
-// frame chunk, per image dataset, in the order DemoFileWriter writes them.
+// chunk, per image dataset, in the order DemoFileWriter writes them.
 struct CompressedDemoImages {
   struct Dataset {
-    std::vector<std::vector<std::uint8_t>> chunks;  // one per frame
+    // Chunk shape in pixels; a chunk is a whole frame when it is the image's.
+    int tile_rows = 0, tile_cols = 0;
+    // Frame by frame, each frame's tiles row by row; an empty stream is a
+    // tile of zeros, which is not written.
+    std::vector<std::vector<std::uint8_t>> chunks;
   };
   Dataset main_rgb, wrist_rgb, main_robot_only_rgb, main_segmentation;
 };
 
-// Compresses the image datasets of `trajectory` (libdeflate, level 1).
+// Compresses the image datasets of `trajectory` (libdeflate, level 2).
 // Thread-safe; deterministic (same images give the same bytes). Throws
 // std::invalid_argument if an image buffer does not hold frames x size.
 CompressedDemoImages CompressDemoImages(const DemoTrajectory& trajectory);

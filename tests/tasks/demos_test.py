@@ -65,6 +65,17 @@ with h5py.File(path, "r") as f:
     robot_only = g["main_robot_only_rgb"][0]
     check(robot_only[0, 0].tolist() == [0, 0, 0] and robot_only.max() > 100,
           "robot-only frame: black background, robot drawn")
+    # Robot-only frames are stored in 56 x 64 tiles; all-black tiles are not
+    # written and read back as the fill value 0 (tasks/demo_file.h).
+    robot_ds = g["main_robot_only_rgb"]
+    check(robot_ds.chunks == (1, 56, 64, 3) and robot_ds.fillvalue == 0,
+          "robot-only chunks are 56 x 64 tiles with fill value 0")
+    written = robot_ds.id.get_num_chunks()
+    check(0 < written < 120 * 28, f"black robot-only tiles are not stored ({written} of {120 * 28})")
+    frames = robot_ds[:]
+    tiles = frames.reshape(120, 4, 56, 7, 64, 3).max(axis=(2, 4, 5))
+    check(int((tiles > 0).sum()) == written, "exactly the tiles with a robot pixel are stored")
+    check(g["main_rgb"].chunks == (1, 224, 448, 3), "main_rgb: one frame per chunk")
     first, last = g["main_rgb"][0], g["main_rgb"][-1]
     check(np.abs(first.astype(int) - last.astype(int)).mean() > 0.5, "frames change over the episode")
     start = g.attrs["start_joint_positions"]
