@@ -8,6 +8,9 @@
 // - shapes are sorted once into groups of equal (mesh, texture), each drawn by
 //   one instanced call: a frame of the WISER scene is about ten draws. Robot
 //   shapes come first in each group, so the robot-only mode draws prefixes;
+// - shapes wholly outside a camera's view are left out of its draws (the
+//   wrist camera sees few of the scene's shapes, and llvmpipe transforms and
+//   sets up every triangle of a draw before clipping it);
 // - colour and segment id are written in the same pass to two attachments of
 //   a framebuffer object (one per image size); depth is linearised from the
 //   depth buffer on readback; only requested outputs are written and read;
@@ -357,6 +360,8 @@ struct Renderer::Impl {
   LightVolume FitLightVolume(const std::vector<Eigen::Isometry3d>& X_WB) const;
   void DrawCasters(GLuint fbo, bool base);
   void RenderShadowMap(const std::vector<Eigen::Isometry3d>& X_WB);
+  void CullToView(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+                  const std::vector<Eigen::Isometry3d>& X_WB, bool robot_only);
   Target& TargetFor(int width, int height);
   void Validate(const CameraSpec& camera, const std::vector<Eigen::Isometry3d>& X_WB) const;
   void Render(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
@@ -401,8 +406,10 @@ struct Renderer::Impl {
   std::vector<Eigen::Isometry3d> base_poses;  // poses the base map was drawn with
   std::vector<char> in_base;                  // per body: drawn into the base map
   bool base_valid = false;
-  std::vector<InstanceGpu> caster_data;  // scratch for DrawCasters
-  std::vector<DrawGroup> caster_draws;   // scratch for DrawCasters
+  std::vector<InstanceGpu> caster_data;   // scratch for DrawCasters
+  std::vector<DrawGroup> caster_draws;    // scratch for DrawCasters
+  std::vector<InstanceGpu> visible_data;  // scratch for CullToView
+  std::vector<DrawGroup> visible_draws;   // scratch for CullToView
 
   std::map<std::pair<int, int>, Target> targets;  // by (width, height)
   std::vector<std::uint8_t> rgba_scratch;
@@ -566,13 +573,14 @@ void Renderer::Impl::BuildGeometry(const SceneVisuals& visuals) {
                static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)), indices.data(),
                GL_STATIC_DRAW);
 
-  // Room for the frame's instances and for the shadow pass's compacted copies.
+  // Room for the frame's instances, the shadow pass's compacted copies and
+  // the camera's visible ones (CullToView).
   instance_data.resize(instances.size());
   glGenBuffers(1, &instance_buffer);
   glBindBuffer(GL_ARRAY_BUFFER, instance_buffer);
   glBufferData(
       GL_ARRAY_BUFFER,
-      static_cast<GLsizeiptr>(std::max<std::size_t>(2 * instances.size(), 1) * sizeof(InstanceGpu)),
+      static_cast<GLsizeiptr>(std::max<std::size_t>(3 * instances.size(), 1) * sizeof(InstanceGpu)),
       nullptr, GL_STREAM_DRAW);
   auto instance_attribute = [](GLuint location, GLint components, std::size_t offset) {
     glEnableVertexAttribArray(location);
@@ -823,6 +831,64 @@ void Renderer::Impl::RenderShadowMap(const std::vector<Eigen::Isometry3d>& X_WB)
   shadow_valid = true;
 }
 
+void Renderer::Impl::CullToView(const CameraSpec& camera, const Eigen::Isometry3d& X_WC,
+                                const std::vector<Eigen::Isometry3d>& X_WB, bool robot_only) {
+  // The view volume's planes in the camera frame C, inward unit normals n
+  // with n . p >= offset inside: image columns u = fx x / z + cx in [0, w],
+  // rows v = fy y / z + cy in [0, h], depth z in [near, far].
+  const double fx = camera.fx(), fy = camera.fy(), cx = camera.cx(), cy = camera.cy();
+  const double w = camera.width, h = camera.height;
+  const std::array<Eigen::Vector3d, 6> normals = {Eigen::Vector3d(fx, 0, cx).normalized(),
+                                                  Eigen::Vector3d(-fx, 0, w - cx).normalized(),
+                                                  Eigen::Vector3d(0, fy, cy).normalized(),
+                                                  Eigen::Vector3d(0, -fy, h - cy).normalized(),
+                                                  Eigen::Vector3d(0, 0, 1),
+                                                  Eigen::Vector3d(0, 0, -1)};
+  const std::array<double, 6> offsets = {0, 0, 0, 0, camera.near_m, -camera.far_m};
+  const Eigen::Isometry3d X_CW = X_WC.inverse();
+  // A shape lies in the sphere about its frame's origin through the corners
+  // of its bounding box; it is left out only when that sphere, grown by a
+  // millimetre and a thousandth against rounding, is wholly outside a plane.
+  const auto visible = [&](const Instance& instance) {
+    const Eigen::Vector3d p_C = X_CW * (X_WB[instance.body] * instance.X_BS).translation();
+    const double r = instance.scale.cwiseProduct(instance.mesh_extent).norm() * 1.001 + 1e-3;
+    for (std::size_t k = 0; k < normals.size(); ++k) {
+      if (normals[k].dot(p_C) - offsets[k] < -r) return false;
+    }
+    return true;
+  };
+  visible_data.clear();
+  visible_draws.clear();
+  bool all = true;
+  for (const DrawGroup& group : groups) {
+    const GLsizei count = robot_only ? group.robot_count : group.count;
+    const std::size_t first = visible_data.size();
+    for (GLuint i = group.first_instance; i < group.first_instance + static_cast<GLuint>(count);
+         ++i) {
+      if (visible(instances[i])) {
+        visible_data.push_back(instance_data[i]);
+      } else {
+        all = false;
+      }
+    }
+    // In their draw order: among equally near surfaces the first drawn wins.
+    visible_draws.push_back(DrawGroup{group.mesh, group.texture,
+                                      static_cast<GLuint>(2 * instances.size() + first),
+                                      static_cast<GLsizei>(visible_data.size() - first), 0});
+  }
+  if (all) {
+    // Nothing to leave out: the frame's instances as uploaded.
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      visible_draws[g].first_instance = groups[g].first_instance;
+    }
+    return;
+  }
+  glBindBuffer(GL_ARRAY_BUFFER, instance_buffer);
+  glBufferSubData(
+      GL_ARRAY_BUFFER, static_cast<GLintptr>(2 * instances.size() * sizeof(InstanceGpu)),
+      static_cast<GLsizeiptr>(visible_data.size() * sizeof(InstanceGpu)), visible_data.data());
+}
+
 Renderer::Impl::Target& Renderer::Impl::TargetFor(int width, int height) {
   auto [it, inserted] = targets.try_emplace({width, height});
   Target& t = it->second;
@@ -924,9 +990,10 @@ void Renderer::Impl::Render(const CameraSpec& camera, const Eigen::Isometry3d& X
   const Eigen::Vector3f fill_half =
       (render::ToLight(render::kFillLightDirection) + to_viewer).normalized().cast<float>();
   const Eigen::Matrix4f light_matrix_f = light_matrix.cast<float>();
+  CullToView(camera, X_WC, X_WB, robot_only);
   int bound = -1;  // textured flag of the program in use
-  for (const DrawGroup& group : groups) {
-    const GLsizei count = robot_only ? group.robot_count : group.count;
+  for (const DrawGroup& group : visible_draws) {
+    const GLsizei count = group.count;
     if (count == 0) continue;
     const int textured = group.texture >= 0 ? 1 : 0;
     if (bound != textured) {
