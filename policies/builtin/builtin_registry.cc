@@ -35,7 +35,7 @@ LibraryProvider TrainLibrary(const BuiltinContext& c) {
   const std::shared_ptr<DemoLibraryCache> cache = c.libraries;
   return {
       [cache, category](const tasks::Task&) { return cache->Get(tasks::Split::kTrain, category); },
-      "train/" + category};
+      "train/" + category, cache->robot()};
 }
 
 // "random-skill" or "random-skill (library animal)".

@@ -204,13 +204,17 @@ PolicyInfo GwmMpcPolicy::Start() {
   // A scorer trained here (mini) stands for the paper's model: the leaderboard
   // lists such a run beside the paper's row of its variant (its Table 1 group),
   // or of the group the scorer names itself (an ablation's world model, e.g.
-  // GWM-MPC-AC's, is a "GWM ablation" under the gwm-mpc planner).
+  // GWM-MPC-AC's, is a "GWM ablation" under the gwm-mpc planner). A planner
+  // whose library another robot demonstrated is the paper's GWM-MPC-xArm6: the
+  // Panda-trained world model on another embodiment, a "GWM ablation" too.
+  const bool other_robot = provider_.robot != "panda";
+  if (other_robot) info.parameters["robot"] = provider_.robot;
   if (backend.value("trained_here", false)) {
     const auto named = backend.find("compares_with");
     info.parameters["compares_with"] =
-        named != backend.end() && named->is_string()
-            ? named->get<std::string>()
-            : std::string(variant_ == MpcVariant::kGwmMpc ? "GWM-MPC" : "GWM ablation");
+        named != backend.end() && named->is_string() ? named->get<std::string>()
+        : variant_ == MpcVariant::kGwmMpc && !other_robot ? std::string("GWM-MPC")
+                                                          : std::string("GWM ablation");
   }
   // A learned scorer's weights are part of the policy's identity.
   if (backend.contains("weights") && backend.contains("weights_sha256")) {

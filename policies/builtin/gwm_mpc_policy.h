@@ -125,6 +125,7 @@ std::vector<std::vector<double>> CandidateActions(const LibraryEpisode& episode,
 struct LibraryProvider {
   std::function<std::shared_ptr<const DemoLibrary>(const tasks::Task&)> get;
   std::string description;  // for provenance, e.g. "train/country"
+  std::string robot = "panda";  // the robot that demonstrated it (scenes::RobotSpec::name)
 };
 
 // What one replan did (Plan()); Infer() returns `actions` and a summary.

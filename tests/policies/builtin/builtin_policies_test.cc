@@ -526,7 +526,18 @@ TEST(Planner, ATrainedHereScorerSitsBesideThePapersRowAndPinsItsWeights) {
   EXPECT_EQ(info.weights, (nlohmann::json{{"model.pt", "sha256:abc"}}));
   GwmMpcPolicy gwm(MpcVariant::kGwmMpc, MpcOptions{}, TrainProvider(),
                    std::make_unique<TrainedHereBackend>());
-  EXPECT_EQ(gwm.Start().parameters["compares_with"], "GWM-MPC");
+  const PolicyInfo panda = gwm.Start();
+  EXPECT_EQ(panda.parameters["compares_with"], "GWM-MPC");
+  EXPECT_FALSE(panda.parameters.contains("robot"));
+  // The same world model planning from another robot's library is the paper's
+  // GWM-MPC-xArm6, an ablation; the run says which robot.
+  LibraryProvider xarm6 = TrainProvider();
+  xarm6.robot = "xarm6";
+  GwmMpcPolicy other(MpcVariant::kGwmMpc, MpcOptions{}, xarm6,
+                     std::make_unique<TrainedHereBackend>());
+  const PolicyInfo other_info = other.Start();
+  EXPECT_EQ(other_info.parameters["compares_with"], "GWM ablation");
+  EXPECT_EQ(other_info.parameters["robot"], "xarm6");
   // Other scorers declare no comparison and no weights.
   GwmMpcPolicy uniform(MpcVariant::kGtMpc, MpcOptions{}, SceneProvider(),
                        std::make_unique<UniformBackend>());
