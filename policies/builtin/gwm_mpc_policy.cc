@@ -212,7 +212,7 @@ PolicyInfo GwmMpcPolicy::Start() {
   if (backend.value("trained_here", false)) {
     const auto named = backend.find("compares_with");
     info.parameters["compares_with"] =
-        named != backend.end() && named->is_string() ? named->get<std::string>()
+        named != backend.end() && named->is_string()      ? named->get<std::string>()
         : variant_ == MpcVariant::kGwmMpc && !other_robot ? std::string("GWM-MPC")
                                                           : std::string("GWM ablation");
   }

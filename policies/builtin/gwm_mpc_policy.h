@@ -124,7 +124,7 @@ std::vector<std::vector<double>> CandidateActions(const LibraryEpisode& episode,
 // task (gwm-mpc, mpc-no-gwm, baselines) or the evaluated scene's (gt-mpc).
 struct LibraryProvider {
   std::function<std::shared_ptr<const DemoLibrary>(const tasks::Task&)> get;
-  std::string description;  // for provenance, e.g. "train/country"
+  std::string description;      // for provenance, e.g. "train/country"
   std::string robot = "panda";  // the robot that demonstrated it (scenes::RobotSpec::name)
 };
 
