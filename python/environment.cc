@@ -92,6 +92,7 @@ Environment::Environment(std::shared_ptr<const tasks::Catalog> catalog, const st
   world_options.picture_cache = options_.picture_cache;
   world_options.physics = scenes::PhysicsOptions::ForVersion(options_.physics_version);
   world_options.wrist_size = options_.wrist_size;
+  world_options.robot = options_.robot;
   world_ = tasks::BuildWorld(catalog_->Find(task_->id.split, task_->id.category), world_options);
   control_ = ResolveControlMode(options_.control_mode, *world_);
   sim_ = std::make_unique<scenes::Simulation>(world_);

@@ -24,10 +24,10 @@
 #include "common/worker_threads.h"
 #include "policies/observation_fields.h"
 #include "policies/policy.h"
-#include "tasks/control_modes.h"
 #include "scenes/render/renderer.h"
 #include "scenes/simulation.h"
 #include "tasks/catalog.h"
+#include "tasks/control_modes.h"
 #include "tasks/metrics.h"
 #include "tasks/pictures.h"
 #include "tasks/rollout.h"
@@ -72,6 +72,7 @@ struct EnvOptions {
   int wrist_size = 128;
   int physics_version = scenes::kLatestPhysicsVersion;
   std::string picture_cache = tasks::DefaultPictureCache();
+  std::string robot = "panda";  // scenes::RobotByName: panda or xarm6
 };
 
 // How an episode starts. Default: the benchmark's start, the reset pose.

@@ -112,7 +112,8 @@ std::vector<double> ActionVector(const py::handle& action, int size, const std::
 
 EnvOptions MakeOptions(const std::vector<std::string>& obs, const std::string& control_mode,
                        const std::string& reward_mode, int max_episode_steps, int wrist_size,
-                       int physics_version, const std::string& picture_cache) {
+                       int physics_version, const std::string& picture_cache,
+                       const std::string& robot) {
   EnvOptions o;
   o.observations = obs;
   o.control_mode = control_mode;
@@ -121,6 +122,7 @@ EnvOptions MakeOptions(const std::vector<std::string>& obs, const std::string& c
   o.wrist_size = wrist_size;
   o.physics_version = physics_version;
   if (!picture_cache.empty()) o.picture_cache = picture_cache;
+  o.robot = robot;
   return o;
 }
 
@@ -274,8 +276,9 @@ class PythonPolicy : public policies::Policy {
     array.data = std::move(bytes);
     transport::Value reply = transport::Value::Map({});
     reply.Set("actions", transport::EncodeNdArray(array));
-    const int width = tasks::ActionSize(
-        tasks::ParseControlMode(info_.control_mode.value_or("pd_joint_pos")));
+    const int width =
+        tasks::ActionSize(tasks::ParseControlMode(info_.control_mode.value_or("pd_joint_pos")),
+                          scenes::RobotByName(observation.robot));
     policies::ActionChunk chunk = policies::DecodeActionReply(reply, width, info_.adapter);
     chunk.latency_ms = t.seconds() * 1e3;
     return chunk;
@@ -303,7 +306,7 @@ py::dict Evaluate(py::object make, const std::string& metadata_json, const std::
                   const std::string& run_dir, const std::string& label, int rounds,
                   std::uint64_t seed, int replan_steps, const std::string& picture_cache,
                   bool frames, bool videos, const std::string& catalog_path,
-                  const std::vector<std::string>& command_line) {
+                  const std::vector<std::string>& command_line, const std::string& robot) {
   const auto catalog = LoadCatalogOrBundled(catalog_path);
   benchmark::EvaluationConfig c;
   c.command = "evaluate";
@@ -324,6 +327,7 @@ py::dict Evaluate(py::object make, const std::string& metadata_json, const std::
   if (!picture_cache.empty()) c.picture_cache = picture_cache;
   c.run_dir = run_dir;
   c.command_line = command_line;
+  c.robot = robot;
   tasks::SelectTasks(*catalog, c.selection);  // a bad category or regex: ValueError now
   // Released with the GIL taken, whichever thread drops the last copy.
   const std::shared_ptr<py::object> shared_make(new py::object(std::move(make)), [](py::object* o) {
@@ -393,15 +397,16 @@ PYBIND11_MODULE(_wiser, m) {
       .def(py::init([](const std::string& task_id, const std::vector<std::string>& obs,
                        const std::string& control_mode, const std::string& reward_mode,
                        int max_episode_steps, int wrist_size, int physics_version,
-                       const std::string& picture_cache, const std::string& catalog) {
+                       const std::string& picture_cache, const std::string& catalog,
+                       const std::string& robot) {
              return std::make_unique<Environment>(
                  LoadCatalogOrBundled(catalog), task_id,
                  MakeOptions(obs, control_mode, reward_mode, max_episode_steps, wrist_size,
-                             physics_version, picture_cache));
+                             physics_version, picture_cache, robot));
            }),
            py::arg("task_id"), py::arg("obs"), py::arg("control_mode"), py::arg("reward_mode"),
            py::arg("max_episode_steps"), py::arg("wrist_size"), py::arg("physics_version"),
-           py::arg("picture_cache"), py::arg("catalog"))
+           py::arg("picture_cache"), py::arg("catalog"), py::arg("robot"))
       .def(
           "reset",
           [](Environment& env, std::uint64_t seed, bool start_noise, int episode) {
@@ -463,21 +468,21 @@ PYBIND11_MODULE(_wiser, m) {
       });
 
   py::class_<VectorEnvironment>(m, "VectorEnv")
-      .def(
-          py::init([](const std::vector<std::string>& task_ids, const std::vector<std::string>& obs,
-                      const std::string& control_mode, const std::string& reward_mode,
-                      int max_episode_steps, int wrist_size, int physics_version,
-                      const std::string& picture_cache, const std::string& catalog, int threads) {
-            const EnvOptions options =
-                MakeOptions(obs, control_mode, reward_mode, max_episode_steps, wrist_size,
-                            physics_version, picture_cache);
-            const auto c = LoadCatalogOrBundled(catalog);
-            py::gil_scoped_release release;
-            return std::make_unique<VectorEnvironment>(c, task_ids, options, threads);
-          }),
-          py::arg("task_ids"), py::arg("obs"), py::arg("control_mode"), py::arg("reward_mode"),
-          py::arg("max_episode_steps"), py::arg("wrist_size"), py::arg("physics_version"),
-          py::arg("picture_cache"), py::arg("catalog"), py::arg("threads"))
+      .def(py::init([](const std::vector<std::string>& task_ids,
+                       const std::vector<std::string>& obs, const std::string& control_mode,
+                       const std::string& reward_mode, int max_episode_steps, int wrist_size,
+                       int physics_version, const std::string& picture_cache,
+                       const std::string& catalog, int threads, const std::string& robot) {
+             const EnvOptions options =
+                 MakeOptions(obs, control_mode, reward_mode, max_episode_steps, wrist_size,
+                             physics_version, picture_cache, robot);
+             const auto c = LoadCatalogOrBundled(catalog);
+             py::gil_scoped_release release;
+             return std::make_unique<VectorEnvironment>(c, task_ids, options, threads);
+           }),
+           py::arg("task_ids"), py::arg("obs"), py::arg("control_mode"), py::arg("reward_mode"),
+           py::arg("max_episode_steps"), py::arg("wrist_size"), py::arg("physics_version"),
+           py::arg("picture_cache"), py::arg("catalog"), py::arg("threads"), py::arg("robot"))
       .def_property_readonly("num_envs", &VectorEnvironment::size)
       .def(
           "env", [](VectorEnvironment& v, int i) -> Environment& { return v.at(i); },
@@ -532,5 +537,5 @@ PYBIND11_MODULE(_wiser, m) {
         py::arg("categories"), py::arg("filter"), py::arg("jobs"), py::arg("run_dir"),
         py::arg("label"), py::arg("rounds"), py::arg("seed"), py::arg("replan_steps"),
         py::arg("picture_cache"), py::arg("frames"), py::arg("videos"), py::arg("catalog"),
-        py::arg("command_line"));
+        py::arg("command_line"), py::arg("robot"));
 }

@@ -70,14 +70,15 @@ class Env(_EnvBase):
 
     def __init__(self, task_id, obs=DEFAULT_OBS, control_mode="pd_joint_pos", reward_mode="sparse",
                  max_episode_steps=EPISODE_STEPS, render_mode="rgb_array", wrist_size=128,
-                 physics_version=0, picture_cache="", catalog=""):
+                 physics_version=0, picture_cache="", catalog="", robot="panda"):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"wiser: render_mode {render_mode!r}; valid: 'rgb_array' or None")
         self.render_mode = render_mode
         physics = int(physics_version) or _wiser.LATEST_PHYSICS_VERSION
         self._env = _wiser.Env(task_id, _obs_names(obs), control_mode, reward_mode,
                                int(max_episode_steps), int(wrist_size), physics, picture_cache,
-                               catalog)
+                               catalog, str(robot))
+        self.robot = str(robot)
         self.task_id = self._env.task_id
         self.instruction = self._env.instruction
         self.control_mode = self._env.control_mode
@@ -125,9 +126,10 @@ def make_env(task_id, obs=DEFAULT_OBS, control_mode="pd_joint_pos", reward_mode=
 
     obs: names from "image", "wrist_image", "state", "first_image", "depth", "segmentation",
     "point_cloud", "tcp_pose" (keys "observation/<name>", the socket protocol's dtypes).
-    control_mode: "pd_joint_pos" (8 numbers: 7 absolute joint targets in rad, gripper -1 closed
-    to +1 open). reward_mode: "sparse" or "dense". Other keywords: max_episode_steps (120),
-    render_mode ("rgb_array"), wrist_size (128), physics_version, picture_cache, catalog.
+    control_mode: "pd_joint_pos" (the robot's absolute joint targets in rad, then the gripper -1
+    closed to +1 open: 8 numbers on the Panda, 7 on the xArm6). reward_mode: "sparse" or "dense".
+    Other keywords: robot ("panda" or "xarm6"), max_episode_steps (120), render_mode
+    ("rgb_array"), wrist_size (128), physics_version, picture_cache, catalog.
     """
     return Env(task_id, obs=obs, control_mode=control_mode, reward_mode=reward_mode, **kwargs)
 
@@ -135,8 +137,9 @@ def make_env(task_id, obs=DEFAULT_OBS, control_mode="pd_joint_pos", reward_mode=
 class VectorEnv:
     """n environments stepped in parallel in C++ (the GIL released), batched arrays in and out.
 
-    `task_ids`: one id for all n, or a list of n ids. reset() -> (obs, info), step(actions (n, 8))
-    -> (obs, rewards (n,), terminated (n,), truncated (n,), info); obs and info are dicts of arrays
+    `task_ids`: one id for all n, or a list of n ids. reset() -> (obs, info), step(actions (n, A),
+    A = 8 on the Panda, 7 on the xArm6) -> (obs, rewards (n,), terminated (n,), truncated (n,),
+    info); obs and info are dicts of arrays
     with a leading axis n (the point cloud, whose size varies, is a list of n arrays). Auto-reset
     in Gymnasium's next-step mode: the step after an environment's last step resets it, ignoring
     its action, and returns its first observation with reward 0 and terminated = truncated = False.
@@ -146,7 +149,7 @@ class VectorEnv:
 
     def __init__(self, n, task_ids, obs=DEFAULT_OBS, control_mode="pd_joint_pos",
                  reward_mode="sparse", max_episode_steps=EPISODE_STEPS, threads=None, wrist_size=128,
-                 physics_version=0, picture_cache="", catalog=""):
+                 physics_version=0, picture_cache="", catalog="", robot="panda"):
         ids = [task_ids] * n if isinstance(task_ids, str) else list(task_ids)
         if n < 1 or len(ids) != n:
             raise ValueError(f"wiser.VectorEnv: n = {n} needs one task id or a list of {n}, got "
@@ -156,7 +159,7 @@ class VectorEnv:
         physics = int(physics_version) or _wiser.LATEST_PHYSICS_VERSION
         self._venv = _wiser.VectorEnv(ids, _obs_names(obs), control_mode, reward_mode,
                                       int(max_episode_steps), int(wrist_size), physics,
-                                      picture_cache, catalog, int(threads or n))
+                                      picture_cache, catalog, int(threads or n), str(robot))
         first = self._venv.env(0)
         self.control_mode = first.control_mode
         self.single_observation_space = _spaces.observation_space(first.observation_spec())

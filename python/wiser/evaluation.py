@@ -36,7 +36,7 @@ def _policy_factory(policy):
 
 def evaluate(policy, split="both", categories=None, filter=None, jobs=2, run_dir=None,
              metadata=None, label="", rounds=1, seed=0, replan_steps=0, picture_cache="",
-             frames=True, videos=False, catalog=""):
+             frames=True, videos=False, catalog="", robot="panda"):
     """Evaluates `policy` on the selected tasks into `run_dir`, as `wiser eval` does over the socket.
 
     policy: a function obs -> actions, a class, a zero-argument factory or an instance with
@@ -46,7 +46,8 @@ def evaluate(policy, split="both", categories=None, filter=None, jobs=2, run_dir
     attribute, else {}): replan_steps, wiser/observations, needs_wrist_camera,
     wiser/episode_events (then `reset(info)` is called at each episode start). Re-running on the
     same run_dir resumes it. Returns the counts: planned, episodes, success, grasp, reach, errors,
-    exit_code (0 as `wiser eval` exits 0), run_dir, label.
+    exit_code (0 as `wiser eval` exits 0), run_dir, label. robot: "panda" or "xarm6", as
+    `wiser eval --robot` (the reply then has the robot's action width).
     """
     if not run_dir:
         raise ValueError("wiser.evaluate: run_dir is required (the run folder to write or resume)")
@@ -68,4 +69,4 @@ def evaluate(policy, split="both", categories=None, filter=None, jobs=2, run_dir
     return _wiser.evaluate(make, metadata_json, split, list(categories or []), filter or "",
                            int(jobs), os.fspath(run_dir), label, int(rounds), int(seed),
                            int(replan_steps), picture_cache, bool(frames), bool(videos), catalog,
-                           command_line)
+                           command_line, str(robot))

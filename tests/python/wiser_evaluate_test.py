@@ -9,6 +9,7 @@
 
 usage: wiser_evaluate_test.py WISER_BINARY WORK_DIR   (PYTHONPATH with build/python)
 """
+import json
 import os
 import shutil
 import sys
@@ -103,4 +104,21 @@ check(fn["exit_code"] == 0 and fn["episodes"] == 1, "evaluate: a plain function 
 check.raises(ValueError, lambda: wiser.evaluate(hold, run_dir=os.path.join(work, "G"),
                                                 categories=["animls"], picture_cache=cache),
              "evaluate: an unknown category lists the valid ones", "animal")
+
+
+def hold_xarm6(obs):
+    return np.append(obs["observation/state"][:6], 1.0)[None, :]
+
+
+run_x = os.path.join(work, "X")
+fx = wiser.evaluate(hold_xarm6, split="test", filter=r"^test/animal/0$", jobs=1, run_dir=run_x,
+                    picture_cache=cache, frames=False, robot="xarm6")
+with open(os.path.join(run_x, "run.json")) as f:
+    header_x = json.load(f)
+check(fx["exit_code"] == 0 and fx["episodes"] == 1 and header_x["config"].get("robot") == "xarm6",
+      "evaluate: robot='xarm6' runs the xArm6 with its 7 actions and records the robot",
+      f"{fx} {header_x['config'].get('robot')}")
+code_x, out_x, err_x = run_out([wiser_bin, "replay", run_x], 600)
+check(code_x == 0 and "1 verified" in out_x + err_x and "xarm6" in out_x + err_x,
+      "evaluate: the xArm6 run replays verified, as the xArm6's", tail(out_x + err_x))
 check.finish()

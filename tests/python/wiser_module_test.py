@@ -217,6 +217,30 @@ check.raises(ValueError, lambda: ee.step(np.zeros(8)), "pd_ee_delta_pose: 8 numb
              "(7,)")
 ee.close()
 
+# The second robot: the xArm6's 7 actions and 8-number state, in Env and VectorEnv.
+xarm = wiser.make_env(TASK, obs=("image", "state"), robot="xarm6", picture_cache=CACHE)
+check(xarm.robot == "xarm6" and xarm.action_space.shape == (7,),
+      "robot xarm6: 7 actions (6 joint targets, gripper)", str(xarm.action_space.shape))
+xobs, _ = xarm.reset()
+check(xobs["observation/state"].shape == (8,), "robot xarm6: the state is 6 arm joints, 2 fingers",
+      str(xobs["observation/state"].shape))
+hold = np.append(xobs["observation/state"][:6], 1.0)
+xobs2, _, _, _, xinfo = xarm.step(hold)
+check(xinfo["step"] == 1 and np.abs(xobs2["observation/state"][:6] - hold[:6]).max() < 0.01,
+      "robot xarm6: holding the reset targets keeps the arm there")
+check(not np.array_equal(xobs["observation/image"], obs1["observation/image"]),
+      "robot xarm6: the main camera sees another robot")
+check.raises(ValueError, lambda: xarm.step(np.zeros(8)), "robot xarm6: 8 numbers are refused",
+             "must have shape (7,)")
+xarm.close()
+check.raises(ValueError, lambda: wiser.make_env(TASK, robot="ur5", picture_cache=CACHE),
+             "make_env: an unknown robot lists the valid ones", "panda, xarm6")
+xvec = wiser.VectorEnv(2, TASK, obs=("state",), robot="xarm6", picture_cache=CACHE)
+xv, _ = xvec.reset()
+check(xv["observation/state"].shape == (2, 8) and xvec.single_action_space.shape == (7,),
+      "VectorEnv robot xarm6: batched states (2, 8), 7 actions")
+xvec.close()
+
 # The Gymnasium path, in a child with the stand-in gymnasium on sys.path.
 env_vars = dict(os.environ)
 env_vars["PYTHONPATH"] = os.path.join(HERE, "fake_gymnasium") + os.pathsep + env_vars.get("PYTHONPATH", "")
