@@ -53,6 +53,7 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
     j["provenance"]["compares_with"] = run.provenance.compares_with;
   }
   j["control_mode"] = run.provenance.control_mode;
+  j["robot"] = run.provenance.robot;
   j["verification"] = {{"status", VerificationName(run.verification)},
                        {"text", run.verification_text}};
   j["standard_protocol"] = run.standard();
@@ -64,9 +65,10 @@ nlohmann::json RunJson(const RunSummary& run, bool with_episodes) {
   j["planned_episodes"] = run.planned_episodes;
   j["errors"] = run.errors();
   j["earlier_attempts"] = run.earlier_attempts;
-  j["clamped"] = {{"episodes", run.clamped.episodes},
-                  {"rows", run.clamped.rows},
-                  {"entries", std::vector<int>(run.clamped.entries.begin(), run.clamped.entries.end())}};
+  j["clamped"] = {
+      {"episodes", run.clamped.episodes},
+      {"rows", run.clamped.rows},
+      {"entries", std::vector<int>(run.clamped.entries.begin(), run.clamped.entries.end())}};
   j["identity"] = {{"digest", run.identity_digest}, {"changes", run.identity_changes}};
   nlohmann::json results = nlohmann::json::object();
   for (const char* split : kSplits) {

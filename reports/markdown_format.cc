@@ -83,6 +83,7 @@ void MdStatus(const RunSummary& run, std::ostringstream& out) {
   out << "- Policy: " << Md(run.provenance.Text())
       << (run.provenance.privileged ? " — **privileged** (sees simulator state)" : "") << "\n";
   out << "- Control mode: " << Md(run.provenance.control_mode) << "\n";
+  out << "- Robot: " << Md(run.provenance.robot) << "\n";
   out << "- Verification: " << Md(run.verification_text) << "\n";
   if (run.standard()) {
     out << "- Protocol: standard (every task of both splits once)\n";

@@ -47,6 +47,7 @@ Provenance MakeProvenance(const RunData& run) {
   Provenance p;
   p.policy = run.config().value("policy", "");
   p.control_mode = run.header.ControlMode();
+  p.robot = run.config().value("robot", "panda");
   const nlohmann::json& context = run.context();
   if (!context.contains("policy") || !context["policy"].is_object()) return p;
   const nlohmann::json& policy = context["policy"];

@@ -15,8 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "reports/failure_modes.h"
-#include "runs/counts.h"
 #include "reports/run_data.h"
+#include "runs/counts.h"
 
 namespace wiser::reports {
 
@@ -60,6 +60,9 @@ struct Provenance {
   // before control modes: pd_joint_pos). Text() and ShortText() end with it
   // in brackets where it is another: "tiny-vla [pd_ee_delta_pose]".
   std::string control_mode = "pd_joint_pos";
+  // The robot (run.json config.robot; absent: the Panda, "panda"). The site
+  // and reports name it where it is another.
+  std::string robot = "panda";
   bool privileged = false;  // context.policy.parameters.privileged == true
   // Scalar parameters (except privileged) and the backend/model-like keys of
   // the policy's metadata, as "key=value" in key order.

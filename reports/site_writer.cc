@@ -140,13 +140,17 @@ std::string RunLink(const RunSummary& run, const std::map<const RunSummary*, std
 // The short form (name and model), the whole provenance in the tooltip and
 // on the run's page: a table row stays one screen wide.
 std::string PolicyCell(const RunSummary& run) {
-  std::string adapter;
+  std::string badges;
   if (!run.provenance.adapter.empty()) {
-    adapter = " <span class=\"badge\" title=\"adapter: " + E(run.provenance.adapter) +
-              "\">adapter</span>";
+    badges = " <span class=\"badge\" title=\"adapter: " + E(run.provenance.adapter) +
+             "\">adapter</span>";
+  }
+  if (run.provenance.robot != "panda") {
+    badges += " <span class=\"badge\" title=\"robot: " + E(run.provenance.robot) + "\">" +
+              E(run.provenance.robot) + "</span>";
   }
   return "<td class=\"policy\" title=\"" + E(run.provenance.Text()) + "\">" +
-         E(run.provenance.ShortText()) + adapter + "</td>";
+         E(run.provenance.ShortText()) + badges + "</td>";
 }
 
 // A deviation's tag: its text up to the note on what the standard is
@@ -173,7 +177,7 @@ std::string DeviationCell(const RunSummary& run) {
 // in 1 run (standard: 576, ...)". Groups and tags in order of first appearance.
 std::string DeviationLegend(const std::vector<RunSummary>& runs) {
   struct Group {
-    std::string note;                                // "standard: both", "" for none
+    std::string note;                               // "standard: both", "" for none
     std::vector<std::pair<std::string, int>> tags;  // tag, runs
   };
   std::vector<Group> groups;
@@ -246,8 +250,8 @@ std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
       << "<tbody>\n";
     for (const RunSummary& run : board.unranked) {
       b << "<tr class=\"unranked-run\">" << RunLink(run, slugs, "") << PolicyCell(run) << "<td>"
-        << VerificationBadge(run) << "</td>" << DeviationCell(run) << SplitCells(run, true) << NumCell(std::to_string(run.errors()), run.errors())
-        << "</tr>\n";
+        << VerificationBadge(run) << "</td>" << DeviationCell(run) << SplitCells(run, true)
+        << NumCell(std::to_string(run.errors()), run.errors()) << "</tr>\n";
     }
     b << "</tbody></table></div>\n" << DeviationLegend(board.unranked) << "</section>\n";
   }
@@ -306,8 +310,8 @@ std::string IndexBody(const Leaderboard& board, const PaperReference& ref,
     std::string scorers;
     for (const RankedRun* r : beside) {
       if (r->summary.provenance.scorer.empty()) continue;
-      scorers += "<li>" + E(DisplayLabel(r->summary)) + ": " + E(r->summary.provenance.scorer) +
-                 "</li>\n";
+      scorers +=
+          "<li>" + E(DisplayLabel(r->summary)) + ": " + E(r->summary.provenance.scorer) + "</li>\n";
     }
     if (!scorers.empty()) {
       b << "<p>Scorers trained here (the model card is in each run's parameters):</p>\n<ul "
@@ -507,6 +511,7 @@ std::string RunBody(const RunSummary& run, const std::string& page_dir,
   if (run.context.contains("replan_steps"))
     fact("Replan steps", run.context["replan_steps"].dump());
   fact("Control mode", run.provenance.control_mode);
+  fact("Robot", run.provenance.robot);
   fact("Policy identity", run.identity_digest);
   if (run.identity_changes > 0) {
     fact("Policy changes", std::to_string(run.identity_changes) +

@@ -86,6 +86,20 @@ code, out, err = run_out([wiser, "replay", run_b, "--robot", "panda"], RUN_S)
 check(code == 1 and "is a log of robot 'xarm6', not of --robot panda" in err,
       "C: wiser replay --robot panda refuses the xArm6 log (exit 1)", f"exit {code}: {tail(err)}")
 
+# Reports name the robot: the site's Policy cell, report.json and the Markdown report.
+site = os.path.join(work, "site")
+code, _, err = run_out([wiser, "web", run_b, "--out", site], RUN_S)
+index = open(os.path.join(site, "index.html")).read() if code == 0 else ""
+check('title="robot: xarm6">xarm6</span>' in index, "C: the leaderboard's Policy cell shows the robot",
+      tail(err))
+report_dir = os.path.join(work, "report")
+code, _, err = run_out([wiser, "report", run_b, "--format", "json", "--out", report_dir], RUN_S)
+report = json.load(open(os.path.join(report_dir, "report.json"))) if code == 0 else {}
+check(report.get("runs", [{}])[0].get("robot") == "xarm6", "C: report.json names the robot",
+      tail(err))
+code, out, err = run_out([wiser, "report", run_b], RUN_S)
+check(code == 0 and "- Robot: xarm6" in out, "C: the Markdown report names the robot", tail(out + err))
+
 # (d) A resume with another robot is refused.
 code, out, err = run_out([wiser, "eval", "--robot", "panda", "--policy", "expert", *TASKS,
                           "--run-dir", run_a], RUN_S)
