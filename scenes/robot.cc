@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "common/text.h"
+
 namespace wiser::scenes {
 
 RobotSpec PandaRobot() {
@@ -41,11 +43,7 @@ RobotSpec Xarm6Robot() {
 
 std::vector<std::string> RobotNames() { return {"panda", "xarm6"}; }
 
-std::string RobotNameList() {
-  std::string out;
-  for (const std::string& name : RobotNames()) out += (out.empty() ? "" : ", ") + name;
-  return out;
-}
+std::string RobotNameList() { return common::Join(RobotNames()); }
 
 RobotSpec RobotByName(const std::string& name) {
   if (name == "panda") return PandaRobot();
